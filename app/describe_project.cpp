@@ -1,0 +1,10 @@
+#include "app/describe.h"
+
+namespace twinlabel::app {
+
+StatusOr<nlohmann::json> DescribeProject(const std::string& path) {
+  (void)path;
+  return Status::Error("describing this kind of file is not implemented yet");
+}
+
+}  // namespace twinlabel::app

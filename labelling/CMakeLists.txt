@@ -1,0 +1,2 @@
+twinlabel_library(twinlabel_labelling
+  PUBLIC twinlabel_tracking SQLite::SQLite3)
