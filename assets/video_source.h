@@ -1,0 +1,48 @@
+#pragma once
+// Frame-exact video access (FFmpeg libs). Frame numbers are 0-based indices in presentation order, taken from a
+// packet index built at open; they never come from time x fps.
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace twinlabel {
+
+struct VideoInfo {
+  int width = 0;
+  int height = 0;
+  double fps = 0.0;            // average frame rate (frames / duration); VFR files keep per-frame times
+  int64_t frame_count = 0;     // decodable frames in presentation order
+  std::string codec;           // e.g. "h264"
+  std::string container;       // e.g. "mov,mp4,m4a,3gp,3g2,mj2"
+  int max_gop = 0;             // longest distance between keyframes (frames)
+  int num_keyframes = 0;
+  bool variable_frame_rate = false;
+  bool is_image_sequence = false;
+  std::vector<double> frame_times_s;  // presentation time of each frame (s), frame_count entries
+};
+
+struct VideoOpenOptions {
+  // Frame cache cap in bytes (LRU over decoded frames).
+  size_t cache_bytes = size_t(1) << 30;
+  // Background prefetch of frames around the last requested one.
+  bool prefetch = false;
+  // Where to cache the frame index (empty: next to the video as <video>.twinlabel-index, when writable).
+  std::string index_cache_path;
+};
+
+// A decoded video or an image-sequence folder (PNG/JPG in natural sort order). Thread-safe: Frame() may be called
+// from several threads (calls are serialised internally).
+class VideoSource {
+ public:
+  virtual ~VideoSource() = default;
+  static StatusOr<std::unique_ptr<VideoSource>> Open(const std::string& path, const VideoOpenOptions& options = {});
+  virtual const VideoInfo& info() const = 0;
+  // Exactly decoded frame `index` as 8-bit BGR (CV_8UC3). Out-of-range or damaged frames give an error.
+  virtual StatusOr<cv::Mat> Frame(int64_t index) = 0;
+};
+
+}  // namespace twinlabel
