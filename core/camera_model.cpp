@@ -16,6 +16,10 @@ StatusOr<CameraModel> CameraModel::FromK(const Eigen::Matrix3d& K, int width, in
   cam.cx = K(0, 2);
   cam.cy = K(1, 2);
   if (std::abs(K(0, 1)) > 1e-9) return Status::Error("camera matrix has a skew term, which is not supported");
+  if (!K.allFinite()) return Status::Error("camera matrix has non-finite entries");
+  if (std::abs(K(1, 0)) > 1e-9 || std::abs(K(2, 0)) > 1e-12 || std::abs(K(2, 1)) > 1e-12 ||
+      std::abs(K(2, 2) - 1.0) > 1e-9)
+    return Status::Error("camera matrix must have the form [fx 0 cx; 0 fy cy; 0 0 1]");
   if (dist.size() != 0 && dist.size() != 4 && dist.size() != 5 && dist.size() != 8)
     return Status::Error("distortion must have 0, 4, 5 or 8 coefficients, got " + std::to_string(dist.size()));
   cam.num_dist = static_cast<int>(dist.size());
@@ -62,22 +66,56 @@ Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& xy) const {
 
 Eigen::Vector2d CameraModel::Undistort(const Eigen::Vector2d& xy_distorted) const {
   if (num_dist == 0) return xy_distorted;
-  // Fixed-point start (as OpenCV's undistortPoints), then Gauss-Newton with a numerical Jacobian.
+  auto residual = [&](const Eigen::Vector2d& xy) { return (Distort(xy) - xy_distorted).norm(); };
+  // Fixed-point start (as OpenCV's undistortPoints), keeping the best iterate: it diverges for strong lenses far
+  // from the centre.
+  Eigen::Vector2d best = xy_distorted;
+  double best_residual = residual(best);
   Eigen::Vector2d xy = xy_distorted;
   for (int i = 0; i < 10; ++i) {
-    const Eigen::Vector2d d = Distort(xy);
-    xy += xy_distorted - d;
+    xy += xy_distorted - Distort(xy);
+    if (!xy.allFinite()) break;
+    const double r = residual(xy);
+    if (r < best_residual) {
+      best = xy;
+      best_residual = r;
+    }
   }
-  for (int i = 0; i < 20; ++i) {
+  // Gauss-Newton with a numerical Jacobian and step halving from the best start.
+  xy = best;
+  for (int i = 0; i < 30 && best_residual > 1e-15; ++i) {
     const Eigen::Vector2d r = Distort(xy) - xy_distorted;
-    if (r.norm() < 1e-15) break;
     const double h = 1e-7;
     Eigen::Matrix2d J;
     J.col(0) = (Distort(xy + Eigen::Vector2d(h, 0)) - Distort(xy - Eigen::Vector2d(h, 0))) / (2 * h);
     J.col(1) = (Distort(xy + Eigen::Vector2d(0, h)) - Distort(xy - Eigen::Vector2d(0, h))) / (2 * h);
-    if (std::abs(J.determinant()) < 1e-12) break;
-    xy -= J.inverse() * r;
+    if (!(std::abs(J.determinant()) > 1e-12)) break;
+    const Eigen::Vector2d step = J.inverse() * r;
+    bool improved = false;
+    for (double t = 1.0; t > 1e-4; t *= 0.5) {
+      const Eigen::Vector2d candidate = xy - t * step;
+      const double rc = residual(candidate);
+      if (rc < best_residual) {
+        xy = candidate;
+        best_residual = rc;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) break;
   }
+  // No pre-image, or one on a folded branch of the model (radial factor <= 0 or a mirror-imaging Jacobian): the
+  // point lies beyond the radius where the lens model stops being monotonic.
+  const Eigen::Vector2d nan = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (!(best_residual < 1e-9)) return nan;
+  const double r2 = xy.squaredNorm(), r4 = r2 * r2, r6 = r4 * r2;
+  const double radial =
+      (1 + dist[0] * r2 + dist[1] * r4 + dist[4] * r6) / (1 + dist[5] * r2 + dist[6] * r4 + dist[7] * r6);
+  const double h = 1e-7;
+  Eigen::Matrix2d J;
+  J.col(0) = (Distort(xy + Eigen::Vector2d(h, 0)) - Distort(xy - Eigen::Vector2d(h, 0))) / (2 * h);
+  J.col(1) = (Distort(xy + Eigen::Vector2d(0, h)) - Distort(xy - Eigen::Vector2d(0, h))) / (2 * h);
+  if (!(radial > 0) || !(J.determinant() > 0)) return nan;
   return xy;
 }
 

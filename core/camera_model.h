@@ -28,14 +28,15 @@ struct CameraModel {
 
   // Normalised image coordinates (x/z, y/z) -> distorted normalised coordinates.
   Eigen::Vector2d Distort(const Eigen::Vector2d& xy) const;
-  // Inverse of Distort (iterative, converges to 1e-12 for realistic lenses).
+  // Inverse of Distort (iterative, converges to 1e-12 for realistic lenses). NaN where there is no pre-image
+  // (beyond the radius at which an over-fitted lens model stops being monotonic, e.g. far image corners).
   Eigen::Vector2d Undistort(const Eigen::Vector2d& xy_distorted) const;
 
   // Projects a point in the camera frame to a pixel, with distortion. Points with z <= 0 give NaN.
   Eigen::Vector2d Project(const Eigen::Vector3d& p_in_cam) const;
   // Projects without distortion (the pinhole image of the same K).
   Eigen::Vector2d ProjectPinhole(const Eigen::Vector3d& p_in_cam) const;
-  // Ray through a (distorted) pixel, scaled to z = 1.
+  // Ray through a (distorted) pixel, scaled to z = 1; NaN where Undistort has no answer.
   Eigen::Vector3d UnprojectRay(const Eigen::Vector2d& pixel) const;
   // The point at depth z (mm, along the optical axis) seen at a (distorted) pixel.
   Eigen::Vector3d Unproject(const Eigen::Vector2d& pixel, double depth) const;
