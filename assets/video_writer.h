@@ -15,6 +15,10 @@ struct VideoWriterOptions {
   int crf = 18;            // x264 constant rate factor (lower = better)
   std::string preset = "veryfast";
   int threads = 0;         // 0 = libavcodec's choice
+  bool open_gop = false;   // x264 open GOPs (leading B-frames reference the previous GOP); for seek tests
+  bool faststart = true;   // MP4: index (moov) at the front, so a truncated file keeps its earlier frames
+  std::string encoder = "libx264";  // FFmpeg encoder name; falls back to any H.264 encoder when missing
+  bool Check() const;
 };
 
 class VideoWriter {

@@ -1,0 +1,27 @@
+#pragma once
+// Small helpers shared by the FFmpeg-based video files of assets/ (internal; not for other layers).
+extern "C" {
+#include <libavutil/error.h>
+#include <libavutil/log.h>
+}
+#include <mutex>
+#include <string>
+
+namespace twinlabel::internal {
+
+// FFmpeg error code as text, e.g. "Invalid data found when processing input".
+inline std::string AvErrorText(int code) {
+  char buffer[AV_ERROR_MAX_STRING_SIZE] = {0};
+  av_strerror(code, buffer, sizeof(buffer));
+  return buffer;
+}
+
+// FFmpeg logs errors only (x264 statistics and demuxer chatter would flood stderr); our Status carries messages.
+inline void QuietFfmpegLogs() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (av_log_get_level() > AV_LOG_ERROR) av_log_set_level(AV_LOG_ERROR);
+  });
+}
+
+}  // namespace twinlabel::internal
