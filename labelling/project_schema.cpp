@@ -1,0 +1,220 @@
+#include "labelling/project_schema.h"
+
+#include <nlohmann/json.hpp>
+
+#include "core/rigid3.h"
+#include "labelling/project_types.h"
+#include "labelling/sqlite_db.h"
+
+namespace twinlabel::schema {
+namespace {
+
+// Version 1. Poses are qw,qx,qy,qz,tx,ty,tz (cam_from_twin, mm); sources are PoseSource codes (see the
+// pose_sources lookup table); times are ISO 8601 UTC text; paths are relative to the project file's folder.
+constexpr const char* kSchemaV1 = R"sql(
+CREATE TABLE settings (
+  key TEXT PRIMARY KEY NOT NULL,
+  value TEXT NOT NULL
+) WITHOUT ROWID;
+
+CREATE TABLE schema_migrations (
+  version INTEGER PRIMARY KEY,
+  applied_at TEXT NOT NULL,
+  description TEXT NOT NULL
+);
+
+CREATE TABLE pose_sources (
+  code INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE
+);
+
+CREATE TABLE twins (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  description_path TEXT NOT NULL,
+  has_prototype INTEGER NOT NULL DEFAULT 0,
+  proto_qw REAL, proto_qx REAL, proto_qy REAL, proto_qz REAL,
+  proto_tx REAL, proto_ty REAL, proto_tz REAL
+);
+
+CREATE TABLE twin_structures (
+  twin_id INTEGER NOT NULL REFERENCES twins(id) ON DELETE CASCADE,
+  position INTEGER NOT NULL,
+  name TEXT NOT NULL,
+  role TEXT NOT NULL,
+  file TEXT NOT NULL,
+  color_r REAL NOT NULL, color_g REAL NOT NULL, color_b REAL NOT NULL,
+  opacity REAL NOT NULL,
+  visible INTEGER NOT NULL,
+  PRIMARY KEY (twin_id, position)
+) WITHOUT ROWID;
+
+CREATE TABLE sequences (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  video_path TEXT NOT NULL,
+  calibration_path TEXT NOT NULL DEFAULT '',
+  twin_id INTEGER REFERENCES twins(id),
+  patient_id TEXT NOT NULL DEFAULT '',
+  side TEXT NOT NULL DEFAULT '' CHECK (side IN ('', 'left', 'right')),
+  fps REAL NOT NULL DEFAULT 0,
+  frame_count INTEGER NOT NULL DEFAULT 0,
+  width INTEGER NOT NULL DEFAULT 0,
+  height INTEGER NOT NULL DEFAULT 0,
+  fx REAL NOT NULL DEFAULT 0, fy REAL NOT NULL DEFAULT 0, cx REAL NOT NULL DEFAULT 0, cy REAL NOT NULL DEFAULT 0,
+  dist TEXT NOT NULL DEFAULT '[]',
+  created_at TEXT NOT NULL
+);
+
+CREATE TABLE keyframes (
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  frame INTEGER NOT NULL CHECK (frame >= 0),
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
+  source INTEGER NOT NULL REFERENCES pose_sources(code),
+  author TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  modified_at TEXT NOT NULL,
+  note TEXT NOT NULL DEFAULT '',
+  phase TEXT NOT NULL DEFAULT '' CHECK (phase IN ('', 'kidney_exposure', 'vascular_dissection',
+      'tumour_identification', 'tumour_resection', 'reconstruction')),
+  PRIMARY KEY (sequence_id, frame)
+) WITHOUT ROWID;
+
+CREATE TABLE frame_poses (
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  frame INTEGER NOT NULL CHECK (frame >= 0),
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
+  source INTEGER NOT NULL REFERENCES pose_sources(code),
+  inliers INTEGER,
+  inlier_ratio REAL,
+  reprojection_px REAL,
+  visible_fraction REAL,
+  confidence REAL,
+  PRIMARY KEY (sequence_id, frame)
+) WITHOUT ROWID;
+
+CREATE TABLE anomalies (
+  id INTEGER PRIMARY KEY,
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  type TEXT NOT NULL,
+  first_frame INTEGER NOT NULL,
+  last_frame INTEGER NOT NULL,
+  severity REAL NOT NULL,
+  value REAL NOT NULL,
+  review TEXT NOT NULL DEFAULT 'open' CHECK (review IN ('open', 'accepted', 'fixed', 'excluded')),
+  note TEXT NOT NULL DEFAULT '',
+  author TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL,
+  modified_at TEXT NOT NULL
+);
+CREATE INDEX anomalies_by_sequence ON anomalies (sequence_id, first_frame);
+
+CREATE TABLE audit_log (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  time TEXT NOT NULL,
+  author TEXT NOT NULL,
+  action TEXT NOT NULL,
+  target TEXT NOT NULL,
+  before_json TEXT NOT NULL,
+  after_json TEXT NOT NULL
+);
+CREATE TRIGGER audit_log_no_update BEFORE UPDATE ON audit_log
+  BEGIN SELECT RAISE(ABORT, 'the audit log is append-only'); END;
+CREATE TRIGGER audit_log_no_delete BEFORE DELETE ON audit_log
+  BEGIN SELECT RAISE(ABORT, 'the audit log is append-only'); END;
+)sql";
+
+void FillPoseSources(sqlite3* db) {
+  sqlite::Statement insert(db, "INSERT OR REPLACE INTO pose_sources (code, name) VALUES (?, ?)");
+  for (int i = 0; i < kNumPoseSources; ++i) {
+    insert.BindInt(1, i).BindText(2, PoseSourceName(static_cast<PoseSource>(i)));
+    insert.Run();
+    insert.Reset();
+  }
+}
+
+// Version 0 was the prototype layout (no user_version, application_id already set):
+//   settings(key, value), sequences(id, name, video_path, fps, frame_count),
+//   keyframes(sequence_id, frame, pose_json, author, note) with pose_json = {"R": [9 row-major], "t": [3]}.
+// Step 0 -> 1 builds the v1 tables and converts the JSON poses to quaternion columns.
+void MigrateV0ToV1(sqlite3* db) {
+  sqlite::Exec(db,
+               "ALTER TABLE settings RENAME TO settings_v0;"
+               "ALTER TABLE sequences RENAME TO sequences_v0;"
+               "ALTER TABLE keyframes RENAME TO keyframes_v0;");
+  CreateCurrent(db);
+  sqlite::Exec(db,
+               "INSERT INTO settings (key, value) SELECT key, COALESCE(value, '') FROM settings_v0;"
+               "INSERT INTO sequences (id, name, video_path, fps, frame_count, created_at) "
+               "  SELECT id, COALESCE(name, 'sequence' || id), COALESCE(video_path, ''), COALESCE(fps, 0), "
+               "         COALESCE(frame_count, 0), '' FROM sequences_v0;");
+  sqlite::Statement read(db, "SELECT sequence_id, frame, pose_json, COALESCE(author, ''), COALESCE(note, '') "
+                             "FROM keyframes_v0 ORDER BY sequence_id, frame");
+  sqlite::Statement write(db,
+                          "INSERT INTO keyframes (sequence_id, frame, qw, qx, qy, qz, tx, ty, tz, source, author, "
+                          "created_at, modified_at, note) VALUES (?,?,?,?,?,?,?,?,?,?,?,'','',?)");
+  while (read.Step()) {
+    const int64_t frame = read.Int(1);
+    Rigid3 pose;
+    try {
+      const nlohmann::json j = nlohmann::json::parse(read.Text(2));
+      pose = Rigid3::FromRowMajor(j.at("R").get<std::array<double, 9>>(),
+                                  Eigen::Vector3d(j.at("t")[0].get<double>(), j.at("t")[1].get<double>(),
+                                                  j.at("t")[2].get<double>()));
+    } catch (const std::exception& e) {
+      throw sqlite::SqliteError(SQLITE_CORRUPT, "migration v0 -> v1: keyframe " + std::to_string(frame) +
+                                                    " has an unreadable pose (" + e.what() + ")");
+    }
+    if (!pose.IsValid())
+      throw sqlite::SqliteError(SQLITE_CORRUPT,
+                                "migration v0 -> v1: keyframe " + std::to_string(frame) + " has a NaN/inf pose");
+    const Eigen::Quaterniond& q = pose.rotation;
+    write.BindInt(1, read.Int(0)).BindInt(2, frame);
+    write.BindReal(3, q.w()).BindReal(4, q.x()).BindReal(5, q.y()).BindReal(6, q.z());
+    write.BindReal(7, pose.translation.x()).BindReal(8, pose.translation.y()).BindReal(9, pose.translation.z());
+    write.BindInt(10, static_cast<int>(PoseSource::kManual)).BindText(11, read.Text(3)).BindText(12, read.Text(4));
+    write.Run();
+    write.Reset();
+  }
+  sqlite::Exec(db, "DROP TABLE keyframes_v0; DROP TABLE sequences_v0; DROP TABLE settings_v0;");
+}
+
+const Migration kMigrations[] = {
+    {0, "v0 -> v1: quaternion pose columns, twins, per-frame poses, anomalies, audit log", MigrateV0ToV1},
+};
+
+}  // namespace
+
+void CreateCurrent(sqlite3* db) {
+  sqlite::Exec(db, kSchemaV1);
+  FillPoseSources(db);
+}
+
+const Migration* Migrations(int* count) {
+  *count = static_cast<int>(std::size(kMigrations));
+  return kMigrations;
+}
+
+void MigrateToCurrent(sqlite3* db, int version, const std::string& now) {
+  int depth = 0;
+  sqlite::Transaction transaction(db, &depth);
+  for (const Migration& m : kMigrations) {
+    if (m.from < version) continue;
+    if (m.from != version)
+      throw sqlite::SqliteError(SQLITE_ERROR, "no migration from schema v" + std::to_string(version));
+    m.apply(db);
+    version = m.from + 1;
+    sqlite::Statement record(db, "INSERT OR REPLACE INTO schema_migrations (version, applied_at, description) "
+                                 "VALUES (?, ?, ?)");
+    record.BindInt(1, version).BindText(2, now).BindText(3, m.description);
+    record.Run();
+  }
+  if (version != kCurrentVersion)
+    throw sqlite::SqliteError(SQLITE_ERROR, "no migration path to schema v" + std::to_string(kCurrentVersion));
+  sqlite::Exec(db, "PRAGMA user_version = " + std::to_string(kCurrentVersion));
+  transaction.Commit();
+}
+
+}  // namespace twinlabel::schema

@@ -1,0 +1,149 @@
+#pragma once
+// The project store: one SQLite file (*.twinlabel) holding sequences, twins, keyframes, per-frame poses with
+// provenance and quality, anomaly flags and an append-only audit log. WAL mode, so a reader (the GUI) can read
+// while a tracking job writes; every edit is one transaction that also writes its audit row.
+// Poses are cam_from_twin (OpenCV camera frame, mm); frames are 0-based decoded indices.
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "labelling/project_types.h"
+
+struct sqlite3;
+
+namespace twinlabel {
+
+enum class OpenMode {
+  kReadWrite,  // falls back to read-only when the file is not writable (read_only() then says why)
+  kReadOnly,
+};
+
+// One open project file. Thread-safe: calls are serialised on one connection; for truly parallel readers open a
+// second ProjectStore on the same file. Expected failures (read-only file, locked, NaN pose, unknown sequence)
+// come back as Status with a message for the user; nothing is written when a call fails.
+class ProjectStore {
+ public:
+  // Schema version written by this build (PRAGMA user_version).
+  static int SchemaVersion();
+
+  // Makes a new project file; fails when `path` exists.
+  static StatusOr<std::unique_ptr<ProjectStore>> Create(const std::string& path);
+  // Opens an existing project, migrating an older schema forward (a copy of the old file is kept as
+  // "<path>.v<N>.bak"). Non-project files and newer schemas are refused and left untouched.
+  static StatusOr<std::unique_ptr<ProjectStore>> Open(const std::string& path,
+                                                      OpenMode mode = OpenMode::kReadWrite);
+  ~ProjectStore();
+  ProjectStore(const ProjectStore&) = delete;
+  ProjectStore& operator=(const ProjectStore&) = delete;
+
+  const std::string& path() const { return path_; }
+  bool read_only() const { return read_only_; }
+  // Why the store is read-only ("opened read-only", "the file is not writable"), empty when writable.
+  const std::string& read_only_reason() const { return read_only_reason_; }
+  // Author recorded in keyframes and the audit log: set_author, else setting "author", else $USER.
+  const std::string& author() const { return author_; }
+  void set_author(const std::string& author) { author_ = author; }
+
+  // A path as stored: relative to the project file's folder (input: absolute or relative to the cwd).
+  std::string RelativePath(const std::string& path) const;
+  // A stored path made absolute (lexically normalised).
+  std::string ResolvePath(const std::string& stored) const;
+
+  // Runs `body` in ONE transaction: store calls inside it join it (as savepoints); an error Status or an
+  // exception from `body` rolls everything back. Used for whole undo groups and batch imports.
+  Status RunInTransaction(const std::function<Status()>& body);
+
+  // Project settings (author, thresholds ...): audited.
+  Status SetSetting(const std::string& key, const std::string& value);
+  // UI state (last frame, zoom ...): stored as setting "ui.<key>", not audited.
+  Status SetUiState(const std::string& key, const std::string& value);
+  StatusOr<std::optional<std::string>> GetSetting(const std::string& key) const;
+  StatusOr<std::map<std::string, std::string>> Settings() const;
+
+  // Twins. description_path may be absolute or cwd-relative; it is stored relative to the project.
+  StatusOr<int64_t> AddTwin(const TwinRecord& twin);
+  StatusOr<std::vector<TwinRecord>> ListTwins() const;
+  StatusOr<TwinRecord> GetTwin(int64_t twin_id) const;
+  // Display state of structure `index` (colour RGB 0-1, opacity 0-1, visibility); audited.
+  Status SetStructureDisplay(int64_t twin_id, int index, const Eigen::Vector3f& color, float opacity, bool visible);
+
+  // Sequences. Paths may be absolute or cwd-relative; they are stored relative to the project. An empty name
+  // becomes the video's stem (made unique). Returns the new id.
+  StatusOr<int64_t> AddSequence(const SequenceRecord& sequence);
+  StatusOr<std::vector<SequenceRecord>> ListSequences() const;
+  StatusOr<SequenceRecord> GetSequence(int64_t sequence_id) const;
+  // By name or numeric id; an empty selector picks the only sequence (error when there are several or none).
+  StatusOr<SequenceRecord> FindSequence(const std::string& selector) const;
+
+  // Keyframes (the experts' poses).
+  StatusOr<std::optional<KeyframeRecord>> GetKeyframe(int64_t sequence_id, int64_t frame) const;
+  StatusOr<std::vector<KeyframeRecord>> ListKeyframes(int64_t sequence_id) const;
+  // Inserts or replaces one keyframe; the audit row (`action`) holds the previous and new record.
+  Status PutKeyframe(const KeyframeRecord& keyframe, const std::string& action = "set_keyframe");
+  // Removes a keyframe (no error when absent: nothing is written).
+  Status DeleteKeyframe(int64_t sequence_id, int64_t frame, const std::string& action = "remove_keyframe");
+  // Inserts or replaces many keyframes in one transaction with one audit row naming `origin` (e.g. a file).
+  // Returns how many existed before and were replaced.
+  StatusOr<int64_t> ImportKeyframes(int64_t sequence_id, const std::vector<KeyframeRecord>& keyframes,
+                                    const std::string& origin);
+
+  // Per-frame computed poses. THE bulk write for tracking: all `poses` in ONE transaction (insert or replace by
+  // frame) with one audit row summarising the batch. Any NaN/inf pose, negative frame or frame beyond the
+  // sequence rejects the whole batch.
+  Status WriteFramePoses(int64_t sequence_id, const std::vector<FramePose>& poses,
+                         const std::string& action = "write_frame_poses");
+  // Poses of frames first..last (inclusive), ordered by frame.
+  StatusOr<std::vector<FramePose>> ReadFramePoses(int64_t sequence_id, int64_t first = 0,
+                                                  int64_t last = std::numeric_limits<int64_t>::max()) const;
+  StatusOr<std::optional<FramePose>> ReadFramePose(int64_t sequence_id, int64_t frame) const;
+  // Deletes the poses of frames first..last (only those of `only` when given); returns the count removed.
+  StatusOr<int64_t> DeleteFramePoses(int64_t sequence_id, int64_t first, int64_t last,
+                                     std::optional<PoseSource> only = std::nullopt);
+  StatusOr<int64_t> CountFramePoses(int64_t sequence_id) const;
+
+  // Anomaly flags. ReplaceAnomalies drops the sequence's OPEN flags and adds `anomalies` (reviewed flags stay),
+  // in one transaction; returns the new ids.
+  StatusOr<std::vector<int64_t>> ReplaceAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
+  StatusOr<std::vector<int64_t>> AddAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
+  StatusOr<std::vector<AnomalyRecord>> ListAnomalies(int64_t sequence_id) const;
+  Status ReviewAnomaly(int64_t anomaly_id, ReviewState state, const std::string& note);
+
+  // Audit rows with id > after_id, oldest first (limit 0 = all).
+  StatusOr<std::vector<AuditEntry>> ReadAudit(int64_t after_id = 0, int64_t limit = 0) const;
+
+  // Counts per sequence, for `twinlabel info`.
+  StatusOr<std::vector<SequenceSummary>> Summarise() const;
+
+ private:
+  ProjectStore() = default;
+  static StatusOr<std::unique_ptr<ProjectStore>> Connect(const std::string& path, bool read_only,
+                                                         const std::string& reason);
+  // Error unless writable; `what` names the refused action.
+  Status CheckWritable(const std::string& what) const;
+  // Appends one audit row (inside the caller's transaction). Throws sqlite::SqliteError.
+  void Audit(const std::string& action, const std::string& target, const std::string& before_json,
+             const std::string& after_json);
+  SequenceRecord LoadSequence(int64_t sequence_id) const;  // throws when absent
+  std::vector<int64_t> InsertAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
+
+  sqlite3* db_ = nullptr;
+  std::string path_;
+  std::string folder_;
+  bool read_only_ = false;
+  std::string read_only_reason_;
+  std::string author_;
+  int depth_ = 0;  // transaction nesting
+  mutable std::recursive_mutex mutex_;
+};
+
+// Current time as ISO 8601 UTC with milliseconds, e.g. "2025-01-31T12:00:00.123Z".
+std::string NowIso8601();
+
+}  // namespace twinlabel
