@@ -1,0 +1,279 @@
+#include "tracking/feature_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "tracking/track_fusion.h"
+
+namespace twinlabel {
+
+bool FeatureTrackerOptions::Check() const {
+  return max_features > 0 && min_features >= 0 && min_features <= max_features && min_distance_px > 0 &&
+         quality_level > 0 && block_size >= 3 && klt_window_px >= 5 && klt_levels >= 0 && fb_threshold_px > 0 &&
+         refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 && match_ratio > 0 && match_ratio <= 1 &&
+         relocalise_radius_px > 0 && anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 &&
+         good_visible_fraction > 0 && pnp.Check() && view.Check();
+}
+
+FeatureTracker::FeatureTracker(const CameraModel& camera, const PatientTwin& twin,
+                               const FeatureTrackerOptions& options)
+    : camera_(camera), K_(camera.K()), twin_(twin), options_(options), view_(camera, twin, options.view) {
+  if (!options_.Check()) throw std::invalid_argument("FeatureTracker: invalid FeatureTrackerOptions");
+  pivot_ = twin.Centroid();
+  radius_mm_ = std::max(1.0, 0.5 * twin.Bounds().Diagonal());
+  if (options_.use_descriptors) orb_ = cv::ORB::create(options_.orb_features);
+}
+
+cv::Mat FeatureTracker::ToGray(const cv::Mat& image) const {
+  if (image.cols != camera_.width || image.rows != camera_.height) {
+    throw std::invalid_argument("FeatureTracker: image size " + std::to_string(image.cols) + "x" +
+                                std::to_string(image.rows) + " differs from the camera's");
+  }
+  if (image.type() == CV_8UC1) return image;
+  cv::Mat gray;
+  if (image.type() == CV_8UC3) {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } else if (image.type() == CV_8UC4) {
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  } else {
+    throw std::invalid_argument("FeatureTracker: images must be 8-bit grey, BGR or BGRA");
+  }
+  return gray;
+}
+
+void FeatureTracker::BuildPyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) const {
+  cv::buildOpticalFlowPyramid(gray, pyramid, cv::Size(options_.klt_window_px, options_.klt_window_px),
+                              options_.klt_levels, true);
+}
+
+Eigen::Vector2d FeatureTracker::Undistort(const cv::Point2f& raw) const {
+  const Eigen::Vector2d p(raw.x, raw.y);
+  return camera_.HasDistortion() ? camera_.UndistortPixel(p) : p;
+}
+
+cv::Point2f FeatureTracker::ProjectRaw(const Rigid3& pose, const Eigen::Vector3d& p_in_twin) const {
+  const Eigen::Vector2d px = camera_.Project(pose * p_in_twin);
+  return cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
+}
+
+void FeatureTracker::DetectFeatures(const cv::Mat& gray) {
+  const int wanted = options_.max_features - static_cast<int>(features_.size());
+  if (wanted <= 0) return;
+  cv::Mat mask = view_.FeatureMask();
+  const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
+  for (const Feature& f : features_) cv::circle(mask, f.pixel, radius, cv::Scalar(0), -1);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(gray, corners, wanted, options_.quality_level, options_.min_distance_px, mask,
+                          options_.block_size);
+  if (corners.empty()) return;
+  cv::cornerSubPix(gray, corners, cv::Size(3, 3), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 20, 0.01));
+  for (const cv::Point2f& c : corners) {
+    if (auto p = view_.Lift(c)) features_.push_back({c, *p});
+  }
+}
+
+void FeatureTracker::RefreshFeatures(const cv::Mat& gray) {
+  view_.Render(pose_);
+  std::vector<Feature> kept;
+  kept.reserve(features_.size());
+  for (const Feature& f : features_) {
+    if (view_.Visible(f.p_in_twin)) kept.push_back(f);
+  }
+  features_ = std::move(kept);
+  if (static_cast<int>(features_.size()) < options_.min_features) DetectFeatures(gray);
+  frames_since_refresh_ = 0;
+}
+
+void FeatureTracker::MakeAnchor(const cv::Mat& gray, Anchor& anchor) {
+  anchor = Anchor();
+  if (!orb_) return;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  orb_->detectAndCompute(gray, view_.FeatureMask(), keypoints, descriptors);
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    if (auto p = view_.Lift(keypoints[i].pt)) {
+      anchor.points.push_back(*p);
+      anchor.descriptors.push_back(descriptors.row(static_cast<int>(i)));
+    }
+  }
+}
+
+FrameQuality FeatureTracker::Quality(int features, const PnpResult& pnp) const {
+  FrameQuality q;
+  q.features = features;
+  q.inliers = static_cast<int>(pnp.inliers.size());
+  q.inlier_ratio = features > 0 ? static_cast<double>(q.inliers) / features : 0.0;
+  q.median_reprojection_px = pnp.median_reprojection_px;
+  q.visible_fraction = view_.InViewFraction(pnp.cam_from_twin);
+  const double c_count = std::min(1.0, static_cast<double>(q.inliers) / options_.good_inliers);
+  const double c_ratio = std::min(1.0, q.inlier_ratio / 0.7);
+  const double c_error = std::min(1.0, options_.good_reprojection_px / std::max(q.median_reprojection_px, 1e-9));
+  const double c_visible = std::min(1.0, q.visible_fraction / options_.good_visible_fraction);
+  q.confidence = std::clamp(c_count * c_ratio * c_error * c_visible, 0.0, 1.0);
+  return q;
+}
+
+Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) {
+  const cv::Mat gray = ToGray(image);
+  pose_ = cam_from_twin;
+  velocity_ = Rigid3::Identity();
+  features_.clear();
+  view_.Render(pose_);
+  if (view_.CoveredPixels() < 100.0) {
+    return Status::Error("the twin covers almost none of the image at the start pose (" +
+                         std::to_string(static_cast<int>(view_.CoveredPixels())) + " px); check the keyframe pose");
+  }
+  DetectFeatures(gray);
+  if (static_cast<int>(features_.size()) < options_.pnp.min_inliers) {
+    return Status::Error("found only " + std::to_string(features_.size()) +
+                         " trackable features on the twin at the start pose (texture too weak or twin too small)");
+  }
+  BuildPyramid(gray, prev_pyramid_);
+  MakeAnchor(gray, key_anchor_);
+  recent_anchor_ = Anchor();
+  frames_since_refresh_ = 0;
+  frames_since_anchor_ = 0;
+  started_ = true;
+  return Status::Ok();
+}
+
+StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) {
+  if (!started_) throw std::logic_error("FeatureTracker::Step before Start");
+  const cv::Mat gray = ToGray(image);
+  std::vector<cv::Mat> pyramid;
+  BuildPyramid(gray, pyramid);
+  const Rigid3 predicted = velocity_ * pose_;
+
+  std::vector<cv::Point2f> prev_pts, next_pts, back_pts;
+  prev_pts.reserve(features_.size());
+  for (const Feature& f : features_) {
+    prev_pts.push_back(f.pixel);
+    next_pts.push_back(ProjectRaw(predicted, f.p_in_twin));
+  }
+  std::vector<Feature> tracked;
+  if (!prev_pts.empty()) {
+    const cv::Size win(options_.klt_window_px, options_.klt_window_px);
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01);
+    std::vector<uchar> status, back_status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, prev_pts, next_pts, status, err, win, options_.klt_levels,
+                             criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+    back_pts = prev_pts;
+    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, next_pts, back_pts, back_status, err, win,
+                             options_.klt_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+    const float w = static_cast<float>(camera_.width), h = static_cast<float>(camera_.height);
+    for (size_t i = 0; i < prev_pts.size(); ++i) {
+      if (!status[i] || !back_status[i]) continue;
+      const cv::Point2f d = back_pts[i] - prev_pts[i];
+      if (d.x * d.x + d.y * d.y > options_.fb_threshold_px * options_.fb_threshold_px) continue;
+      const cv::Point2f& p = next_pts[i];
+      if (p.x < 0 || p.y < 0 || p.x > w - 1 || p.y > h - 1) continue;
+      tracked.push_back({p, features_[i].p_in_twin});
+    }
+  }
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  for (const Feature& f : tracked) {
+    points.push_back(f.p_in_twin);
+    pixels.push_back(Undistort(f.pixel));
+  }
+  StatusOr<PnpResult> pnp = SolvePnpPose(points, pixels, K_, predicted, options_.pnp);
+  if (!pnp.ok()) {
+    prev_pyramid_ = std::move(pyramid);
+    features_.clear();
+    return Status::Error("frame " + std::to_string(index) + ": tracking lost (" + pnp.status().message() + ")");
+  }
+  const double jump = PoseDifferenceMm(pnp->cam_from_twin, predicted, pivot_, radius_mm_);
+  if (jump > options_.max_jump_mm) {
+    prev_pyramid_ = std::move(pyramid);
+    features_.clear();
+    return Status::Error("frame " + std::to_string(index) + ": pose jumped " + std::to_string(jump) +
+                         " mm from the motion prediction");
+  }
+  TrackedPose out;
+  out.index = index;
+  out.cam_from_twin = pnp->cam_from_twin;
+  out.quality = Quality(static_cast<int>(tracked.size()), *pnp);
+
+  std::vector<Feature> inliers;
+  inliers.reserve(pnp->inliers.size());
+  for (int i : pnp->inliers) inliers.push_back(tracked[static_cast<size_t>(i)]);
+  features_ = std::move(inliers);
+  velocity_ = pnp->cam_from_twin * pose_.Inverse();
+  pose_ = pnp->cam_from_twin;
+  prev_pyramid_ = std::move(pyramid);
+  ++frames_since_refresh_;
+  ++frames_since_anchor_;
+  if (frames_since_refresh_ >= options_.refresh_every || static_cast<int>(features_.size()) < options_.min_features) {
+    RefreshFeatures(gray);
+  }
+  if (orb_ && options_.anchor_refresh_every > 0 && frames_since_anchor_ >= options_.anchor_refresh_every &&
+      out.quality.confidence > 0.8) {
+    if (frames_since_refresh_ != 0) view_.Render(pose_);
+    MakeAnchor(gray, recent_anchor_);
+    frames_since_anchor_ = 0;
+  }
+  return out;
+}
+
+StatusOr<TrackedPose> FeatureTracker::Relocalise(const cv::Mat& image, int64_t index) {
+  if (!started_) throw std::logic_error("FeatureTracker::Relocalise before Start");
+  if (!orb_) return Status::Error("frame " + std::to_string(index) + ": relocalisation needs descriptors");
+  const cv::Mat gray = ToGray(image);
+  const Rigid3 prior = pose_;
+  view_.Render(prior);
+  cv::Mat mask = view_.FeatureMask();
+  cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(41, 41)));
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  orb_->detectAndCompute(gray, mask, keypoints, descriptors);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  std::vector<cv::Point2f> raw;
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  const double r2 = options_.relocalise_radius_px * options_.relocalise_radius_px;
+  for (const Anchor* anchor : {&key_anchor_, &recent_anchor_}) {
+    if (anchor->descriptors.empty() || descriptors.empty()) continue;
+    std::vector<std::vector<cv::DMatch>> matches;
+    matcher.knnMatch(descriptors, anchor->descriptors, matches, 2);
+    for (const auto& m : matches) {
+      if (m.empty()) continue;
+      if (m.size() == 2 && m[0].distance > options_.match_ratio * m[1].distance) continue;
+      const cv::Point2f& kp = keypoints[static_cast<size_t>(m[0].queryIdx)].pt;
+      const Eigen::Vector3d& p = anchor->points[static_cast<size_t>(m[0].trainIdx)];
+      const cv::Point2f predicted = ProjectRaw(prior, p);
+      const cv::Point2f d = predicted - kp;
+      if (d.x * d.x + d.y * d.y > r2) continue;
+      points.push_back(p);
+      pixels.push_back(Undistort(kp));
+      raw.push_back(kp);
+    }
+  }
+  PnpOptions pnp_options = options_.pnp;
+  pnp_options.prior_inlier_fraction_to_skip_ransac = 0.0;
+  pnp_options.ransac_iterations = std::max(pnp_options.ransac_iterations, 500);
+  StatusOr<PnpResult> pnp = SolvePnpPose(points, pixels, K_, prior, pnp_options);
+  if (!pnp.ok()) {
+    return Status::Error("frame " + std::to_string(index) + ": relocalisation failed (" + pnp.status().message() +
+                         ")");
+  }
+  TrackedPose out;
+  out.index = index;
+  out.cam_from_twin = pnp->cam_from_twin;
+  out.quality = Quality(static_cast<int>(points.size()), *pnp);
+  out.quality.relocalised = true;
+  features_.clear();
+  for (int i : pnp->inliers) features_.push_back({raw[static_cast<size_t>(i)], points[static_cast<size_t>(i)]});
+  pose_ = pnp->cam_from_twin;
+  velocity_ = Rigid3::Identity();
+  BuildPyramid(gray, prev_pyramid_);
+  RefreshFeatures(gray);
+  return out;
+}
+
+}  // namespace twinlabel

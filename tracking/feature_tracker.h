@@ -1,0 +1,113 @@
+#pragma once
+// Frame-to-frame rigid tracking of the twin in one video direction: features detected on the rendered twin,
+// lifted to twin points, tracked with pyramidal KLT (forward-backward checked), pose by PnP RANSAC seeded by a
+// constant-velocity prior and refined by LM. ORB descriptors relocalise the twin after occlusion or loss.
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <vector>
+
+#include "core/camera_model.h"
+#include "core/rigid3.h"
+#include "core/status.h"
+#include "core/twin.h"
+#include "tracking/pnp_pose.h"
+#include "tracking/track_types.h"
+#include "tracking/twin_view.h"
+
+namespace twinlabel {
+
+struct FeatureTrackerOptions {
+  // Features kept at most, and the count below which new ones are detected on the rendered twin.
+  int max_features = 300;
+  int min_features = 150;
+  // goodFeaturesToTrack: minimum distance between features (px), quality level, block size.
+  double min_distance_px = 10.0;
+  double quality_level = 0.005;
+  int block_size = 7;
+  // KLT window (px), pyramid levels above the base, and the forward-backward consistency threshold (px).
+  int klt_window_px = 21;
+  int klt_levels = 3;
+  double fb_threshold_px = 0.5;
+  // Re-render at the current pose every this many frames to drop hidden features and replenish.
+  int refresh_every = 5;
+  // A pose further than this from the constant-velocity prediction (mm at the twin radius) is a failure.
+  double max_jump_mm = 25.0;
+  // ORB relocalisation after loss: features per image, Lowe ratio, gating radius around the prediction (px).
+  bool use_descriptors = true;
+  int orb_features = 1000;
+  double match_ratio = 0.8;
+  double relocalise_radius_px = 80.0;
+  // Refresh the descriptor anchor from a confident frame every this many frames (0: keyframe anchor only).
+  int anchor_refresh_every = 30;
+  // Confidence model: inliers at which the count term saturates, median error (px) at which the error term
+  // starts to fall, in-view fraction at which the visibility term saturates.
+  int good_inliers = 40;
+  double good_reprojection_px = 0.7;
+  double good_visible_fraction = 0.5;
+  PnpOptions pnp;
+  TwinViewOptions view;
+  bool Check() const;
+};
+
+// Tracks one direction. Start at a frame with a known pose, then Step through consecutive frames (any
+// direction: the tracker only sees a stream of images).
+class FeatureTracker {
+ public:
+  FeatureTracker(const CameraModel& camera, const PatientTwin& twin, const FeatureTrackerOptions& options = {});
+
+  // Starts at a frame whose cam_from_twin is known (a keyframe). Fails when the twin covers too little of the
+  // image to place features.
+  Status Start(const cv::Mat& image, const Rigid3& cam_from_twin);
+  // Tracks into the next image (BGR or grey, the video's size). Fails when tracking is lost; the tracker can
+  // then try Relocalise on later images.
+  StatusOr<TrackedPose> Step(const cv::Mat& image, int64_t index);
+  // After a failure: finds the twin by descriptor matching around the last good pose; on success tracking
+  // resumes from this image.
+  StatusOr<TrackedPose> Relocalise(const cv::Mat& image, int64_t index);
+
+  const Rigid3& pose() const { return pose_; }
+  size_t NumFeatures() const { return features_.size(); }
+
+ private:
+  struct Feature {
+    cv::Point2f pixel;          // raw video pixel in the last image
+    Eigen::Vector3d p_in_twin;  // lifted twin point (mm)
+  };
+  struct Anchor {
+    std::vector<Eigen::Vector3d> points;
+    cv::Mat descriptors;
+  };
+
+  cv::Mat ToGray(const cv::Mat& image) const;
+  void BuildPyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) const;
+  void DetectFeatures(const cv::Mat& gray);
+  void RefreshFeatures(const cv::Mat& gray);
+  void MakeAnchor(const cv::Mat& gray, Anchor& anchor);
+  FrameQuality Quality(int features, const PnpResult& pnp) const;
+  Eigen::Vector2d Undistort(const cv::Point2f& raw) const;
+  cv::Point2f ProjectRaw(const Rigid3& pose, const Eigen::Vector3d& p_in_twin) const;
+
+  CameraModel camera_;
+  Eigen::Matrix3d K_;
+  const PatientTwin& twin_;
+  FeatureTrackerOptions options_;
+  TwinView view_;
+  Eigen::Vector3d pivot_;
+  double radius_mm_ = 50.0;
+  cv::Ptr<cv::ORB> orb_;
+
+  std::vector<Feature> features_;
+  std::vector<cv::Mat> prev_pyramid_;
+  Rigid3 pose_;
+  Rigid3 velocity_;  // cam-frame motion of the last step: pose_t * pose_{t-1}^-1
+  int frames_since_refresh_ = 0;
+  int frames_since_anchor_ = 0;
+  Anchor key_anchor_;
+  Anchor recent_anchor_;
+  bool started_ = false;
+};
+
+}  // namespace twinlabel

@@ -1,0 +1,183 @@
+#include "tracking/pose_propagation.h"
+
+#include <algorithm>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+namespace twinlabel {
+namespace {
+
+cv::Mat Grey(const cv::Mat& image) {
+  if (image.type() == CV_8UC1) return image;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+// Grey frames of [lo, hi] for a pass in decreasing order: frames already decoded are kept (up to a cap); a
+// missing frame is loaded with the chunk of frames below it, decoded in increasing order.
+class ReverseFrameCache {
+ public:
+  ReverseFrameCache(const FrameSource& source, int64_t lo, int64_t hi, int max_frames)
+      : source_(source), lo_(lo), hi_(hi), max_frames_(std::max(1, max_frames)) {}
+
+  void Put(int64_t index, const cv::Mat& grey) {
+    if (index < lo_ || index > hi_ || index <= hi_ - max_frames_) return;
+    frames_[index] = grey;
+  }
+
+  StatusOr<cv::Mat> Get(int64_t index) {
+    auto it = frames_.find(index);
+    if (it != frames_.end()) {
+      cv::Mat out = it->second;
+      frames_.erase(frames_.upper_bound(index), frames_.end());  // a decreasing pass needs nothing above
+      return out;
+    }
+    frames_.clear();
+    const int64_t first = std::max(lo_, index - max_frames_ + 1);
+    for (int64_t i = first; i <= index; ++i) {
+      StatusOr<cv::Mat> frame = source_(i);
+      if (!frame.ok()) return frame.status();
+      frames_[i] = Grey(*frame);
+    }
+    return frames_[index];
+  }
+
+ private:
+  const FrameSource& source_;
+  int64_t lo_, hi_;
+  int max_frames_;
+  std::map<int64_t, cv::Mat> frames_;
+};
+
+PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& twin) {
+  options.fusion.pivot_in_twin = twin.Centroid();
+  options.fusion.twin_radius_mm = std::max(1.0, 0.5 * twin.Bounds().Diagonal());
+  return options;
+}
+
+}  // namespace
+
+bool PropagationOptions::Check() const {
+  return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
+         max_cached_frames >= 1;
+}
+
+PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t end, const Rigid3& start_pose,
+                            const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options,
+                            const PropagationHooks& hooks) {
+  if (!options.Check()) throw std::invalid_argument("Propagate: invalid PropagationOptions");
+  PropagationResult result;
+  if (start == end) {
+    result.completed = true;
+    return result;
+  }
+  StatusOr<cv::Mat> first = frames(start);
+  if (!first.ok()) {
+    result.stop_reason = first.status().message();
+    return result;
+  }
+  FeatureTracker tracker(camera, twin, options.tracker);
+  if (Status started = tracker.Start(*first, start_pose); !started.ok()) {
+    result.stop_reason = "frame " + std::to_string(start) + ": " + started.message();
+    return result;
+  }
+  const int64_t step = end > start ? 1 : -1;
+  bool tracking = true;
+  int lost_run = 0;
+  int64_t done = 0;
+  for (int64_t i = start + step;; i += step) {
+    if (hooks.cancel && hooks.cancel->load()) {
+      result.cancelled = true;
+      result.stop_reason = "cancelled";
+      return result;
+    }
+    StatusOr<cv::Mat> image = frames(i);
+    if (!image.ok()) {
+      result.stop_reason = image.status().message();
+      return result;
+    }
+    StatusOr<TrackedPose> pose = tracking ? tracker.Step(*image, i) : tracker.Relocalise(*image, i);
+    if (pose.ok() && pose->quality.confidence >= options.min_confidence) {
+      if (pose->quality.relocalised) ++result.relocalisations;
+      result.poses.push_back(*pose);
+      tracking = true;
+      lost_run = 0;
+    } else {
+      ++result.lost_frames;
+      ++lost_run;
+      tracking = false;
+      if (lost_run > options.max_lost_frames) {
+        result.stop_reason = pose.ok() ? "frame " + std::to_string(i) + ": confidence " +
+                                             std::to_string(pose->quality.confidence) + " below threshold"
+                                       : pose.status().message();
+        return result;
+      }
+    }
+    ++done;
+    if (hooks.progress) hooks.progress(done);
+    if (i == end) break;
+  }
+  result.completed = true;
+  return result;
+}
+
+IntervalTrackingResult TrackInterval(const FrameSource& frames, int64_t k0, const Rigid3& pose0, int64_t k1,
+                                     const Rigid3& pose1, const CameraModel& camera, const PatientTwin& twin,
+                                     const PropagationOptions& raw_options, const PropagationHooks& hooks) {
+  if (k1 <= k0) throw std::invalid_argument("TrackInterval: k1 must be greater than k0");
+  const PropagationOptions options = WithTwinPivot(raw_options, twin);
+  IntervalTrackingResult result;
+  ReverseFrameCache cache(frames, k0, k1, options.max_cached_frames);
+  const FrameSource forward_source = [&](int64_t index) -> StatusOr<cv::Mat> {
+    StatusOr<cv::Mat> frame = frames(index);
+    if (!frame.ok()) return frame;
+    cv::Mat grey = Grey(*frame);
+    cache.Put(index, grey);
+    return grey;
+  };
+  const FrameSource backward_source = [&](int64_t index) { return cache.Get(index); };
+  int64_t forward_done = 0;
+  PropagationHooks forward_hooks = hooks;
+  if (hooks.progress) forward_hooks.progress = [&](int64_t n) { forward_done = n; hooks.progress(n); };
+  result.forward = Propagate(forward_source, k0, k1, pose0, camera, twin, options, forward_hooks);
+  PropagationHooks backward_hooks = hooks;
+  if (hooks.progress) backward_hooks.progress = [&](int64_t n) { hooks.progress(forward_done + n); };
+  if (!result.forward.cancelled) {
+    result.backward = Propagate(backward_source, k1, k0, pose1, camera, twin, options, backward_hooks);
+  } else {
+    result.backward.cancelled = true;
+  }
+  if (result.forward.cancelled || result.backward.cancelled) {
+    result.status = Status::Error("cancelled");
+    return result;
+  }
+  IntervalTracks tracks;
+  tracks.k0 = k0;
+  tracks.k1 = k1;
+  tracks.pose0 = pose0;
+  tracks.pose1 = pose1;
+  tracks.forward = result.forward.poses;
+  tracks.backward = result.backward.poses;
+  result.fusion = FuseInterval(tracks, options.fusion);
+  return result;
+}
+
+StatusOr<std::vector<PropagatedPose>> TrackOpenEnd(const FrameSource& frames, int64_t key, const Rigid3& pose,
+                                                   int64_t end, const CameraModel& camera, const PatientTwin& twin,
+                                                   const PropagationOptions& options, const PropagationHooks& hooks) {
+  if (end == key) return std::vector<PropagatedPose>{};
+  PropagationResult track;
+  if (end > key) {
+    track = Propagate(frames, key, end, pose, camera, twin, options, hooks);
+  } else {
+    ReverseFrameCache cache(frames, end, key, options.max_cached_frames);
+    const FrameSource backward_source = [&](int64_t index) { return cache.Get(index); };
+    track = Propagate(backward_source, key, end, pose, camera, twin, options, hooks);
+  }
+  if (track.cancelled) return Status::Error("cancelled");
+  return OpenEndPoses(track.poses, end > key);
+}
+
+}  // namespace twinlabel

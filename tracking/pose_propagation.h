@@ -1,0 +1,79 @@
+#pragma once
+// Propagation of keyframe poses through a video: one direction from a keyframe (stopping when quality falls
+// below a threshold), and whole keyframe intervals tracked forward and backward and fused.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera_model.h"
+#include "core/rigid3.h"
+#include "core/status.h"
+#include "core/twin.h"
+#include "tracking/feature_tracker.h"
+#include "tracking/track_fusion.h"
+#include "tracking/track_types.h"
+
+namespace twinlabel {
+
+// Gives the decoded image (BGR or grey, the camera's size) of a 0-based frame index. Sequential increasing
+// requests should be cheap (a video decoder); other orders are served through a cache by the functions below.
+using FrameSource = std::function<StatusOr<cv::Mat>(int64_t index)>;
+
+struct PropagationOptions {
+  FeatureTrackerOptions tracker;
+  FusionOptions fusion;  // its pivot and radius are replaced by the twin's centroid and half bounding-box diagonal
+  // Frames whose confidence falls below this are not given a pose and count as lost.
+  double min_confidence = 0.3;
+  // Consecutive lost frames (relocalisation tried on each) after which a direction stops.
+  int max_lost_frames = 15;
+  // Grey frames kept in memory for the backward pass of an interval; longer ranges are re-decoded in chunks.
+  int max_cached_frames = 400;
+  bool Check() const;
+};
+
+// Callbacks of a long propagation: progress in frames processed (called from the calling thread) and a
+// cancel flag checked every frame.
+struct PropagationHooks {
+  std::function<void(int64_t frames_done)> progress;
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+struct PropagationResult {
+  std::vector<TrackedPose> poses;  // in the order tracked (start excluded)
+  bool completed = false;          // reached `end`
+  bool cancelled = false;
+  std::string stop_reason;         // why it stopped early
+  int lost_frames = 0;             // frames without a pose before it stopped or completed
+  int relocalisations = 0;
+};
+
+// Tracks from frame `start` (pose known) to `end` inclusive, one frame at a time towards `end` (either
+// direction). Frames are requested from `frames` in stepping order.
+PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t end, const Rigid3& start_pose,
+                            const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options,
+                            const PropagationHooks& hooks = {});
+
+struct IntervalTrackingResult {
+  PropagationResult forward;
+  PropagationResult backward;
+  IntervalFusionResult fusion;
+  Status status;  // a failure to read frames or to start; fusion then holds only what could be done
+};
+
+// Tracks the interval k0 < k1 forward from k0 and backward from k1 and fuses the two (see FuseInterval).
+// Frames are read in increasing order once where the cache allows.
+IntervalTrackingResult TrackInterval(const FrameSource& frames, int64_t k0, const Rigid3& pose0, int64_t k1,
+                                     const Rigid3& pose1, const CameraModel& camera, const PatientTwin& twin,
+                                     const PropagationOptions& options, const PropagationHooks& hooks = {});
+
+// Tracks from keyframe `key` to `end` (before the first keyframe: end < key; after the last: end > key), one
+// direction only, stopping when quality falls below the threshold; poses as tracked_forward/backward.
+StatusOr<std::vector<PropagatedPose>> TrackOpenEnd(const FrameSource& frames, int64_t key, const Rigid3& pose,
+                                                   int64_t end, const CameraModel& camera, const PatientTwin& twin,
+                                                   const PropagationOptions& options,
+                                                   const PropagationHooks& hooks = {});
+
+}  // namespace twinlabel
