@@ -21,6 +21,9 @@ struct MeshPart {
 StatusOr<std::vector<MeshPart>> LoadMeshParts(const std::string& path);
 // All parts merged into one mesh.
 StatusOr<TriangleMesh> LoadMesh(const std::string& path);
+// A point set (mm): the vertices of any mesh file (faces dropped, normals kept or computed from the faces), a
+// faceless PLY/OBJ/VTK, or a .xyz text file with "x y z [nx ny nz]" per line. Rejects non-finite or empty sets.
+StatusOr<TriangleMesh> LoadPointCloud(const std::string& path);
 // Writes PLY with normals and colours when present.
 Status SavePly(const std::string& path, const TriangleMesh& mesh, bool binary = true);
 

@@ -1,0 +1,28 @@
+#pragma once
+// Format readers behind LoadMeshParts / LoadPointCloud (assets-internal). Each returns the parts of one file in
+// file coordinates (taken as mm), node transforms applied, with a message naming the file on failure. Faceless
+// parts are returned only when `allow_points` is set (point clouds).
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "assets/mesh_io.h"
+
+namespace twinlabel::internal {
+
+// Upper bound on any element count read from a file (vertices, faces, indices) before allocating.
+inline constexpr size_t kMaxMeshElements = size_t{1} << 28;
+
+// STL/OBJ/PLY/FBX/DAE/3MF/OFF... through assimp.
+StatusOr<std::vector<MeshPart>> ReadAssimpParts(const std::string& path, bool allow_points);
+// glTF 2.0 (.gltf/.glb) through tinygltf: one part per TRIANGLES/STRIP/FAN primitive instance in the scene.
+StatusOr<std::vector<MeshPart>> ReadGltfParts(const std::string& path, bool allow_points);
+// VTK legacy POLYDATA, ASCII or BINARY (big-endian), old and 5.1 cell layouts; one part.
+StatusOr<std::vector<MeshPart>> ReadVtkParts(const std::string& path, bool allow_points);
+// Text point list, one "x y z [nx ny nz]" per line; '#' starts a comment.
+StatusOr<TriangleMesh> ReadXyzPoints(const std::string& path);
+
+// Lower-case extension with the dot (".stl"); empty when none.
+std::string LowerExtension(const std::string& path);
+
+}  // namespace twinlabel::internal
