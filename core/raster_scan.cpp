@@ -22,6 +22,7 @@ TriangleCoverage::Edge TriangleCoverage::MakeEdge(const ScreenVertex& a, const S
   // Left edge: the interior lies towards +x (Eval grows with x). Top edge: horizontal with the interior below.
   e.top_left = dir_dy < 0 || (dir_dy == 0 && dir_dx > 0);
   e.slope_x = -dir_dy;
+  e.inv_dy = e.dy != 0 ? 1.0 / e.dy : 0.0;
   return e;
 }
 
@@ -50,7 +51,7 @@ bool TriangleCoverage::RowSpan(int y, int x_min, int x_max, int* lo_out, int* hi
       continue;
     }
     // Zero crossing of the edge function on this row, then made exact by evaluating the edge function itself.
-    const double xc = e.ax + e.dx * (py - e.ay) / e.dy;
+    const double xc = e.ax + e.dx * (py - e.ay) * e.inv_dy;
     if (e.slope_x > 0) {
       int c;
       if (!(xc > lo)) {
@@ -84,7 +85,8 @@ bool TriangleCoverage::RowSpan(int y, int x_min, int x_max, int* lo_out, int* hi
 }
 
 size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const ScreenVertex& v2, int16_t structure,
-                    int32_t face, const ScanTarget& target) {
+                    int32_t face, ScanTarget* target_ptr) {
+  ScanTarget& target = *target_ptr;
   const double min_x = std::min({v0.x, v1.x, v2.x}), max_x = std::max({v0.x, v1.x, v2.x});
   const double min_y = std::min({v0.y, v1.y, v2.y}), max_y = std::max({v0.y, v1.y, v2.y});
   const int width = target.width, height = target.height;
@@ -110,9 +112,14 @@ size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const Screen
   const double dwdy = (dw2 * e1x - dw1 * e2x) * inv_area2;
 
   size_t drawn = 0;
+  int span_min_x = x1 + 1, span_max_x = x0 - 1, span_min_y = y1 + 1, span_max_y = y0 - 1;
   for (int y = y0; y <= y1; ++y) {
     int lo, hi;
     if (!coverage.RowSpan(y, x0, x1, &lo, &hi)) continue;
+    span_min_x = std::min(span_min_x, lo);
+    span_max_x = std::max(span_max_x, hi);
+    span_min_y = std::min(span_min_y, y);
+    span_max_y = y;
     const double w_row = a.w + (y - a.y) * dwdy - a.x * dwdx;  // w at x = 0 on this row
     const size_t row = static_cast<size_t>(y) * width;
     float* inv_depth = target.inv_depth + row;
@@ -137,6 +144,12 @@ size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const Screen
         }
       }
     }
+  }
+  if (span_max_y >= span_min_y) {
+    target.drawn_min_x = std::min(target.drawn_min_x, span_min_x);
+    target.drawn_max_x = std::max(target.drawn_max_x, span_max_x);
+    target.drawn_min_y = std::min(target.drawn_min_y, span_min_y);
+    target.drawn_max_y = std::max(target.drawn_max_y, span_max_y);
   }
   return drawn;
 }

@@ -20,6 +20,8 @@ struct ScanTarget {
   float* inv_depth = nullptr;
   int16_t* structure_id = nullptr;
   int32_t* face_id = nullptr;
+  // Bounding box of the pixels scanned so far (inclusive; empty while min > max), updated by ScanTriangle.
+  int drawn_min_x = 1 << 30, drawn_max_x = -1, drawn_min_y = 1 << 30, drawn_max_y = -1;
 };
 
 // Pixel-centre coverage test of a triangle, exact for the double-precision edge functions it evaluates:
@@ -43,7 +45,7 @@ class TriangleCoverage {
   struct Edge {
     // Canonical start point and direction (independent of the edge's direction in the triangle), and the sign
     // that turns the canonical value into the triangle's (positive inside).
-    double ax, ay, dx, dy, sign;
+    double ax, ay, dx, dy, sign, inv_dy;
     bool top_left;
     // x-slope of the oriented edge function: > 0 for a left edge (bounds the span from below).
     double slope_x;
@@ -63,6 +65,6 @@ class TriangleCoverage {
 // Draws a triangle with a depth test on w (larger w = nearer; equal w keeps what is there). Returns the number
 // of pixels that passed the depth test.
 size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const ScreenVertex& v2, int16_t structure,
-                    int32_t face, const ScanTarget& target);
+                    int32_t face, ScanTarget* target);
 
 }  // namespace twinlabel::raster_internal

@@ -68,7 +68,7 @@ Eigen::Vector3d ClipToNear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, d
 // Draws the structures into the target: transform once per vertex, cull, clip, scan. Fills geometry for
 // every drawn structure (indexed by structure) and accumulates stats.
 void RasterPass(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
-                const std::vector<int>& list, const RasterOptions& options, const ScanTarget& target,
+                const std::vector<int>& list, const RasterOptions& options, ScanTarget* target,
                 std::vector<StructureGeometry>* geometry, RasterStats* stats) {
   const Eigen::Matrix3d R = cam_from_twin.RotationMatrix();
   const Eigen::Vector3d t = cam_from_twin.translation;
@@ -141,25 +141,69 @@ Vec Interpolate3(const std::vector<Vec>& values, const std::array<uint32_t, 3>& 
 
 uint8_t ToByte(float v) { return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
 
-// Per covered pixel: exact depth and barycentrics from the ray through the pixel centre, then colour.
+// Lambert colour of a covered pixel (headlight: the light comes along the viewing ray d).
+void ShadePixel(const PatientTwin& twin, int s, const std::array<uint32_t, 3>& face, const Eigen::Matrix3d& R,
+                const Eigen::Vector3d& e1, const Eigen::Vector3d& e2, const Eigen::Vector3d& d, double b1, double b2,
+                const RasterOptions& options, uint8_t* rgb) {
+  const TwinStructure& structure = twin.structures[s];
+  const TriangleMesh& mesh = structure.mesh;
+  Eigen::Vector3d normal = e1.cross(e2);
+  if (mesh.normals.size() == mesh.positions.size()) {
+    const Eigen::Vector3f n = Interpolate3(mesh.normals, face, b1, b2);
+    if (n.squaredNorm() > 0) normal = R * n.cast<double>();
+  }
+  const double cos_angle = std::abs(normal.normalized().dot(d.normalized()));
+  Eigen::Vector3f base = structure.color;
+  if (options.texture && mesh.uvs.size() == mesh.positions.size()) {
+    base = options.texture(s, Interpolate3(mesh.uvs, face, b1, b2));
+  } else if (mesh.colors.size() == mesh.positions.size()) {
+    base = Interpolate3(mesh.colors, face, b1, b2);
+  }
+  const float shade = options.ambient + (1.0f - options.ambient) * static_cast<float>(cos_angle);
+  rgb[0] = ToByte(base.x() * shade);
+  rgb[1] = ToByte(base.y() * shade);
+  rgb[2] = ToByte(base.z() * shade);
+}
+
+// Background value of every buffer in pixels [begin, end) of the image.
+void FillBackground(RasterImage* image, size_t begin, size_t end) {
+  if (begin >= end) return;
+  std::fill(image->depth.begin() + begin, image->depth.begin() + end, kInf);
+  std::fill(image->face_id.begin() + begin, image->face_id.begin() + end, -1);
+  std::fill(image->bary.begin() + begin, image->bary.begin() + end, Eigen::Vector2f::Zero());
+}
+
+// Per covered pixel: exact depth and barycentrics from the ray through the pixel centre, then colour. Only the
+// rectangle that was drawn into is visited pixel by pixel; the rest is filled in bulk.
 void Resolve(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
-             const std::vector<StructureGeometry>& geometry, const RasterOptions& options, RasterImage* image) {
+             const std::vector<StructureGeometry>& geometry, const RasterOptions& options, const ScanTarget& drawn,
+             RasterImage* image) {
   const Eigen::Matrix3d R = cam_from_twin.RotationMatrix();
-  const int width = image->width, height = image->height;
-  for (int y = 0; y < height; ++y) {
-    const double ray_y = (y - camera.cy) / camera.fy;
-    for (int x = 0; x < width; ++x) {
-      const size_t i = static_cast<size_t>(y) * width + x;
+  const size_t width = static_cast<size_t>(image->width), height = static_cast<size_t>(image->height);
+  if (drawn.drawn_max_y < drawn.drawn_min_y) {
+    FillBackground(image, 0, width * height);
+    return;
+  }
+  const size_t x0 = static_cast<size_t>(drawn.drawn_min_x), x1 = static_cast<size_t>(drawn.drawn_max_x) + 1;
+  const size_t y0 = static_cast<size_t>(drawn.drawn_min_y), y1 = static_cast<size_t>(drawn.drawn_max_y) + 1;
+  FillBackground(image, 0, y0 * width + x0);
+  for (size_t y = y0; y < y1; ++y) {
+    if (y > y0) FillBackground(image, (y - 1) * width + x1, y * width + x0);
+    const double ray_y = (static_cast<double>(y) - camera.cy) / camera.fy;
+    for (size_t x = x0; x < x1; ++x) {
+      const size_t i = y * width + x;
       const int s = image->structure_id[i];
       if (s < 0) {
         image->depth[i] = kInf;
+        image->face_id[i] = -1;
+        image->bary[i].setZero();
         continue;
       }
       const auto& face = twin.structures[s].mesh.faces[image->face_id[i]];
       const StructureGeometry& g = geometry[s];
       const Eigen::Vector3d& p0 = g.p_in_cam[face[0]];
       const Eigen::Vector3d e1 = g.p_in_cam[face[1]] - p0, e2 = g.p_in_cam[face[2]] - p0;
-      const Eigen::Vector3d d((x - camera.cx) / camera.fx, ray_y, 1.0);
+      const Eigen::Vector3d d((static_cast<double>(x) - camera.cx) / camera.fx, ray_y, 1.0);
       // Moller-Trumbore: p0 + b1 e1 + b2 e2 = z d.
       const Eigen::Vector3d pvec = d.cross(e2);
       const double det = e1.dot(pvec);
@@ -167,35 +211,23 @@ void Resolve(const CameraModel& camera, const Rigid3& cam_from_twin, const Patie
       if (std::abs(det) > 1e-300 && std::isfinite(det)) {
         const Eigen::Vector3d tvec = -p0;
         const Eigen::Vector3d qvec = tvec.cross(e1);
-        b1 = tvec.dot(pvec) / det;
-        b2 = d.dot(qvec) / det;
-        z = e2.dot(qvec) / det;
+        const double inv_det = 1.0 / det;
+        b1 = tvec.dot(pvec) * inv_det;
+        b2 = d.dot(qvec) * inv_det;
+        z = e2.dot(qvec) * inv_det;
       }
       image->depth[i] = static_cast<float>(z);
       image->bary[i] = Eigen::Vector2f(static_cast<float>(b1), static_cast<float>(b2));
-      if (!options.want_color) continue;
-
-      const TwinStructure& structure = twin.structures[s];
-      const TriangleMesh& mesh = structure.mesh;
-      Eigen::Vector3d normal = e1.cross(e2);
-      if (mesh.normals.size() == mesh.positions.size()) {
-        const Eigen::Vector3f n = Interpolate3(mesh.normals, face, b1, b2);
-        if (n.squaredNorm() > 0) normal = R * n.cast<double>();
-      }
-      const double cos_angle = std::abs(normal.normalized().dot(d.normalized()));
-      Eigen::Vector3f base = structure.color;
-      if (options.texture && mesh.uvs.size() == mesh.positions.size()) {
-        base = options.texture(s, Interpolate3(mesh.uvs, face, b1, b2));
-      } else if (mesh.colors.size() == mesh.positions.size()) {
-        base = Interpolate3(mesh.colors, face, b1, b2);
-      }
-      const float shade = options.ambient + (1.0f - options.ambient) * static_cast<float>(cos_angle);
-      uint8_t* rgb = &image->color_rgb[3 * i];
-      rgb[0] = ToByte(base.x() * shade);
-      rgb[1] = ToByte(base.y() * shade);
-      rgb[2] = ToByte(base.z() * shade);
+      if (options.want_color) ShadePixel(twin, s, face, R, e1, e2, d, b1, b2, options, &image->color_rgb[3 * i]);
     }
   }
+  FillBackground(image, (y1 - 1) * width + x1, width * height);
+}
+
+// Per-thread vertex buffers reused from frame to frame: no allocation (and no page faults) per rendering.
+std::vector<StructureGeometry>& Scratch() {
+  thread_local std::vector<StructureGeometry> geometry;
+  return geometry;
 }
 
 // Renders ids and inverse depth only (no resolve); used by RenderDepth and ComputeVisibility.
@@ -211,9 +243,8 @@ void RasterIds(const CameraModel& camera, const Rigid3& cam_from_twin, const Pat
     target.structure_id = structure_id->data();
     target.face_id = face_id->data();
   }
-  std::vector<StructureGeometry> geometry;
   RasterStats stats;
-  RasterPass(camera, cam_from_twin, twin, list, options, target, &geometry, &stats);
+  RasterPass(camera, cam_from_twin, twin, list, options, &target, &Scratch(), &stats);
 }
 
 }  // namespace
@@ -237,34 +268,50 @@ std::vector<uint8_t> RasterImage::Mask(int structure) const {
   return mask;
 }
 
-RasterImage Rasterize(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
-                      const RasterOptions& options) {
+void RasterizeInto(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
+                   const RasterOptions& options, RasterImage* image) {
   CheckInputs(camera, options);
   const std::vector<int> list = StructuresToDraw(twin, options);
-  RasterImage image;
-  image.width = camera.width;
-  image.height = camera.height;
+  image->width = camera.width;
+  image->height = camera.height;
+  image->stats = RasterStats();
   const size_t num_pixels = static_cast<size_t>(camera.width) * camera.height;
-  // The depth buffer holds w = 1/z while scanning and z after the resolve.
-  image.depth.assign(num_pixels, 0.0f);
-  image.structure_id.assign(num_pixels, -1);
-  image.face_id.assign(num_pixels, -1);
-  image.bary.assign(num_pixels, Eigen::Vector2f::Zero());
-  if (options.want_color) image.color_rgb.assign(3 * num_pixels, 0);
-  const ScanTarget target{camera.width, camera.height, image.depth.data(), image.structure_id.data(),
-                          image.face_id.data()};
-  std::vector<StructureGeometry> geometry;
-  RasterPass(camera, cam_from_twin, twin, list, options, target, &geometry, &image.stats);
-  Resolve(camera, cam_from_twin, twin, geometry, options, &image);
+  // The depth buffer holds w = 1/z while scanning and z after the resolve, which also fills face_id and bary
+  // (so they need no clearing here). assign() keeps the capacity of a reused image.
+  image->depth.assign(num_pixels, 0.0f);
+  image->structure_id.assign(num_pixels, -1);
+  image->face_id.resize(num_pixels);
+  image->bary.resize(num_pixels);
+  if (options.want_color) {
+    image->color_rgb.assign(3 * num_pixels, 0);
+  } else {
+    image->color_rgb.clear();
+  }
+  ScanTarget target{camera.width, camera.height, image->depth.data(), image->structure_id.data(),
+                    image->face_id.data()};
+  std::vector<StructureGeometry>& geometry = Scratch();
+  RasterPass(camera, cam_from_twin, twin, list, options, &target, &geometry, &image->stats);
+  Resolve(camera, cam_from_twin, twin, geometry, options, target, image);
+}
+
+RasterImage Rasterize(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
+                      const RasterOptions& options) {
+  RasterImage image;
+  RasterizeInto(camera, cam_from_twin, twin, options, &image);
   return image;
+}
+
+void RenderDepthInto(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
+                     const RasterOptions& options, std::vector<float>* depth) {
+  CheckInputs(camera, options);
+  RasterIds(camera, cam_from_twin, twin, StructuresToDraw(twin, options), options, depth, nullptr, nullptr);
+  for (float& v : *depth) v = v > 0 ? 1.0f / v : kInf;
 }
 
 std::vector<float> RenderDepth(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
                                const RasterOptions& options) {
-  CheckInputs(camera, options);
   std::vector<float> depth;
-  RasterIds(camera, cam_from_twin, twin, StructuresToDraw(twin, options), options, &depth, nullptr, nullptr);
-  for (float& v : depth) v = v > 0 ? 1.0f / v : kInf;
+  RenderDepthInto(camera, cam_from_twin, twin, options, &depth);
   return depth;
 }
 

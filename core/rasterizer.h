@@ -72,10 +72,18 @@ struct RasterImage {
 RasterImage Rasterize(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
                       const RasterOptions& options = {});
 
+// Rasterize into an existing image, reusing its buffers when the size is unchanged: use this per video frame
+// (a fresh image costs about 6 MB of new pages at 640x512).
+void RasterizeInto(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
+                   const RasterOptions& options, RasterImage* image);
+
 // Fast path: only the depth buffer (z in the camera frame, mm; +inf where nothing is drawn), row-major
 // width * height, with the same coverage as Rasterize (want_color and texture are ignored).
 std::vector<float> RenderDepth(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
                                const RasterOptions& options = {});
+// RenderDepth into an existing buffer (resized to width * height, capacity reused).
+void RenderDepthInto(const CameraModel& camera, const Rigid3& cam_from_twin, const PatientTwin& twin,
+                     const RasterOptions& options, std::vector<float>* depth);
 
 // How much of one structure is seen: its pixels in the full rendering (others in front hide it) against its
 // pixels when drawn alone. fraction = visible / unoccluded, 0 when it is not in the image at all.

@@ -454,6 +454,39 @@ TEST(RasterizerTest, RenderDepthMatchesRasterize) {
   EXPECT_GT(covered, 1000u);
 }
 
+TEST(RasterizerTest, RasterizeIntoAReusedImageEqualsAFreshOne) {
+  const PatientTwin twin = SingleStructureTwin(MakeEllipsoid(Eigen::Vector3d(40, 25, 20), 10));
+  const CameraModel cam = MakeCamera(160, 120, 170.0, 80, 60);
+  std::mt19937 gen(9);
+  RasterImage reused;
+  RasterOptions color;
+  color.want_color = true;
+  // Big and near, then small and off-centre, then nothing at all: stale pixels must not survive.
+  const Rigid3 poses[] = {Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 60)),
+                          Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-60, 30, 300)),
+                          Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -100)), RandomPose(gen, 150)};
+  for (const Rigid3& pose : poses) {
+    RasterizeInto(cam, pose, twin, color, &reused);
+    const RasterImage fresh = Rasterize(cam, pose, twin, color);
+    ASSERT_EQ(reused.structure_id, fresh.structure_id);
+    ASSERT_EQ(reused.face_id, fresh.face_id);
+    ASSERT_EQ(reused.depth, fresh.depth);
+    ASSERT_EQ(reused.bary, fresh.bary);
+    ASSERT_EQ(reused.color_rgb, fresh.color_rgb);
+    for (size_t i = 0; i < fresh.depth.size(); ++i) {
+      if (fresh.structure_id[i] >= 0) continue;
+      ASSERT_EQ(fresh.face_id[i], -1);
+      ASSERT_TRUE(std::isinf(fresh.depth[i]));
+      ASSERT_EQ(fresh.bary[i], Eigen::Vector2f::Zero());
+    }
+  }
+  std::vector<float> depth;
+  RenderDepthInto(cam, poses[0], twin, {}, &depth);
+  RenderDepthInto(cam, poses[1], twin, {}, &depth);
+  EXPECT_EQ(std::count_if(depth.begin(), depth.end(), [](float d) { return std::isfinite(d); }),
+            static_cast<long>(Rasterize(cam, poses[1], twin).CountPixels()));
+}
+
 TEST(RasterizerTest, VisibilityOfAStructureBehindAnother) {
   PatientTwin twin = SingleStructureTwin(MakeBox(Eigen::Vector3d(60, 60, 10)), "parenchyma");
   TwinStructure tumour;
