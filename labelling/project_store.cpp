@@ -23,6 +23,8 @@ using store_internal::Guarded;
 namespace {
 
 constexpr int kBusyTimeoutMs = 5000;
+// Page cache per connection (KiB, as a negative cache_size): bulk writes of 300,000 poses stay in memory.
+constexpr int kCacheKiB = 32768;
 
 struct HeaderInfo {
   bool is_sqlite = false;
@@ -182,6 +184,7 @@ StatusOr<std::unique_ptr<ProjectStore>> ProjectStore::Connect(const std::string&
     int rc = sqlite3_open_v2(("file:" + UriEscape(path)).c_str(), &store->db_, flags, nullptr);
     sqlite::Check(store->db_, rc, "open " + path);
     sqlite3_busy_timeout(store->db_, kBusyTimeoutMs);
+    sqlite::Exec(store->db_, "PRAGMA cache_size = -" + std::to_string(kCacheKiB));
     int32_t version = 0;
     int32_t app_id = 0;
     try {

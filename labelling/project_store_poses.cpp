@@ -24,8 +24,9 @@ std::string Target(int64_t sequence_id, int64_t frame) {
 // Poses were validated on the way in, so they are assigned without re-normalising.
 Rigid3 ReadPose(const sqlite::Statement& s, int col) {
   Rigid3 p;
-  p.rotation = Eigen::Quaterniond(s.Real(col), s.Real(col + 1), s.Real(col + 2), s.Real(col + 3));
-  p.translation = Eigen::Vector3d(s.Real(col + 4), s.Real(col + 5), s.Real(col + 6));
+  p.rotation = Eigen::Quaterniond(s.RealNotNull(col), s.RealNotNull(col + 1), s.RealNotNull(col + 2),
+                                  s.RealNotNull(col + 3));
+  p.translation = Eigen::Vector3d(s.RealNotNull(col + 4), s.RealNotNull(col + 5), s.RealNotNull(col + 6));
   return p;
 }
 
@@ -244,6 +245,10 @@ StatusOr<std::vector<FramePose>> ProjectStore::ReadFramePoses(int64_t sequence_i
                                "WHERE sequence_id = ? AND frame BETWEEN ? AND ? ORDER BY frame");
     get.BindInt(1, sequence_id).BindInt(2, first).BindInt(3, last);
     std::vector<FramePose> out;
+    sqlite::Statement size(db_, "SELECT frame_count FROM sequences WHERE id = ?");
+    size.BindInt(1, sequence_id);
+    if (size.Step() && size.Int(0) > 0 && last >= first)
+      out.reserve(static_cast<size_t>(std::min<int64_t>(size.Int(0), last - first + 1)));
     while (get.Step()) {
       FramePose& p = out.emplace_back();
       p.frame = get.Int(0);

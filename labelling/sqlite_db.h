@@ -51,6 +51,8 @@ class Statement {
   int64_t Int(int col) const { return sqlite3_column_int64(stmt_, col); }
   // NULL reads as NaN.
   double Real(int col) const;
+  // For NOT NULL columns on hot paths: no NULL check (NULL would read as 0).
+  double RealNotNull(int col) const { return sqlite3_column_double(stmt_, col); }
   std::string Text(int col) const;
 
  private:
