@@ -16,11 +16,12 @@ inline std::string AvErrorText(int code) {
   return buffer;
 }
 
-// FFmpeg logs errors only (x264 statistics and demuxer chatter would flood stderr); our Status carries messages.
+// FFmpeg logs fatal errors only: x264 statistics, demuxer chatter and the decoder's complaints while probing open
+// GOPs would flood stderr, and every failure that matters reaches the caller as a Status.
 inline void QuietFfmpegLogs() {
   static std::once_flag once;
   std::call_once(once, [] {
-    if (av_log_get_level() > AV_LOG_ERROR) av_log_set_level(AV_LOG_ERROR);
+    if (av_log_get_level() > AV_LOG_FATAL) av_log_set_level(AV_LOG_FATAL);
   });
 }
 

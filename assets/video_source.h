@@ -23,6 +23,7 @@ struct VideoInfo {
   bool variable_frame_rate = false;
   bool is_image_sequence = false;
   std::vector<double> frame_times_s;  // presentation time of each frame (s), frame_count entries
+  std::string damage;          // empty, or why frames stop early (truncated or damaged file)
 };
 
 struct VideoOpenOptions {
@@ -32,6 +33,25 @@ struct VideoOpenOptions {
   bool prefetch = false;
   // Where to cache the frame index (empty: next to the video as <video>.twinlabel-index, when writable).
   std::string index_cache_path;
+  // Read and write the index cache at all (off: always scan the packets).
+  bool use_index_cache = true;
+  // Decoder threads (0 = one per core). Frame threading adds latency, never changes which frame is returned.
+  int decode_threads = 0;
+  // Frames decoded ahead of the last request by the prefetch thread.
+  int prefetch_ahead = 8;
+  // Frame rate given to image-sequence folders (they carry no timing).
+  double image_sequence_fps = 25.0;
+  bool Check() const;
+};
+
+// Work counters of a VideoSource, for tests and benchmarks.
+struct VideoSourceStats {
+  int64_t frames_decoded = 0;  // frames produced by the decoder (including those only cached)
+  int64_t seeks = 0;           // demuxer seeks
+  int64_t cache_hits = 0;
+  int64_t cache_misses = 0;
+  size_t cache_bytes = 0;
+  bool index_from_cache = false;  // the frame index came from the on-disk cache
 };
 
 // A decoded video or an image-sequence folder (PNG/JPG in natural sort order). Thread-safe: Frame() may be called
@@ -43,6 +63,7 @@ class VideoSource {
   virtual const VideoInfo& info() const = 0;
   // Exactly decoded frame `index` as 8-bit BGR (CV_8UC3). Out-of-range or damaged frames give an error.
   virtual StatusOr<cv::Mat> Frame(int64_t index) = 0;
+  virtual VideoSourceStats stats() const { return {}; }
 };
 
 }  // namespace twinlabel
