@@ -12,3 +12,10 @@ if(TARGET twinlabel_app_test)
   add_dependencies(twinlabel_app_test twinlabel)
   target_compile_definitions(twinlabel_app_test PRIVATE TWINLABEL_EXE="$<TARGET_FILE:twinlabel>")
 endif()
+# The workstation driven end to end with xdotool under Xvfb (scripts/gui_smoke.sh; exit 77 = tool missing).
+if(TWINLABEL_BUILD_GUI AND TARGET twinlabel)
+  add_test(NAME twinlabel_gui_smoke
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_smoke.sh $<TARGET_FILE:twinlabel> ${PROJECT_BINARY_DIR}/gui_smoke)
+  set_tests_properties(twinlabel_gui_smoke PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "TWINLABEL_SMOKE_OWN_XVFB=1")
+endif()

@@ -70,8 +70,22 @@ struct TwinRenderer::Impl {
   std::vector<GpuMesh> meshes;
   std::vector<StructureStyle> twin_styles;
   BoundingBox bounds;
-  Framebuffer scene, contour;
-  bool last_silhouette = false;
+  struct Target {
+    Framebuffer scene, contour;
+    bool silhouette = false;
+    const Framebuffer& Output() const { return silhouette ? contour : scene; }
+  };
+  std::vector<std::unique_ptr<Target>> targets;
+  Target& Slot(int slot) {
+    if (slot < 0 || slot > 64) throw std::out_of_range("TwinRenderer: slot out of range");
+    while (static_cast<int>(targets.size()) <= slot) targets.push_back(std::make_unique<Target>());
+    return *targets[slot];
+  }
+  const Framebuffer& Output(int slot) const {
+    static const Framebuffer kEmpty;
+    if (slot < 0 || slot >= static_cast<int>(targets.size())) return kEmpty;
+    return targets[slot]->Output();
+  }
 
   void FreeMeshes() {
     for (GpuMesh& m : meshes) {
@@ -81,7 +95,6 @@ struct TwinRenderer::Impl {
     }
     meshes.clear();
   }
-  const Framebuffer& Output() const { return last_silhouette ? contour : scene; }
 };
 
 const char* RenderModeName(RenderMode mode) {
@@ -102,6 +115,7 @@ TwinRenderer::TwinRenderer() : impl_(std::make_unique<Impl>()) {
 
 TwinRenderer::~TwinRenderer() {
   impl_->FreeMeshes();
+  impl_->targets.clear();
   glDeleteProgram(impl_->mesh_program);
   glDeleteProgram(impl_->contour_program);
   glDeleteVertexArrays(1, &impl_->quad_vao);
@@ -147,15 +161,16 @@ void TwinRenderer::SetTwin(const PatientTwin& twin) {
 }
 
 void TwinRenderer::Render(const CameraModel& camera, const Rigid3& cam_from_twin,
-                          const TwinRenderOptions& options) {
+                          const TwinRenderOptions& options, int slot) {
   if (!options.Check()) throw std::invalid_argument("TwinRenderOptions: near_mm and contour_px must be positive");
   Impl& d = *impl_;
-  d.scene.Resize(camera.width, camera.height, true);
-  d.scene.Bind();
+  Impl::Target& target = d.Slot(slot);
+  target.scene.Resize(camera.width, camera.height, true);
+  target.scene.Bind();
   glClearColor(0, 0, 0, 0);
   glClearDepth(1.0);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  d.last_silhouette = options.mode == RenderMode::kSilhouette;
+  target.silhouette = options.mode == RenderMode::kSilhouette;
 
   // Far plane: beyond the farthest bounding-box corner (the depth range only has to contain the twin).
   double far_mm = options.far_mm;
@@ -218,14 +233,14 @@ void TwinRenderer::Render(const CameraModel& camera, const Rigid3& cam_from_twin
   glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   glDisable(GL_DEPTH_TEST);
 
-  if (d.last_silhouette) {
-    d.contour.Resize(camera.width, camera.height, false);
-    d.contour.Bind();
+  if (target.silhouette) {
+    target.contour.Resize(camera.width, camera.height, false);
+    target.contour.Bind();
     glClearColor(0, 0, 0, 0);
     glClear(GL_COLOR_BUFFER_BIT);
     glUseProgram(d.contour_program);
     glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, d.scene.texture());
+    glBindTexture(GL_TEXTURE_2D, target.scene.texture());
     glUniform1i(glGetUniformLocation(d.contour_program, "scene"), 0);
     glUniform1i(glGetUniformLocation(d.contour_program, "radius"), options.contour_px);
     glBindVertexArray(d.quad_vao);
@@ -236,12 +251,12 @@ void TwinRenderer::Render(const CameraModel& camera, const Rigid3& cam_from_twin
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
-unsigned int TwinRenderer::texture() const { return impl_->Output().texture(); }
-int TwinRenderer::width() const { return impl_->Output().width(); }
-int TwinRenderer::height() const { return impl_->Output().height(); }
+unsigned int TwinRenderer::texture(int slot) const { return impl_->Output(slot).texture(); }
+int TwinRenderer::width(int slot) const { return impl_->Output(slot).width(); }
+int TwinRenderer::height(int slot) const { return impl_->Output(slot).height(); }
 
-std::vector<uint8_t> TwinRenderer::ReadRgba() const {
-  const Framebuffer& fb = impl_->Output();
+std::vector<uint8_t> TwinRenderer::ReadRgba(int slot) const {
+  const Framebuffer& fb = impl_->Output(slot);
   std::vector<uint8_t> rgba(static_cast<size_t>(fb.width()) * fb.height() * 4);
   if (rgba.empty()) return rgba;
   fb.Bind();
@@ -251,8 +266,8 @@ std::vector<uint8_t> TwinRenderer::ReadRgba() const {
   return rgba;
 }
 
-std::vector<uint8_t> TwinRenderer::ReadMask() const {
-  const std::vector<uint8_t> rgba = ReadRgba();
+std::vector<uint8_t> TwinRenderer::ReadMask(int slot) const {
+  const std::vector<uint8_t> rgba = ReadRgba(slot);
   std::vector<uint8_t> mask(rgba.size() / 4);
   for (size_t i = 0; i < mask.size(); ++i) mask[i] = rgba[4 * i + 3] > 0 ? 255 : 0;
   return mask;

@@ -48,16 +48,18 @@ class TwinRenderer {
   void SetTwin(const PatientTwin& twin);
   size_t NumTriangles() const { return num_triangles_; }
 
-  // Renders the pinhole image of camera (width x height) with cam_from_twin; the result stays in texture().
-  void Render(const CameraModel& camera, const Rigid3& cam_from_twin, const TwinRenderOptions& options);
-  // GL texture name of the last render (RGBA8, alpha 0 where nothing is drawn, nearest filtering).
-  unsigned int texture() const;
-  int width() const;
-  int height() const;
-  // Reads the last render back: RGBA, width*height*4 bytes, row 0 = top image row.
-  std::vector<uint8_t> ReadRgba() const;
-  // 0/255 mask of covered pixels (alpha > 0) of the last render, row-major.
-  std::vector<uint8_t> ReadMask() const;
+  // Renders the pinhole image of camera (width x height) with cam_from_twin into target `slot` (each slot keeps
+  // its own texture, e.g. the viewport and the film-strip thumbnails); the result stays in texture(slot).
+  void Render(const CameraModel& camera, const Rigid3& cam_from_twin, const TwinRenderOptions& options,
+              int slot = 0);
+  // GL texture name of the last render of a slot (RGBA8, alpha 0 where nothing is drawn, nearest filtering).
+  unsigned int texture(int slot = 0) const;
+  int width(int slot = 0) const;
+  int height(int slot = 0) const;
+  // Reads the last render of a slot back: RGBA, width*height*4 bytes, row 0 = top image row.
+  std::vector<uint8_t> ReadRgba(int slot = 0) const;
+  // 0/255 mask of covered pixels (alpha > 0) of the last render of a slot, row-major.
+  std::vector<uint8_t> ReadMask(int slot = 0) const;
 
  private:
   struct Impl;

@@ -1,0 +1,131 @@
+#pragma once
+// State shared by the workstation's panels for one window: the open session, view and timeline settings, the GL
+// textures of the current frame and overlay, messages and background jobs. Lives on the UI thread only.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <thread>
+#include <string>
+#include <vector>
+
+#include "core/job.h"
+#include "ui/frame_fetcher.h"
+#include "ui/session.h"
+#include "ui/twin_renderer.h"
+
+namespace twinlabel::ui {
+
+struct ViewState {
+  float zoom = 1.0f;            // screen pixels per image pixel
+  float pan_x = 0, pan_y = 0;   // screen offset of the image's top-left corner from the canvas corner
+  bool fit_pending = true;      // fit the image into the canvas at the next draw
+  bool undistort = true;        // show the undistorted frame (the overlay is the pinhole image of K)
+  bool show_overlay = true;
+  float overlay_opacity = 0.65f;
+  RenderMode mode = RenderMode::kTransparent;
+  int contour_px = 2;
+  // Canvas geometry of the last draw (screen pixels), for shortcuts that act on the view.
+  float canvas_x = 0, canvas_y = 0, canvas_w = 0, canvas_h = 0;
+};
+
+struct TimelineState {
+  int64_t view_first = 0;   // visible frame range (zoom)
+  int64_t view_last = -1;   // -1 = whole sequence
+  bool playing = false;
+  double play_clock_s = 0;  // time accumulated since the last frame advance
+};
+
+// Manual alignment gesture in progress in the viewport.
+struct DragState {
+  enum class Kind { kNone, kRotate, kTranslate, kPan, kWheel } kind = Kind::kNone;
+  float start_x = 0, start_y = 0;  // screen
+  Rigid3 start_pose;
+  Eigen::Vector3d grabbed_in_twin = Eigen::Vector3d::Zero();
+  Eigen::Vector2d grabbed_px = Eigen::Vector2d::Zero();
+  double last_wheel_s = 0;
+};
+
+// Landmark pairs: a twin point and the image pixel (pinhole) where the user says it is.
+struct LandmarkPair {
+  Eigen::Vector3d point_in_twin = Eigen::Vector3d::Zero();
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+  bool has_pixel = false;
+};
+
+struct LandmarkState {
+  bool active = false;
+  std::vector<LandmarkPair> pairs;
+  std::optional<Rigid3> solved;
+  std::vector<double> residuals_px;
+  int inliers = 0;
+  std::string message;
+};
+
+struct BackgroundJob {
+  std::shared_ptr<Job> job;
+  std::shared_ptr<std::thread> thread;
+};
+
+struct AppState {
+  std::string project_path;
+  std::unique_ptr<Session> session;
+  std::string open_error;
+
+  ViewState view;
+  TimelineState timeline;
+  DragState drag;
+  LandmarkState landmarks;
+  std::vector<StructureStyle> styles;  // mirrors the twin's structures
+
+  // Current frame texture and decoder.
+  std::unique_ptr<FrameFetcher> fetcher;
+  std::shared_ptr<std::atomic<bool>> undistort_flag = std::make_shared<std::atomic<bool>>(true);
+  int64_t requested_frame = -1;
+  int64_t shown_frame = -1;
+  std::string frame_error;
+  unsigned int frame_texture = 0;
+  int frame_tex_w = 0, frame_tex_h = 0;
+  double last_decode_ms = 0;
+
+  std::unique_ptr<TwinRenderer> renderer;
+  bool overlay_dirty = true;
+  bool force_overlay_render = false;  // benchmarks: render the twin every frame
+
+  // Layout (resizable splitters).
+  float left_width = 330.0f;
+  float bottom_height = 250.0f;
+  bool show_help = false;
+  bool show_project_browser = false;
+  bool show_film_strip = true;
+  bool show_plots = true;
+
+  // Messages: a short-lived flash line and a log of errors.
+  std::string flash;
+  double flash_until_s = 0;
+  std::deque<std::string> log;
+  double now_s = 0;
+  double ui_fps = 0;
+  double frame_ms = 0;
+
+  std::shared_ptr<void> film_strip;  // film_strip_panel.cpp's state (textures, thumbnail decoder)
+  std::vector<BackgroundJob> jobs;
+  std::string author;
+  bool quit_requested = false;
+
+  void Flash(const std::string& text, double seconds = 2.5) {
+    flash = text;
+    flash_until_s = now_s + seconds;
+  }
+  void Report(const Status& status) {
+    if (status.ok()) return;
+    Flash(status.message(), 5.0);
+    log.push_back(status.message());
+    while (log.size() > 200) log.pop_front();
+  }
+};
+
+}  // namespace twinlabel::ui

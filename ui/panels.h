@@ -1,0 +1,43 @@
+#pragma once
+// The workstation's panels, one per file. Each draws into the current ImGui window/child and edits AppState;
+// document edits go through Session (and so through the store and the undo history).
+#include "ui/app_state.h"
+
+namespace twinlabel::ui {
+
+// The current frame with the twin overlay; manual alignment gestures and landmark picking (viewport_panel.cpp).
+void DrawViewportPanel(AppState& app);
+// Scrubber, transport, keyframe markers and provenance coverage (timeline_panel.cpp).
+void DrawTimelinePanel(AppState& app);
+// tx, ty, tz, rotation and quality against frame over the timeline's visible range (pose_plots_panel.cpp).
+void DrawPosePlotsPanel(AppState& app);
+// Neighbouring frames with the overlay at their own poses (film_strip_panel.cpp).
+void DrawFilmStripPanel(AppState& app);
+// One line: frame, time, provenance, quality, fps, messages (status_bar.cpp).
+void DrawStatusBar(AppState& app);
+// Per-structure colour, opacity, visibility; render mode (structures_panel.cpp).
+void DrawStructuresPanel(AppState& app);
+// Numeric pose fields, nudges, reset, copy from keyframes, keyframe note/phase (pose_panel.cpp).
+void DrawPosePanel(AppState& app);
+// Landmark pairs, PnP solve and residuals (landmark_panel.cpp).
+void DrawLandmarkPanel(AppState& app);
+// Background jobs with progress and cancel (jobs_panel.cpp).
+void DrawJobsPanel(AppState& app);
+// Project: open/create, recent projects, add sequence, relink missing files (project_panel.cpp).
+void DrawProjectPanel(AppState& app);
+// The '?' overlay with the shortcuts (help_overlay.cpp).
+void DrawHelpOverlay(AppState& app);
+// Global keyboard shortcuts, handled once per frame when no text field has focus (shortcuts.cpp).
+void HandleShortcuts(AppState& app);
+
+// Opens a project into app (replacing the current one); failures are shown and keep the session alive
+// (workstation.cpp).
+void OpenProject(AppState& app, const std::string& path);
+// Called after the session, its twin or its video changed: refreshes styles, renderer mesh and decoder.
+void OnSessionChanged(AppState& app);
+// Formats seconds as m:ss.mmm.
+std::string FormatTime(double seconds);
+// Moves to a frame and asks the decoder for it.
+void GoToFrame(AppState& app, int64_t frame);
+
+}  // namespace twinlabel::ui

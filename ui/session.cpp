@@ -1,0 +1,374 @@
+#include "ui/session.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "assets/calibration_io.h"
+#include "assets/twin_io.h"
+#include "labelling/sequence_context.h"
+#include "ui/manipulation.h"
+
+namespace twinlabel::ui {
+
+const char* PoseOriginName(PoseOrigin origin) {
+  switch (origin) {
+    case PoseOrigin::kNone: return "none";
+    case PoseOrigin::kKeyframe: return "keyframe";
+    case PoseOrigin::kStored: return "stored";
+    case PoseOrigin::kDraft: return "draft (not a keyframe yet)";
+  }
+  return "?";
+}
+
+StatusOr<std::unique_ptr<Session>> Session::Open(const std::string& project_path, const std::string& sequence,
+                                                 Job* job) {
+  if (job) job->SetStatusText("opening " + project_path);
+  auto store = ProjectStore::Open(project_path);
+  if (!store.ok()) return store.status();
+  std::unique_ptr<Session> session(new Session());
+  session->store_ = std::move(store).value();
+  session->history_ = std::make_unique<UndoStack>(*session->store_);
+  auto sequences = session->store_->ListSequences();
+  if (!sequences.ok()) return sequences.status();
+  session->sequences_ = *sequences;
+  if (!session->sequences_.empty()) {
+    auto found = session->store_->FindSequence(sequence.empty() ? std::to_string(session->sequences_[0].id) : sequence);
+    if (!found.ok()) return found.status();
+    session->sequence_ = *found;
+    session->LoadAssets(job);
+    if (job && job->IsCancelRequested()) return CancelledStatus();
+    if (Status s = session->Reload(); !s.ok()) return s;
+    int64_t frame = 0;
+    if (auto saved = session->UiState("frame")) {
+      try { frame = std::stoll(*saved); } catch (const std::exception&) { frame = 0; }
+    }
+    session->SetFrame(frame);
+  }
+  if (job) job->SetProgress(1.0);
+  return session;
+}
+
+Session::~Session() = default;
+
+int64_t Session::frame_count() const {
+  if (video_) return video_->info().frame_count;
+  return std::max<int64_t>(sequence_.frame_count, 0);
+}
+
+double Session::fps() const {
+  if (video_ && video_->info().fps > 0) return video_->info().fps;
+  return sequence_.fps > 0 ? sequence_.fps : 30.0;
+}
+
+std::string Session::UiKey(const std::string& what) const { return "seq" + std::to_string(sequence_.id) + "." + what; }
+
+Status Session::SaveUiState(const std::string& key, const std::string& value) {
+  if (store_->read_only()) return Status::Ok();
+  return store_->SetUiState(UiKey(key), value);
+}
+
+std::optional<std::string> Session::UiState(const std::string& key) const {
+  auto v = store_->GetSetting("ui." + UiKey(key));
+  if (!v.ok()) return std::nullopt;
+  return *v;
+}
+
+void Session::LoadAssets(Job* job) {
+  problems_.clear();
+  // Camera: the intrinsics copied into the sequence, else its calibration file.
+  if (sequence_.fx > 0 && sequence_.width > 0) {
+    camera_ = SequenceCamera(sequence_);
+    if (Status s = camera_.Validate(); !s.ok()) {
+      problems_.push_back({LoadProblem::Kind::kCalibration, "", s.message()});
+      camera_ = CameraModel();
+      camera_.width = 0;
+    }
+  }
+  if (camera_.width == 0 && !sequence_.calibration_path.empty()) {
+    const std::string path = store_->ResolvePath(sequence_.calibration_path);
+    auto calib = LoadCalibration(path, sequence_.width, sequence_.height);
+    if (calib.ok()) camera_ = calib->left;
+    else problems_.push_back({LoadProblem::Kind::kCalibration, path, calib.status().message()});
+  }
+  if (job) { job->SetStatusText("opening video"); job->SetProgress(0.2); }
+  std::string video_path = store_->ResolvePath(sequence_.video_path);
+  if (auto relinked = UiState("relink.video")) video_path = *relinked;
+  VideoOpenOptions video_options;
+  video_options.cache_bytes = size_t(512) << 20;
+  auto video = VideoSource::Open(video_path, video_options);
+  if (video.ok()) {
+    video_ = std::shared_ptr<VideoSource>(std::move(video).value());
+    if (camera_.width == 0) {
+      // No calibration: a guess (60 degree horizontal field of view) so that the twin can still be shown.
+      const VideoInfo& info = video_->info();
+      const double f = 0.5 * info.width / std::tan(30.0 * M_PI / 180.0);
+      camera_ = *CameraModel::FromK((Eigen::Matrix3d() << f, 0, (info.width - 1) * 0.5, 0, f,
+                                     (info.height - 1) * 0.5, 0, 0, 1).finished(),
+                                    info.width, info.height);
+      problems_.push_back({LoadProblem::Kind::kCalibration, "", "no intrinsics: using a 60 degree guess"});
+    }
+  } else {
+    problems_.push_back({LoadProblem::Kind::kVideo, video_path, video.status().message()});
+  }
+  if (job) { job->SetStatusText("loading twin"); job->SetProgress(0.6); }
+  if (sequence_.twin_id > 0) {
+    auto record = store_->GetTwin(sequence_.twin_id);
+    if (!record.ok()) {
+      problems_.push_back({LoadProblem::Kind::kTwin, "", record.status().message()});
+      return;
+    }
+    std::string twin_path = store_->ResolvePath(record->description_path);
+    if (auto relinked = UiState("relink.twin")) twin_path = *relinked;
+    auto twin = LoadTwin(twin_path);
+    if (!twin.ok()) {
+      problems_.push_back({LoadProblem::Kind::kTwin, twin_path, twin.status().message()});
+      return;
+    }
+    twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
+    // Display state stored in the project wins over the description's defaults.
+    for (size_t i = 0; i < twin_->structures.size() && i < record->structures.size(); ++i) {
+      if (record->structures[i].name != twin_->structures[i].name) continue;
+      twin_->structures[i].color = record->structures[i].color;
+      twin_->structures[i].opacity = record->structures[i].opacity;
+      twin_->structures[i].visible = record->structures[i].visible;
+    }
+  } else {
+    problems_.push_back({LoadProblem::Kind::kTwin, "", "the sequence has no twin"});
+  }
+}
+
+Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
+  const std::string abs = std::filesystem::absolute(new_path).lexically_normal().string();
+  if (kind == LoadProblem::Kind::kVideo) {
+    auto video = VideoSource::Open(abs);
+    if (!video.ok()) return video.status().WithContext(abs);
+    video_ = std::shared_ptr<VideoSource>(std::move(video).value());
+    if (Status s = SaveUiState("relink.video", abs); !s.ok()) return s;
+  } else if (kind == LoadProblem::Kind::kTwin) {
+    auto twin = LoadTwin(abs);
+    if (!twin.ok()) return twin.status().WithContext(abs);
+    twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
+    if (Status s = SaveUiState("relink.twin", abs); !s.ok()) return s;
+  } else {
+    auto calib = LoadCalibration(abs, camera_.width, camera_.height);
+    if (!calib.ok()) return calib.status().WithContext(abs);
+    camera_ = calib->left;
+  }
+  problems_.erase(std::remove_if(problems_.begin(), problems_.end(),
+                                 [kind](const LoadProblem& p) { return p.kind == kind; }),
+                  problems_.end());
+  RefreshWorkingPose();
+  return Status::Ok();
+}
+
+Status Session::Reload() {
+  if (sequence_.id == 0) return Status::Ok();
+  auto keyframes = store_->ListKeyframes(sequence_.id);
+  if (!keyframes.ok()) return keyframes.status();
+  auto poses = store_->ReadFramePoses(sequence_.id);
+  if (!poses.ok()) return poses.status();
+  keyframes_.clear();
+  for (KeyframeRecord& k : *keyframes) keyframes_[k.frame] = std::move(k);
+  frame_poses_.clear();
+  for (FramePose& p : *poses) frame_poses_[p.frame] = std::move(p);
+  RefreshWorkingPose();
+  return Status::Ok();
+}
+
+std::optional<Rigid3> Session::StoredPose(int64_t frame) const {
+  if (auto k = keyframes_.find(frame); k != keyframes_.end()) return k->second.cam_from_twin;
+  if (auto p = frame_poses_.find(frame); p != frame_poses_.end()) return p->second.cam_from_twin;
+  return std::nullopt;
+}
+
+std::optional<int64_t> Session::PrevKeyframe(int64_t frame) const {
+  auto it = keyframes_.lower_bound(frame);
+  if (it == keyframes_.begin()) return std::nullopt;
+  return std::prev(it)->first;
+}
+
+std::optional<int64_t> Session::NextKeyframe(int64_t frame) const {
+  auto it = keyframes_.upper_bound(frame);
+  if (it == keyframes_.end()) return std::nullopt;
+  return it->first;
+}
+
+void Session::SetFrame(int64_t frame) {
+  const int64_t count = frame_count();
+  frame_ = std::clamp<int64_t>(frame, 0, std::max<int64_t>(count - 1, 0));
+  RefreshWorkingPose();
+}
+
+void Session::RefreshWorkingPose() {
+  if (editing_) return;
+  if (auto d = drafts_.find(frame_); d != drafts_.end()) {
+    pose_ = d->second;
+    origin_ = PoseOrigin::kDraft;
+  } else if (auto k = keyframes_.find(frame_); k != keyframes_.end()) {
+    pose_ = k->second.cam_from_twin;
+    origin_ = PoseOrigin::kKeyframe;
+  } else if (auto p = frame_poses_.find(frame_); p != frame_poses_.end()) {
+    pose_ = p->second.cam_from_twin;
+    origin_ = PoseOrigin::kStored;
+  } else {
+    origin_ = PoseOrigin::kNone;
+    // Show the nearest keyframe's pose as a starting point; else keep the previous pose; else fit the view.
+    std::optional<int64_t> near = PrevKeyframe(frame_);
+    if (!near) near = NextKeyframe(frame_);
+    if (near) pose_ = keyframes_.at(*near).cam_from_twin;
+    else if (!has_pose_ && twin_ && has_camera())
+      pose_ = FitView(*twin_, Rigid3(), camera_.WithoutDistortion(), 0.5);
+    else if (!has_pose_) return;
+  }
+  has_pose_ = true;
+}
+
+void Session::BeginPoseEdit() {
+  if (editing_) return;
+  editing_ = true;
+  edit_before_ = pose_;
+}
+
+void Session::UpdatePoseEdit(const Rigid3& cam_from_twin) {
+  if (!editing_) BeginPoseEdit();
+  pose_ = cam_from_twin;
+  has_pose_ = true;
+}
+
+// A pose the user aligned on a frame that is not a keyframe yet: kept in the session (not in the store) but
+// undone and redone through the same stack as the store edits.
+class DraftPoseCommand : public EditCommand {
+ public:
+  DraftPoseCommand(Session* session, int64_t frame, std::optional<Rigid3> before, std::optional<Rigid3> after,
+                   std::string label)
+      : session_(session), frame_(frame), before_(before), after_(after), label_(std::move(label)) {}
+  std::string Label() const override { return label_; }
+  Status Apply(ProjectStore&) override {
+    session_->SetDraft(frame_, after_);
+    return Status::Ok();
+  }
+  Status Revert(ProjectStore&) override {
+    session_->SetDraft(frame_, before_);
+    return Status::Ok();
+  }
+
+ private:
+  Session* session_;
+  int64_t frame_;
+  std::optional<Rigid3> before_, after_;
+  std::string label_;
+};
+
+void Session::SetDraft(int64_t frame, const std::optional<Rigid3>& pose) {
+  if (pose) drafts_[frame] = *pose;
+  else drafts_.erase(frame);
+  if (frame != frame_) SetFrame(frame);
+  else RefreshWorkingPose();
+}
+
+std::optional<int64_t> Session::SyncKeyframes() {
+  auto list = store_->ListKeyframes(sequence_.id);
+  if (!list.ok()) return std::nullopt;
+  std::map<int64_t, KeyframeRecord> fresh;
+  for (KeyframeRecord& k : *list) fresh[k.frame] = std::move(k);
+  std::optional<int64_t> changed;
+  auto differs = [](const KeyframeRecord& a, const KeyframeRecord& b) {
+    return !a.cam_from_twin.IsApprox(b.cam_from_twin, 1e-12, 1e-9) || a.note != b.note || a.phase != b.phase;
+  };
+  for (const auto& [f, k] : fresh) {
+    auto old = keyframes_.find(f);
+    if (old == keyframes_.end() || differs(old->second, k)) { changed = f; break; }
+  }
+  for (const auto& [f, k] : keyframes_)
+    if (!fresh.count(f) && (!changed || f < *changed)) { changed = f; break; }
+  keyframes_ = std::move(fresh);
+  return changed;
+}
+
+Status Session::ApplyStep(const std::string& label, std::vector<std::unique_ptr<EditCommand>> commands) {
+  history_->BeginGroup(label);
+  Status status = Status::Ok();
+  for (auto& command : commands) {
+    status = history_->Apply(std::move(command));
+    if (!status.ok()) break;
+  }
+  history_->EndGroup();
+  SyncKeyframes();
+  RefreshWorkingPose();
+  return status;
+}
+
+Status Session::EndPoseEdit(const std::string& label) {
+  if (!editing_) return Status::Ok();
+  editing_ = false;
+  const Rigid3 before = edit_before_, after = pose_;
+  const int64_t f = frame_;
+  if (before.IsApprox(after, 1e-12, 1e-12)) return Status::Ok();
+  std::vector<std::unique_ptr<EditCommand>> commands;
+  if (keyframes_.count(f)) {
+    commands.push_back(MakeEditKeyframePose(sequence_.id, f, after));
+  } else {
+    std::optional<Rigid3> draft_before;
+    if (auto d = drafts_.find(f); d != drafts_.end()) draft_before = d->second;
+    commands.push_back(std::make_unique<DraftPoseCommand>(this, f, draft_before, after, label));
+  }
+  Status s = ApplyStep(label, std::move(commands));
+  if (!s.ok()) {
+    pose_ = before;
+    RefreshWorkingPose();
+  }
+  return s;
+}
+
+Status Session::SetPose(const Rigid3& cam_from_twin, const std::string& label) {
+  BeginPoseEdit();
+  UpdatePoseEdit(cam_from_twin);
+  return EndPoseEdit(label);
+}
+
+Status Session::ToggleKeyframe(const std::string& note, SurgicalPhase phase) {
+  if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
+  if (!has_pose_) return Status::Error("no pose to store: load a twin first");
+  if (editing_) EndPoseEdit("align twin");
+  const int64_t f = frame_;
+  std::vector<std::unique_ptr<EditCommand>> commands;
+  if (keyframes_.count(f)) {
+    commands.push_back(MakeRemoveKeyframe(sequence_.id, f));
+    return ApplyStep("remove keyframe " + std::to_string(f), std::move(commands));
+  }
+  commands.push_back(MakeSetKeyframe(sequence_.id, f, pose_, PoseSource::kManual));
+  if (!note.empty()) commands.push_back(MakeSetKeyframeNote(sequence_.id, f, note));
+  if (phase != SurgicalPhase::kNone) commands.push_back(MakeSetKeyframePhase(sequence_.id, f, phase));
+  // The draft becomes the keyframe (and comes back on undo).
+  if (auto d = drafts_.find(f); d != drafts_.end())
+    commands.push_back(std::make_unique<DraftPoseCommand>(this, f, d->second, std::nullopt, "keyframe from draft"));
+  return ApplyStep("add keyframe " + std::to_string(f), std::move(commands));
+}
+
+Status Session::EditKeyframeInfo(const std::string& note, SurgicalPhase phase) {
+  auto k = keyframes_.find(frame_);
+  if (k == keyframes_.end()) return Status::Error("frame " + std::to_string(frame_) + " is not a keyframe");
+  std::vector<std::unique_ptr<EditCommand>> commands;
+  if (note != k->second.note) commands.push_back(MakeSetKeyframeNote(sequence_.id, frame_, note));
+  if (phase != k->second.phase) commands.push_back(MakeSetKeyframePhase(sequence_.id, frame_, phase));
+  if (commands.empty()) return Status::Ok();
+  return ApplyStep("keyframe note", std::move(commands));
+}
+
+Status Session::Undo() {
+  if (editing_) EndPoseEdit("align twin");
+  Status s = history_->Undo();
+  if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
+  RefreshWorkingPose();
+  return s;
+}
+
+Status Session::Redo() {
+  if (editing_) EndPoseEdit("align twin");
+  Status s = history_->Redo();
+  if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
+  RefreshWorkingPose();
+  return s;
+}
+
+}  // namespace twinlabel::ui

@@ -1,0 +1,88 @@
+// Global shortcuts (ImGui 1.86 key API: GLFW key codes in io.KeysDown). Ignored while a text field has focus.
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+
+#include "ui/manipulation.h"
+#include "ui/panels.h"
+
+namespace twinlabel::ui {
+namespace {
+
+bool Pressed(int key, bool repeat = true) { return ImGui::IsKeyPressed(key, repeat); }
+
+void Nudges(AppState& app) {
+  ImGuiIO& io = ImGui::GetIO();
+  Session& s = *app.session;
+  if (!io.KeyAlt || !s.has_pose()) return;
+  const double scale = ModifierScale(io.KeyShift, io.KeyCtrl);
+  const Eigen::Vector3d pivot = s.twin() ? s.twin()->Centroid() : Eigen::Vector3d::Zero();
+  struct Move { int key; Eigen::Vector3d delta; };
+  const Move moves[] = {{GLFW_KEY_LEFT, {-1, 0, 0}}, {GLFW_KEY_RIGHT, {1, 0, 0}}, {GLFW_KEY_UP, {0, -1, 0}},
+                        {GLFW_KEY_DOWN, {0, 1, 0}},  {GLFW_KEY_PAGE_UP, {0, 0, -1}}, {GLFW_KEY_PAGE_DOWN, {0, 0, 1}}};
+  for (const Move& m : moves)
+    if (Pressed(m.key)) app.Report(s.SetPose(NudgeTranslation(s.pose(), scale * m.delta), "nudge translation"));
+  const Move turns[] = {{GLFW_KEY_W, {1, 0, 0}}, {GLFW_KEY_S, {-1, 0, 0}}, {GLFW_KEY_A, {0, -1, 0}},
+                        {GLFW_KEY_D, {0, 1, 0}}, {GLFW_KEY_Q, {0, 0, -1}}, {GLFW_KEY_E, {0, 0, 1}}};
+  for (const Move& m : turns)
+    if (Pressed(m.key))
+      app.Report(s.SetPose(NudgeRotation(s.pose(), m.delta, scale * M_PI / 180.0, pivot), "nudge rotation"));
+}
+
+}  // namespace
+
+void HandleShortcuts(AppState& app) {
+  ImGuiIO& io = ImGui::GetIO();
+  if (io.WantTextInput) return;
+  const bool ctrl = io.KeyCtrl, shift = io.KeyShift, alt = io.KeyAlt;
+  bool question = false;
+  for (int i = 0; i < io.InputQueueCharacters.Size; ++i) question |= io.InputQueueCharacters[i] == '?';
+  if (question || Pressed(GLFW_KEY_F1, false)) app.show_help = !app.show_help;
+  if (ctrl && Pressed(GLFW_KEY_Q, false)) app.quit_requested = true;
+  if (ctrl && Pressed(GLFW_KEY_O, false)) app.show_project_browser = true;
+  if (Pressed(GLFW_KEY_ESCAPE, false)) app.show_help = false;
+  if (!app.session) return;
+  Session& s = *app.session;
+  if (ctrl && Pressed(GLFW_KEY_S, false)) {
+    app.Report(s.SaveUiState("frame", std::to_string(s.frame())));
+    app.Flash("saved");
+  }
+  if (ctrl && Pressed(GLFW_KEY_Z)) {
+    if (s.editing()) app.Report(s.EndPoseEdit("align twin"));
+    app.Report(shift ? s.Redo() : s.Undo());
+    app.overlay_dirty = true;
+    app.Flash(shift ? "redo" : "undo", 1.0);
+  }
+  if (ctrl && Pressed(GLFW_KEY_Y)) app.Report(s.Redo());
+  if (alt) {
+    Nudges(app);
+    return;
+  }
+  if (ctrl) return;
+  const int64_t f = s.frame();
+  if (Pressed(GLFW_KEY_SPACE, false)) {
+    app.timeline.playing = !app.timeline.playing;
+    app.timeline.play_clock_s = 0;
+  }
+  if (Pressed(GLFW_KEY_RIGHT)) GoToFrame(app, f + (shift ? 10 : 1));
+  if (Pressed(GLFW_KEY_LEFT)) GoToFrame(app, f - (shift ? 10 : 1));
+  if (Pressed(GLFW_KEY_HOME, false)) GoToFrame(app, 0);
+  if (Pressed(GLFW_KEY_END, false)) GoToFrame(app, s.frame_count() - 1);
+  if (Pressed(GLFW_KEY_PAGE_UP)) if (auto k = s.PrevKeyframe(f)) GoToFrame(app, *k);
+  if (Pressed(GLFW_KEY_PAGE_DOWN)) if (auto k = s.NextKeyframe(f)) GoToFrame(app, *k);
+  if (Pressed(GLFW_KEY_K, false)) {
+    if (s.editing()) app.Report(s.EndPoseEdit("align twin"));
+    const bool had = s.keyframes().count(s.frame()) > 0;
+    Status st = s.ToggleKeyframe();
+    app.Report(st);
+    if (st.ok()) app.Flash(had ? "keyframe removed" : "keyframe set at frame " + std::to_string(s.frame()));
+  }
+  if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
+  if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;
+  for (int i = 0; i < 9; ++i) {
+    if (!Pressed(GLFW_KEY_1 + i, false) || i >= static_cast<int>(app.styles.size())) continue;
+    app.styles[i].visible = !app.styles[i].visible;
+    if (PatientTwin* twin = s.mutable_twin()) twin->structures[i].visible = app.styles[i].visible;
+  }
+}
+
+}  // namespace twinlabel::ui

@@ -1,0 +1,271 @@
+// The viewport: the current frame as a texture, the twin overlay rendered from K at the working pose, zoom/pan,
+// and the manual-alignment gestures (left drag rotate, right drag translate, wheel along the ray, Alt+wheel zoom,
+// middle drag pan). Landmark mode turns left clicks into twin/image picks.
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "ui/manipulation.h"
+#include "ui/panels.h"
+
+namespace twinlabel::ui {
+namespace {
+
+// Screen position of an image pixel centre and back (pixel centres at integer coordinates).
+ImVec2 ScreenFromPixel(const ViewState& v, const ImVec2& origin, double u, double w) {
+  return ImVec2(origin.x + v.pan_x + static_cast<float>((u + 0.5) * v.zoom),
+                origin.y + v.pan_y + static_cast<float>((w + 0.5) * v.zoom));
+}
+Eigen::Vector2d PixelFromScreen(const ViewState& v, const ImVec2& origin, const ImVec2& p) {
+  return {(p.x - origin.x - v.pan_x) / v.zoom - 0.5, (p.y - origin.y - v.pan_y) / v.zoom - 0.5};
+}
+
+// The pinhole pixel for an image pixel (the raw frame is distorted; the undistorted one is already pinhole).
+Eigen::Vector2d PinholePixel(const AppState& app, const Eigen::Vector2d& px) {
+  const CameraModel& cam = app.session->camera();
+  if (app.view.undistort || !cam.HasDistortion()) return px;
+  return cam.UndistortPixel(px);
+}
+
+void Toolbar(AppState& app, int img_w, int img_h) {
+  ViewState& v = app.view;
+  if (ImGui::Checkbox("Undistort", &v.undistort)) {
+    app.undistort_flag->store(v.undistort);
+    app.requested_frame = -1;  // re-fetch
+  }
+  ImGui::SameLine();
+  ImGui::Checkbox("Overlay", &v.show_overlay);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(90);
+  ImGui::SliderFloat("##opacity", &v.overlay_opacity, 0.0f, 1.0f, "alpha %.2f");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(110);
+  int mode = static_cast<int>(v.mode);
+  if (ImGui::Combo("##mode", &mode, "solid\0transparent\0wireframe\0silhouette\0")) {
+    v.mode = static_cast<RenderMode>(mode);
+    app.overlay_dirty = true;
+  }
+  ImGui::SameLine();
+  if (ImGui::Button("Fit")) v.fit_pending = true;
+  ImGui::SameLine();
+  if (ImGui::Button("100%")) {
+    const float cx = v.canvas_w * 0.5f, cy = v.canvas_h * 0.5f;
+    v.pan_x = std::floor(cx - (cx - v.pan_x) / v.zoom);
+    v.pan_y = std::floor(cy - (cy - v.pan_y) / v.zoom);
+    v.zoom = 1.0f;
+  }
+  ImGui::SameLine();
+  ImGui::Text("%.0f%%  %dx%d", v.zoom * 100.0f, img_w, img_h);
+  if (app.landmarks.active) {
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.2f, 1), "  LANDMARK MODE: click twin, then image");
+  }
+}
+
+void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
+  if (!app.session->twin() || !app.session->has_pose()) return;
+  static Rigid3 last_pose;
+  static std::vector<StructureStyle> last_styles;
+  static RenderMode last_mode = RenderMode::kSolid;
+  const Rigid3& pose = app.session->pose();
+  bool styles_changed = last_styles.size() != app.styles.size();
+  for (size_t i = 0; !styles_changed && i < app.styles.size(); ++i)
+    styles_changed = app.styles[i].visible != last_styles[i].visible ||
+                     app.styles[i].opacity != last_styles[i].opacity ||
+                     app.styles[i].color != last_styles[i].color;
+  const bool dirty = app.overlay_dirty || app.force_overlay_render || styles_changed || last_mode != app.view.mode ||
+                     !pose.IsApprox(last_pose, 1e-12, 1e-12) || app.renderer->width() != pinhole.width;
+  if (!dirty) return;
+  TwinRenderOptions options;
+  options.mode = app.view.mode;
+  options.styles = app.styles;
+  options.contour_px = app.view.contour_px;
+  app.renderer->Render(pinhole, pose, options);
+  last_pose = pose;
+  last_styles = app.styles;
+  last_mode = app.view.mode;
+  app.overlay_dirty = false;
+}
+
+void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pinhole) {
+  ImGuiIO& io = ImGui::GetIO();
+  Session& session = *app.session;
+  const PatientTwin* twin = session.twin();
+  DragState& drag = app.drag;
+  ViewState& v = app.view;
+  const bool hovered = ImGui::IsItemHovered();
+  const double scale = ModifierScale(io.KeyShift, io.KeyCtrl);
+  const Eigen::Vector2d mouse_px = PinholePixel(app, PixelFromScreen(v, origin, io.MousePos));
+
+  // View navigation: middle drag pans, Alt+wheel zooms about the cursor.
+  if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Middle)) drag.kind = DragState::Kind::kPan;
+  if (drag.kind == DragState::Kind::kPan) {
+    v.pan_x += io.MouseDelta.x;
+    v.pan_y += io.MouseDelta.y;
+    if (!ImGui::IsMouseDown(ImGuiMouseButton_Middle)) drag.kind = DragState::Kind::kNone;
+  }
+  if (hovered && io.MouseWheel != 0 && io.KeyAlt) {
+    const float factor = io.MouseWheel > 0 ? 1.25f : 0.8f;
+    const float new_zoom = std::clamp(v.zoom * factor, 0.05f, 32.0f);
+    const float mx = io.MousePos.x - origin.x, my = io.MousePos.y - origin.y;
+    v.pan_x = mx - (mx - v.pan_x) * new_zoom / v.zoom;
+    v.pan_y = my - (my - v.pan_y) * new_zoom / v.zoom;
+    v.zoom = new_zoom;
+    v.fit_pending = false;
+  }
+  if (!twin || !session.has_pose()) return;
+
+  // Landmark picking: first a twin point, then its image position.
+  if (app.landmarks.active) {
+    if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
+      LandmarkState& lm = app.landmarks;
+      if (lm.pairs.empty() || lm.pairs.back().has_pixel) {
+        if (auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px)) {
+          lm.pairs.push_back({hit->point_in_twin, Eigen::Vector2d::Zero(), false});
+          lm.message = "now click where this point is in the image";
+        } else {
+          lm.message = "no twin surface under the cursor";
+        }
+      } else {
+        lm.pairs.back().pixel = mouse_px;
+        lm.pairs.back().has_pixel = true;
+        lm.message = std::to_string(lm.pairs.size()) + " pair(s)";
+      }
+    }
+    return;
+  }
+
+  const Eigen::Vector3d centroid = twin->Centroid();
+  const Eigen::Vector3d centroid_cam = session.pose() * centroid;
+  // Begin a gesture.
+  if (hovered && drag.kind == DragState::Kind::kNone &&
+      (ImGui::IsMouseClicked(ImGuiMouseButton_Left) || ImGui::IsMouseClicked(ImGuiMouseButton_Right))) {
+    drag.kind = ImGui::IsMouseClicked(ImGuiMouseButton_Left) ? DragState::Kind::kRotate : DragState::Kind::kTranslate;
+    drag.start_x = io.MousePos.x;
+    drag.start_y = io.MousePos.y;
+    drag.start_pose = session.pose();
+    auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px);
+    drag.grabbed_in_twin = hit ? hit->point_in_twin : centroid;
+    drag.grabbed_px = pinhole.ProjectPinhole(session.pose() * drag.grabbed_in_twin);
+    session.BeginPoseEdit();
+  }
+  if (drag.kind == DragState::Kind::kRotate || drag.kind == DragState::Kind::kTranslate) {
+    const bool left = drag.kind == DragState::Kind::kRotate;
+    const Eigen::Vector2d start_px =
+        PinholePixel(app, PixelFromScreen(v, origin, ImVec2(drag.start_x, drag.start_y)));
+    if (left) {
+      const Eigen::Vector2d center_px = pinhole.ProjectPinhole(drag.start_pose * centroid);
+      const double radius_px =
+          std::max(40.0, pinhole.fx * 0.5 * twin->Bounds().Diagonal() / std::max(centroid_cam.z(), 1.0));
+      const Eigen::Quaterniond q = ArcballRotation(start_px, mouse_px, center_px, radius_px, scale);
+      session.UpdatePoseEdit(RotateAboutPivot(drag.start_pose, q, centroid));
+    } else {
+      const Eigen::Vector2d target = drag.grabbed_px + scale * (mouse_px - start_px);
+      session.UpdatePoseEdit(TranslateInImagePlane(drag.start_pose, pinhole, drag.grabbed_in_twin, target));
+    }
+    if (!ImGui::IsMouseDown(left ? ImGuiMouseButton_Left : ImGuiMouseButton_Right)) {
+      drag.kind = DragState::Kind::kNone;
+      app.Report(session.EndPoseEdit(left ? "rotate twin" : "move twin"));
+    }
+  }
+  // Wheel: along the viewing ray through the surface point under the cursor (else the centroid); a burst of wheel
+  // events is one undo step.
+  if (hovered && io.MouseWheel != 0 && !io.KeyAlt && drag.kind == DragState::Kind::kNone) {
+    drag.kind = DragState::Kind::kWheel;
+    auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px);
+    drag.grabbed_in_twin = hit ? hit->point_in_twin : centroid;
+    session.BeginPoseEdit();
+  }
+  if (drag.kind == DragState::Kind::kWheel) {
+    if (io.MouseWheel != 0 && !io.KeyAlt) {
+      const double depth = (session.pose() * drag.grabbed_in_twin).norm();
+      session.UpdatePoseEdit(MoveAlongRay(session.pose(), drag.grabbed_in_twin, -io.MouseWheel * 0.03 * depth * scale));
+      drag.last_wheel_s = app.now_s;
+    } else if (app.now_s - drag.last_wheel_s > 0.4) {
+      drag.kind = DragState::Kind::kNone;
+      app.Report(session.EndPoseEdit("move twin along ray"));
+    }
+  }
+}
+
+}  // namespace
+
+void DrawViewportPanel(AppState& app) {
+  if (!app.session) {
+    ImGui::TextWrapped("No project. Open or create one in the Project tab (Ctrl+O).");
+    if (!app.open_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", app.open_error.c_str());
+    return;
+  }
+  Session& session = *app.session;
+  if (!session.has_camera()) {
+    ImGui::TextWrapped("The sequence has no camera (no calibration and no video). See the Project tab.");
+    return;
+  }
+  const CameraModel pinhole = session.camera().WithoutDistortion();
+  const int img_w = pinhole.width, img_h = pinhole.height;
+  Toolbar(app, img_w, img_h);
+
+  ImVec2 origin = ImGui::GetCursorScreenPos();
+  ImVec2 size = ImGui::GetContentRegionAvail();
+  size.x = std::max(size.x, 50.0f);
+  size.y = std::max(size.y, 50.0f);
+  ViewState& v = app.view;
+  v.canvas_x = origin.x;
+  v.canvas_y = origin.y;
+  v.canvas_w = size.x;
+  v.canvas_h = size.y;
+  if (v.fit_pending) {
+    v.zoom = std::min(size.x / img_w, size.y / img_h);
+    v.pan_x = std::floor((size.x - img_w * v.zoom) * 0.5f);
+    v.pan_y = std::floor((size.y - img_h * v.zoom) * 0.5f);
+    v.fit_pending = false;
+  }
+  ImGui::InvisibleButton("##canvas", size,
+                         ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
+                             ImGuiButtonFlags_MouseButtonMiddle);
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  dl->PushClipRect(origin, ImVec2(origin.x + size.x, origin.y + size.y), true);
+  dl->AddRectFilled(origin, ImVec2(origin.x + size.x, origin.y + size.y), IM_COL32(20, 20, 24, 255));
+  const ImVec2 p0(origin.x + v.pan_x, origin.y + v.pan_y);
+  const ImVec2 p1(p0.x + img_w * v.zoom, p0.y + img_h * v.zoom);
+  if (app.frame_texture) {
+    dl->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(app.frame_texture)), p0, p1);
+  } else {
+    dl->AddRect(p0, p1, IM_COL32(90, 90, 90, 255));
+    const char* text = session.video() ? "decoding..." : "video missing: relink it in the Project tab";
+    dl->AddText(ImVec2(p0.x + 10, p0.y + 10), IM_COL32(220, 220, 220, 255), text);
+  }
+  HandleAlignment(app, origin, pinhole);
+  if (v.show_overlay) {
+    RenderOverlayIfNeeded(app, pinhole);
+    if (session.twin() && app.renderer->texture() && app.renderer->width() == img_w) {
+      const int alpha = static_cast<int>(std::clamp(v.overlay_opacity, 0.0f, 1.0f) * 255.0f);
+      dl->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(app.renderer->texture())), p0, p1,
+                   ImVec2(0, 0), ImVec2(1, 1), IM_COL32(255, 255, 255, alpha));
+    }
+  }
+  // Landmarks: twin points (projected at the working pose) and their image positions.
+  if (session.twin() && session.has_pose()) {
+    for (size_t i = 0; i < app.landmarks.pairs.size(); ++i) {
+      const LandmarkPair& lp = app.landmarks.pairs[i];
+      const Eigen::Vector2d tw = pinhole.ProjectPinhole(session.pose() * lp.point_in_twin);
+      const ImVec2 a = ScreenFromPixel(v, origin, tw.x(), tw.y());
+      dl->AddCircle(a, 5, IM_COL32(80, 200, 255, 255), 12, 2);
+      dl->AddText(ImVec2(a.x + 6, a.y - 6), IM_COL32(80, 200, 255, 255), std::to_string(i + 1).c_str());
+      if (lp.has_pixel) {
+        const ImVec2 b = ScreenFromPixel(v, origin, lp.pixel.x(), lp.pixel.y());
+        dl->AddCircleFilled(b, 4, IM_COL32(255, 200, 40, 255));
+        dl->AddLine(a, b, IM_COL32(255, 200, 40, 160), 1.5f);
+      }
+    }
+  }
+  if (!app.frame_error.empty())
+    dl->AddText(ImVec2(origin.x + 8, origin.y + size.y - 22), IM_COL32(255, 110, 110, 255), app.frame_error.c_str());
+  if (app.drag.kind != DragState::Kind::kNone && app.drag.kind != DragState::Kind::kPan)
+    dl->AddText(ImVec2(origin.x + 8, origin.y + 6), IM_COL32(255, 230, 120, 255),
+                ImGui::GetIO().KeyShift ? "fine" : (ImGui::GetIO().KeyCtrl ? "coarse" : "aligning"));
+  dl->PopClipRect();
+}
+
+}  // namespace twinlabel::ui

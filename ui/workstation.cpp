@@ -1,0 +1,282 @@
+#include "ui/workstation.h"
+
+#include "ui/gl.h"  // before GLFW, so that the GL prototypes are declared
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "ui/gl.h"
+#include "ui/gl_program.h"
+#include "ui/panels.h"
+#include "ui/recent_projects.h"
+
+namespace twinlabel::ui {
+namespace {
+
+double NowSeconds() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+// A draggable bar between two panes; returns the drag delta along its axis (screen pixels).
+float Splitter(const char* id, bool vertical, float thickness, float length) {
+  const ImVec2 size = vertical ? ImVec2(thickness, length) : ImVec2(length, thickness);
+  ImGui::InvisibleButton(id, size);
+  const bool active = ImGui::IsItemActive();
+  if (ImGui::IsItemHovered() || active)
+    ImGui::SetMouseCursor(vertical ? ImGuiMouseCursor_ResizeEW : ImGuiMouseCursor_ResizeNS);
+  const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
+  ImGui::GetWindowDrawList()->AddRectFilled(a, b, ImGui::GetColorU32(active ? ImGuiCol_SeparatorActive
+                                                                           : ImGuiCol_Separator));
+  if (!active) return 0.0f;
+  return vertical ? ImGui::GetIO().MouseDelta.x : ImGui::GetIO().MouseDelta.y;
+}
+
+void DrawMenuBar(AppState& app) {
+  if (!ImGui::BeginMainMenuBar()) return;
+  if (ImGui::BeginMenu("File")) {
+    if (ImGui::MenuItem("Open / new project...", "Ctrl+O")) app.show_project_browser = true;
+    if (ImGui::BeginMenu("Recent")) {
+      for (const std::string& path : LoadRecentProjects())
+        if (ImGui::MenuItem(path.c_str())) OpenProject(app, path);
+      ImGui::EndMenu();
+    }
+    if (ImGui::MenuItem("Save", "Ctrl+S", false, app.session != nullptr)) app.Flash("saved (every edit is stored)");
+    if (ImGui::MenuItem("Quit", "Ctrl+Q")) app.quit_requested = true;
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("Edit")) {
+    const bool has = app.session != nullptr;
+    const std::string undo = has ? "Undo " + app.session->history().UndoLabel() : "Undo";
+    const std::string redo = has ? "Redo " + app.session->history().RedoLabel() : "Redo";
+    if (ImGui::MenuItem(undo.c_str(), "Ctrl+Z", false, has && app.session->history().CanUndo()))
+      app.Report(app.session->Undo()), app.overlay_dirty = true;
+    if (ImGui::MenuItem(redo.c_str(), "Ctrl+Shift+Z", false, has && app.session->history().CanRedo()))
+      app.Report(app.session->Redo()), app.overlay_dirty = true;
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("View")) {
+    ImGui::MenuItem("Pose plots", nullptr, &app.show_plots);
+    ImGui::MenuItem("Film strip", nullptr, &app.show_film_strip);
+    if (ImGui::MenuItem("Fit image", "F")) app.view.fit_pending = true;
+    if (ImGui::MenuItem("Actual pixels (100 %)")) {
+      app.view.zoom = 1.0f;
+      app.view.fit_pending = false;
+    }
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("Help")) {
+    if (ImGui::MenuItem("Shortcuts", "?")) app.show_help = true;
+    ImGui::EndMenu();
+  }
+  const std::string title = app.session ? app.project_path + "  [" + app.session->sequence().name + "]"
+                                        : std::string("no project");
+  ImGui::SameLine(ImGui::GetWindowWidth() - ImGui::CalcTextSize(title.c_str()).x - 16);
+  ImGui::TextDisabled("%s", title.c_str());
+  ImGui::EndMainMenuBar();
+}
+
+void DrawLayout(AppState& app) {
+  const ImGuiViewport* vp = ImGui::GetMainViewport();
+  ImGui::SetNextWindowPos(vp->WorkPos);
+  ImGui::SetNextWindowSize(vp->WorkSize);
+  const ImGuiWindowFlags host_flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                                      ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoSavedSettings |
+                                      ImGuiWindowFlags_NoScrollWithMouse;
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
+  ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(0, 0));
+  ImGui::Begin("##workstation", nullptr, host_flags);
+  const float status_h = ImGui::GetFrameHeight() + 4;
+  const float splitter = 5.0f;
+  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  app.left_width = std::clamp(app.left_width, 150.0f, std::max(150.0f, avail.x - 200.0f));
+  app.bottom_height = std::clamp(app.bottom_height, 60.0f, std::max(60.0f, avail.y - status_h - 150.0f));
+  const float top_h = avail.y - status_h - app.bottom_height - splitter;
+  ImGui::PopStyleVar(2);
+
+  ImGui::BeginChild("##left", ImVec2(app.left_width, top_h), true);
+  if (ImGui::BeginTabBar("##lefttabs")) {
+    if (ImGui::BeginTabItem("Pose")) { DrawPosePanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("Twin")) { DrawStructuresPanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("Landmarks")) { DrawLandmarkPanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("Project")) { DrawProjectPanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("Jobs")) { DrawJobsPanel(app); ImGui::EndTabItem(); }
+    ImGui::EndTabBar();
+  }
+  ImGui::EndChild();
+  ImGui::SameLine(0, 0);
+  app.left_width += Splitter("##vsplit", true, splitter, top_h);
+  ImGui::SameLine(0, 0);
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(2, 2));
+  ImGui::BeginChild("##viewport", ImVec2(0, top_h), true, ImGuiWindowFlags_NoScrollbar |
+                                                              ImGuiWindowFlags_NoScrollWithMouse);
+  DrawViewportPanel(app);
+  ImGui::EndChild();
+  ImGui::PopStyleVar();
+  app.bottom_height -= Splitter("##hsplit", false, splitter, avail.x);
+  ImGui::BeginChild("##bottom", ImVec2(0, app.bottom_height), true);
+  DrawTimelinePanel(app);
+  if (app.show_plots) DrawPosePlotsPanel(app);
+  if (app.show_film_strip) DrawFilmStripPanel(app);
+  ImGui::EndChild();
+  ImGui::BeginChild("##status", ImVec2(0, status_h), false);
+  DrawStatusBar(app);
+  ImGui::EndChild();
+  ImGui::End();
+}
+
+// Takes the finished decode, if any, into the frame texture.
+void PumpDecoder(AppState& app) {
+  if (!app.fetcher || !app.session) return;
+  if (app.requested_frame != app.session->frame()) {
+    app.requested_frame = app.session->frame();
+    app.fetcher->Request(app.requested_frame);
+  }
+  if (std::optional<FetchedFrame> done = app.fetcher->Poll()) {
+    app.last_decode_ms = done->decode_ms;
+    if (!done->error.empty()) {
+      app.frame_error = "frame " + std::to_string(done->index) + ": " + done->error;
+    } else {
+      const cv::Mat& img = done->image;
+      UploadBgrTexture(app.frame_texture, app.frame_tex_w, app.frame_tex_h, img.data, img.cols, img.rows,
+                       img.channels(), img.step);
+      app.frame_error.clear();
+    }
+    app.shown_frame = done->index;
+  }
+}
+
+void AdvancePlayback(AppState& app, double dt) {
+  if (!app.session || !app.timeline.playing) return;
+  const double fps = app.session->fps();
+  app.timeline.play_clock_s += dt;
+  const int64_t steps = static_cast<int64_t>(app.timeline.play_clock_s * fps);
+  if (steps <= 0) return;
+  app.timeline.play_clock_s -= steps / fps;
+  int64_t next = app.session->frame() + steps;
+  if (next >= app.session->frame_count()) {
+    next = app.session->frame_count() - 1;
+    app.timeline.playing = false;
+  }
+  GoToFrame(app, next);
+}
+
+void SaveScreenshot(const std::string& path, int width, int height) {
+  std::vector<uint8_t> rgba(static_cast<size_t>(width) * height * 4);
+  glReadBuffer(GL_BACK);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  cv::Mat img(height, width, CV_8UC4, rgba.data()), bgr;
+  cv::flip(img, img, 0);
+  cv::cvtColor(img, bgr, cv::COLOR_RGBA2BGR);
+  if (!cv::imwrite(path, bgr)) std::fprintf(stderr, "twinlabel: cannot write screenshot %s\n", path.c_str());
+}
+
+void SaveUiStateOnExit(AppState& app) {
+  if (!app.session) return;
+  app.session->SaveUiState("frame", std::to_string(app.session->frame()));
+  app.session->SaveUiState("zoom", std::to_string(app.view.zoom));
+  app.session->SaveUiState("pan", std::to_string(app.view.pan_x) + " " + std::to_string(app.view.pan_y));
+}
+
+}  // namespace
+
+int RunWorkstation(const WorkstationOptions& options) {
+  glfwSetErrorCallback([](int code, const char* text) { std::fprintf(stderr, "glfw %d: %s\n", code, text); });
+  if (!glfwInit()) {
+    std::fprintf(stderr, "twinlabel: cannot open a window (no display? try xvfb-run)\n");
+    return 1;
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GL_TRUE);
+  GLFWwindow* window = glfwCreateWindow(options.width, options.height, "twinlabel", nullptr, nullptr);
+  if (!window) {
+    std::fprintf(stderr, "twinlabel: cannot create an OpenGL 3.3 window\n");
+    glfwTerminate();
+    return 1;
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(options.vsync ? 1 : 0);
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGuiIO& io = ImGui::GetIO();
+  io.IniFilename = nullptr;  // fixed layout; per-project state lives in the store
+  ImGui::StyleColorsDark();
+  ImGui_ImplGlfw_InitForOpenGL(window, true);
+  ImGui_ImplOpenGL3_Init("#version 330 core");
+
+  int exit_code = 0;
+  {
+    AppState app;
+    app.author = options.author;
+    app.force_overlay_render = options.force_overlay_render;
+    app.renderer = std::make_unique<TwinRenderer>();
+    if (!options.project.empty()) OpenProject(app, options.project);
+    else app.show_project_browser = true;
+
+    std::ofstream frame_times;
+    if (!options.frame_times_path.empty()) frame_times.open(options.frame_times_path);
+    double last = NowSeconds();
+    int frame_number = 0;
+    while (!glfwWindowShouldClose(window) && !app.quit_requested) {
+      glfwPollEvents();
+      const double now = NowSeconds();
+      const double dt = now - last;
+      last = now;
+      app.now_s = now;
+      app.frame_ms = dt * 1000.0;
+      app.ui_fps = app.ui_fps == 0 ? 1.0 / std::max(dt, 1e-6) : 0.9 * app.ui_fps + 0.1 / std::max(dt, 1e-6);
+      if (frame_times.is_open() && frame_number > 0) frame_times << dt * 1000.0 << "\n";
+
+      AdvancePlayback(app, dt);
+      PumpDecoder(app);
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      HandleShortcuts(app);
+      DrawMenuBar(app);
+      DrawLayout(app);
+      DrawHelpOverlay(app);
+      ImGui::Render();
+
+      int fb_w = 0, fb_h = 0;
+      glfwGetFramebufferSize(window, &fb_w, &fb_h);
+      glBindFramebuffer(GL_FRAMEBUFFER, 0);
+      glViewport(0, 0, fb_w, fb_h);
+      glClearColor(0.08f, 0.08f, 0.09f, 1.0f);
+      glClear(GL_COLOR_BUFFER_BIT);
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      ++frame_number;
+      const bool last_frame = options.max_frames > 0 && frame_number >= options.max_frames;
+      if (!options.screenshot_path.empty() && (last_frame || glfwWindowShouldClose(window) || app.quit_requested))
+        SaveScreenshot(options.screenshot_path, fb_w, fb_h);
+      glfwSwapBuffers(window);
+      if (last_frame) break;
+    }
+    SaveUiStateOnExit(app);
+    for (BackgroundJob& job : app.jobs) {
+      job.job->RequestCancel();
+      if (job.thread && job.thread->joinable()) job.thread->join();
+    }
+    if (app.frame_texture) glDeleteTextures(1, &app.frame_texture);
+    app.fetcher.reset();
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return exit_code;
+}
+
+}  // namespace twinlabel::ui

@@ -1,0 +1,25 @@
+#pragma once
+// The labelling workstation window (GLFW + Dear ImGui 1.86 + OpenGL 3.3 core).
+#include <string>
+
+namespace twinlabel::ui {
+
+struct WorkstationOptions {
+  std::string project;            // project to open (empty: start with the project panel)
+  int width = 1600;               // window size (screen pixels)
+  int height = 1000;
+  std::string author;             // keyframe author (empty: the store's default)
+  // Testing and benchmarks: quit after this many frames (0 = run until closed) and save the last frame as PNG.
+  int max_frames = 0;
+  std::string screenshot_path;
+  bool vsync = true;
+  // Benchmarks: re-render the twin every frame even when nothing changed.
+  bool force_overlay_render = false;
+  // Benchmarks: where to write per-frame times (ms), one per line (empty: nowhere).
+  std::string frame_times_path;
+};
+
+// Runs the window until it is closed; returns a process exit code (1 when no window can be opened).
+int RunWorkstation(const WorkstationOptions& options);
+
+}  // namespace twinlabel::ui
