@@ -93,6 +93,23 @@ class BgrConverter {
   bool full_range_ = false;
 };
 
+// Codecs whose frame-threaded decoder gives bit-identical frames after a flush and seek (checked by the tests).
+// Theora/VP3 does not: after seeking back, a frame-threaded decode differs from the sequential one.
+bool FrameThreadingIsExact(AVCodecID codec) {
+  switch (codec) {
+    case AV_CODEC_ID_H264:
+    case AV_CODEC_ID_HEVC:
+    case AV_CODEC_ID_VP8:
+    case AV_CODEC_ID_VP9:
+    case AV_CODEC_ID_AV1:
+    case AV_CODEC_ID_MPEG4:
+    case AV_CODEC_ID_MJPEG:
+      return true;
+    default:
+      return false;
+  }
+}
+
 class FfmpegVideoSource final : public VideoSource {
  public:
   explicit FfmpegVideoSource(const VideoOpenOptions& options) : options_(options), cache_(options.cache_bytes) {}
@@ -124,7 +141,8 @@ class FfmpegVideoSource final : public VideoSource {
     ret = avcodec_parameters_to_context(decoder_, stream_->codecpar);
     if (ret < 0) return Status::Error("bad codec parameters: " + AvErrorText(ret));
     decoder_->thread_count = options_.decode_threads;
-    decoder_->thread_type = FF_THREAD_FRAME | FF_THREAD_SLICE;
+    decoder_->thread_type = FrameThreadingIsExact(stream_->codecpar->codec_id) ? FF_THREAD_FRAME | FF_THREAD_SLICE
+                                                                               : FF_THREAD_SLICE;
     decoder_->pkt_timebase = stream_->time_base;
     ret = avcodec_open2(decoder_, codec, nullptr);
     if (ret < 0) return Status::Error(std::string("cannot open the ") + codec->name + " decoder: " + AvErrorText(ret));
@@ -323,6 +341,7 @@ class FfmpegVideoSource final : public VideoSource {
     start_pts_ = AV_NOPTS_VALUE;
     last_output_ = -1;
     output_count_ = 0;
+    previous_packet_ = -1;
   }
 
   // Decodes forward until `target` is output (kFound), a later frame is output first (kPassed), or the stream
@@ -365,21 +384,32 @@ class FfmpegVideoSource final : public VideoSource {
         av_packet_unref(packet_);
         continue;
       }
-      if (packet_->pts == AV_NOPTS_VALUE && index_.timestamps_valid) packet_->pts = packet_->dts;
-      const bool key = (packet_->flags & AV_PKT_FLAG_KEY) != 0;
+      // Identify the packet in the index (by timestamp, else byte position, else as the successor of the last
+      // one) and stamp it with the index's pts, so the decoded frame maps to exactly one frame number. Demuxers
+      // such as Ogg give no timestamps to some packets right after a seek.
+      int64_t number = -1;
+      if (index_.timestamps_valid) {
+        if (packet_->pts != AV_NOPTS_VALUE) number = PacketNumberOfPts(packet_->pts);
+        if (number < 0 && packet_->pts == AV_NOPTS_VALUE && packet_->pos >= 0) number = index_.PacketOfPos(packet_->pos);
+        if (number < 0 && packet_->pts == AV_NOPTS_VALUE && previous_packet_ >= 0 &&
+            previous_packet_ + 1 < static_cast<int64_t>(index_.packets.size())) {
+          number = previous_packet_ + 1;
+        }
+        packet_->pts = number >= 0 ? index_.packets[number].pts : AV_NOPTS_VALUE;
+      }
+      previous_packet_ = number;
+      const bool key = (packet_->flags & AV_PKT_FLAG_KEY) != 0 || (number >= 0 && index_.packets[number].key);
       if (waiting_for_key_ && index_.timestamps_valid) {
-        if (!key) {
+        if (!key || number < 0) {
           av_packet_unref(packet_);
           continue;
         }
-        waiting_for_key_ = false;
         start_pts_ = packet_->pts;
       }
       waiting_for_key_ = false;
-      const int64_t packet_number = PacketNumberOf(*packet_);
-      if (packet_number >= 0) {
-        if (first_fed_packet_ < 0) first_fed_packet_ = static_cast<int32_t>(packet_number);
-        last_fed_packet_ = std::max<int32_t>(last_fed_packet_, static_cast<int32_t>(packet_number));
+      if (number >= 0) {
+        if (first_fed_packet_ < 0) first_fed_packet_ = static_cast<int32_t>(number);
+        last_fed_packet_ = std::max<int32_t>(last_fed_packet_, static_cast<int32_t>(number));
       }
       const int send = avcodec_send_packet(decoder_, packet_);
       av_packet_unref(packet_);
@@ -395,7 +425,7 @@ class FfmpegVideoSource final : public VideoSource {
   int64_t Accept(const AVFrame* frame, int64_t target) {
     int64_t f = -1;
     if (index_.timestamps_valid) {
-      int64_t pts = frame->pts != AV_NOPTS_VALUE ? frame->pts : frame->best_effort_timestamp;
+      const int64_t pts = frame->pts;  // stamped from the index when the packet was sent
       if (pts == AV_NOPTS_VALUE) return -1;
       if (start_pts_ != AV_NOPTS_VALUE && pts < start_pts_) return -1;
       f = index_.FrameOfPts(pts);
@@ -416,9 +446,8 @@ class FfmpegVideoSource final : public VideoSource {
   }
 
   // Decode-order number of a demuxed packet, by its timestamp (or -1).
-  int64_t PacketNumberOf(const AVPacket& packet) const {
-    if (!index_.timestamps_valid || packet.pts == AV_NOPTS_VALUE) return -1;
-    const int64_t f = index_.FrameOfPts(packet.pts);
+  int64_t PacketNumberOfPts(int64_t pts) const {
+    const int64_t f = index_.FrameOfPts(pts);
     return f < 0 ? -1 : index_.frame_packet[f];
   }
 
@@ -479,6 +508,7 @@ class FfmpegVideoSource final : public VideoSource {
   int32_t last_fed_packet_ = -1;
   int64_t start_pts_ = AV_NOPTS_VALUE;
   int64_t last_output_ = -1;
+  int64_t previous_packet_ = -1;
   int64_t output_count_ = 0;
   int64_t decode_errors_ = 0;
   int64_t seeks_ = 0;

@@ -55,7 +55,8 @@ void CheckAgainstContainer(const AVFormatContext* format, const AVStream* stream
     index->damage = "I/O error: " + internal::AvErrorText(format->pb->error);
     return;
   }
-  if (stream->nb_frames > 0 && packets_seen < stream->nb_frames) {
+  // One missing sample is common (AVI drop frames); more than that and 1% means the file was cut.
+  if (stream->nb_frames > 0 && stream->nb_frames - packets_seen > std::max<int64_t>(1, stream->nb_frames / 100)) {
     index->damaged = true;
     index->damage = "the container lists " + std::to_string(stream->nb_frames) + " frames but only " +
                     std::to_string(packets_seen) + " are readable (truncated file?)";
@@ -87,6 +88,13 @@ int64_t VideoIndex::FrameOfPts(int64_t pts) const {
   auto it = std::lower_bound(frame_pts.begin(), frame_pts.end(), pts);
   if (it == frame_pts.end() || *it != pts) return -1;
   return it - frame_pts.begin();
+}
+
+int64_t VideoIndex::PacketOfPos(int64_t pos) const {
+  auto it = std::lower_bound(packets_by_pos.begin(), packets_by_pos.end(), pos,
+                             [&](int32_t p, int64_t value) { return packets[p].pos < value; });
+  if (it == packets_by_pos.end() || packets[*it].pos != pos) return -1;
+  return *it;
 }
 
 void VideoIndex::Finalize() {
@@ -128,6 +136,21 @@ void VideoIndex::Finalize() {
     if (frame >= 0) keyframe_frames.push_back(static_cast<int32_t>(frame));
   }
   std::sort(keyframe_frames.begin(), keyframe_frames.end());
+  packets_by_pos.clear();
+  bool positions_known = true;
+  for (const auto& packet : packets) positions_known = positions_known && packet.pos >= 0;
+  if (positions_known) {
+    packets_by_pos.resize(n);
+    std::iota(packets_by_pos.begin(), packets_by_pos.end(), 0);
+    std::sort(packets_by_pos.begin(), packets_by_pos.end(),
+              [&](int32_t a, int32_t b) { return packets[a].pos < packets[b].pos; });
+    for (int32_t i = 1; i < n; ++i) {
+      if (packets[packets_by_pos[i]].pos == packets[packets_by_pos[i - 1]].pos) {
+        packets_by_pos.clear();
+        break;
+      }
+    }
+  }
 }
 
 StatusOr<VideoIndex> BuildVideoIndex(AVFormatContext* format, int stream_index, bool codec_reorders) {

@@ -42,10 +42,13 @@ struct VideoIndex {
   std::vector<int32_t> keyframe_packets;
   std::vector<int32_t> frame_seek_key;
   std::vector<int32_t> keyframe_frames;  // presentation indices of the keyframes, ascending
+  std::vector<int32_t> packets_by_pos;   // packet numbers sorted by byte offset (empty when offsets repeat)
 
   int64_t frame_count() const { return static_cast<int64_t>(frame_pts.size()); }
   // Presentation index of the frame with timestamp `pts`, or -1.
   int64_t FrameOfPts(int64_t pts) const;
+  // Decode-order number of the packet at byte offset `pos`, or -1 (also when offsets are not unique).
+  int64_t PacketOfPos(int64_t pos) const;
   // Fills the derived tables from `packets`; sets timestamps_valid.
   void Finalize();
 };

@@ -46,10 +46,12 @@ inline bool MakeVideo(const std::string& lavfi_source, const std::string& args, 
 
 // Decodes every frame of `path` with the ffmpeg CLI into BGR images (presentation order, no frame dropping or
 // duplication). The swscale flags match our decoder's so the pixels can be compared exactly.
-inline std::vector<cv::Mat> DecodeWithFfmpegCli(const std::string& path, int width, int height) {
+inline std::vector<cv::Mat> DecodeWithFfmpegCli(const std::string& path, int width, int height,
+                                                int max_frames = -1) {
   std::vector<cv::Mat> frames;
-  const std::string command = "ffmpeg -nostdin -v error -i \"" + path +
-                              "\" -map 0:v:0 -fps_mode passthrough -sws_flags bicubic+accurate_rnd+full_chroma_int"
+  const std::string limit = max_frames > 0 ? " -frames:v " + std::to_string(max_frames) : std::string();
+  const std::string command = "ffmpeg -nostdin -v error -i \"" + path + "\" -map 0:v:0" + limit +
+                              " -fps_mode passthrough -sws_flags bicubic+accurate_rnd+full_chroma_int"
                               " -f rawvideo -pix_fmt bgr24 -";
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return frames;
