@@ -1,5 +1,7 @@
 #include "assets/bop_format.h"
 
+#include "core/number_format.h"
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -54,17 +56,7 @@ std::array<int, 4> ParseBox(const json& j) {
   return b;
 }
 
-// Shortest decimal text that reads back as the same double.
-std::string Num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  for (int precision = 6; precision < 17; ++precision) {
-    char shorter[40];
-    std::snprintf(shorter, sizeof shorter, "%.*g", precision, v);
-    if (std::strtod(shorter, nullptr) == v) return shorter;
-  }
-  return buf;
-}
+std::string Num(double v) { return ShortestDouble(v); }
 
 std::string RowMajorText(const Rigid3& pose, const char* sep) {
   const auto r = pose.RotationRowMajor();

@@ -1,0 +1,28 @@
+#pragma once
+// Runs the anomaly detectors on a stored sequence and stores the flags: open flags are replaced, reviewed ones
+// (accepted, fixed, excluded) stay, and open flags raised while tracking (track disagreement, keyframe mismatch)
+// are kept because only the tracker can see them.
+#include <vector>
+
+#include "labelling/anomaly_detection.h"
+#include "labelling/project_store.h"
+
+namespace twinlabel {
+
+// Thresholds: the defaults of AnomalyOptions, overridden by project settings "anomaly.<field>" (e.g.
+// "anomaly.translation_cap_mm" = "20"). Unknown or malformed settings are an error naming the key.
+StatusOr<AnomalyOptions> AnomalyOptionsFromSettings(const ProjectStore& store);
+
+// The pose samples of a sequence: keyframes (is_keyframe) and stored per-frame poses (is_tracked when computed
+// by tracking), one per frame, keyframes winning.
+StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, const SequenceRecord& sequence);
+
+struct AnomalyCheckResult {
+  std::vector<AnomalyRecord> open;      // flags stored as open by this run (including kept tracking flags)
+  int64_t reviewed_kept = 0;            // reviewed flags left untouched
+  int64_t frames_checked = 0;
+};
+
+StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence);
+
+}  // namespace twinlabel

@@ -1,0 +1,54 @@
+#include "labelling/dataset_export.h"
+
+#include <chrono>
+
+#include "labelling/export_bop.h"
+#include "labelling/export_csv.h"
+#include "labelling/export_regression.h"
+
+namespace twinlabel {
+
+std::optional<ExportFormat> ExportFormatFromName(const std::string& name) {
+  if (name == "regression") return ExportFormat::kRegression;
+  if (name == "bop") return ExportFormat::kBop;
+  if (name == "csv") return ExportFormat::kCsv;
+  return std::nullopt;
+}
+
+bool DatasetExportOptions::Check() const {
+  return !out_dir.empty() && filter.Check() && size >= 16 && size <= 4096 && (image_ext == ".jpg" || image_ext == ".png") &&
+         jpeg_quality >= 1 && jpeg_quality <= 100 && threads >= 1;
+}
+
+StatusOr<DatasetExportResult> ExportDataset(const ProjectStore& store, const DatasetExportOptions& options, Job& job) {
+  if (!options.Check())
+    return Status::Error("export options: need --out, size 16-4096, .jpg or .png, quality 1-100, threads >= 1");
+  std::vector<SequenceRecord> sequences;
+  if (options.sequence.empty()) {
+    auto all = store.ListSequences();
+    if (!all.ok()) return all.status();
+    sequences = std::move(*all);
+  } else {
+    auto one = store.FindSequence(options.sequence);
+    if (!one.ok()) return one.status();
+    sequences.push_back(*one);
+  }
+  if (sequences.empty()) return Status::Error("the project has no sequences to export");
+  const auto start = std::chrono::steady_clock::now();
+  StatusOr<DatasetExportResult> result = Status::Error("unknown export format");
+  switch (options.format) {
+    case ExportFormat::kRegression: result = ExportRegression(store, sequences, options, job); break;
+    case ExportFormat::kBop: result = ExportBop(store, sequences, options, job); break;
+    case ExportFormat::kCsv: result = ExportCsv(store, sequences, options, job); break;
+  }
+  if (!result.ok()) return result;
+  result->sequences = static_cast<int64_t>(sequences.size());
+  result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (result->frames_written + result->frames_verified_existing == 0)
+    return Status::Error("nothing to export: no frame has a pose (after " +
+                         std::to_string(result->frames_excluded_flagged) + " frames under open flags and " +
+                         std::to_string(result->frames_excluded_review) + " excluded by review)");
+  return result;
+}
+
+}  // namespace twinlabel

@@ -1,0 +1,43 @@
+#pragma once
+// Dataset export of a labelled project: the pose-regression format of the kidney study (standardised images and
+// cam_from_prototype labels), the BOP scenewise layout, and CSV/pose-track JSON. Deterministic (same project ->
+// same bytes) and resumable (finished files are verified and skipped on a re-run).
+#include <string>
+#include <vector>
+
+#include "core/job.h"
+#include "labelling/export_selection.h"
+#include "labelling/project_store.h"
+
+namespace twinlabel {
+
+enum class ExportFormat { kRegression, kBop, kCsv };
+std::optional<ExportFormat> ExportFormatFromName(const std::string& name);
+
+struct DatasetExportOptions {
+  ExportFormat format = ExportFormat::kRegression;
+  std::string out_dir;
+  std::string sequence;          // name or id; empty = every sequence
+  ExportFilter filter;
+  int size = 224;                // regression: output images are size x size
+  std::string image_ext = ".jpg";  // regression: ".jpg" or ".png"
+  int jpeg_quality = 95;
+  int threads = 2;               // encoding threads
+  bool bop_per_structure = false;  // BOP: one obj_id per structure instead of one merged object
+  bool Check() const;
+};
+
+struct DatasetExportResult {
+  int64_t frames_written = 0;
+  int64_t frames_verified_existing = 0;  // already present and valid from an earlier run
+  int64_t frames_excluded_flagged = 0;
+  int64_t frames_excluded_review = 0;
+  int64_t sequences = 0;
+  std::string manifest_path;
+  double seconds = 0;
+};
+
+// Runs the export; progress and cancel through `job` (frames done / total).
+StatusOr<DatasetExportResult> ExportDataset(const ProjectStore& store, const DatasetExportOptions& options, Job& job);
+
+}  // namespace twinlabel

@@ -1,0 +1,26 @@
+#pragma once
+// Small pieces shared by the dataset exporters: atomic file writes, image verification, number formatting.
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/rigid3.h"
+#include "core/status.h"
+
+namespace twinlabel::export_util {
+
+// Encodes `image` by extension and writes it through a temporary file renamed into place, so an interrupted run
+// never leaves a truncated file under the final name.
+Status WriteImageAtomic(const std::string& path, const cv::Mat& image, const std::vector<int>& params = {});
+// Writes text the same way.
+Status WriteTextAtomic(const std::string& path, const std::string& text);
+// True when `path` exists and decodes to an image of the expected size (a finished file of an earlier run).
+bool IsFinishedImage(const std::string& path, int width, int height);
+// Shortest text that reads back as the same double.
+std::string Num(double v);
+// "r00 r01 ... r22 tx ty tz" style list of the 12 pose values (R row-major, t mm) with a separator.
+std::string PoseValues(const Rigid3& pose, const std::string& sep);
+// Creates a folder and its parents, with a message naming it on failure.
+Status MakeDirs(const std::string& dir);
+
+}  // namespace twinlabel::export_util

@@ -1,0 +1,61 @@
+#include "labelling/sequence_context.h"
+
+#include <filesystem>
+
+#include "assets/twin_io.h"
+
+namespace twinlabel {
+
+CameraModel SequenceCamera(const SequenceRecord& sequence) {
+  CameraModel cam;
+  cam.width = sequence.width;
+  cam.height = sequence.height;
+  cam.fx = sequence.fx;
+  cam.fy = sequence.fy;
+  cam.cx = sequence.cx;
+  cam.cy = sequence.cy;
+  cam.num_dist = static_cast<int>(std::min<size_t>(sequence.dist.size(), 8));
+  for (int i = 0; i < cam.num_dist; ++i) cam.dist[i] = sequence.dist[i];
+  return cam;
+}
+
+StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const SequenceRecord& sequence,
+                                              bool open_video) {
+  SequenceContext ctx;
+  ctx.sequence = sequence;
+  ctx.camera = SequenceCamera(sequence);
+  if (Status s = ctx.camera.Validate(); !s.ok())
+    return s.WithContext("sequence '" + sequence.name + "' has no usable camera");
+  if (sequence.twin_id == 0) return Status::Error("sequence '" + sequence.name + "' has no twin");
+  auto twin_record = store.GetTwin(sequence.twin_id);
+  if (!twin_record.ok()) return twin_record.status();
+  ctx.twin_record = *twin_record;
+  const std::string twin_path = store.ResolvePath(twin_record->description_path);
+  if (!std::filesystem::exists(twin_path))
+    return Status::Error("twin '" + twin_record->description_path + "' not found (looked for " + twin_path +
+                         "); relink it");
+  auto twin = LoadTwin(twin_path);
+  if (!twin.ok()) return twin.status().WithContext(twin_path);
+  ctx.twin = std::move(*twin);
+  // The store's display state wins over the description's, matched by structure name.
+  for (TwinStructure& s : ctx.twin.structures) {
+    for (const TwinStructureRecord& r : twin_record->structures) {
+      if (r.name != s.name) continue;
+      s.color = r.color;
+      s.opacity = r.opacity;
+      s.visible = r.visible;
+    }
+  }
+  if (twin_record->prototype_from_twin) ctx.twin.prototype_from_twin = twin_record->prototype_from_twin;
+  if (open_video) {
+    const std::string video_path = store.ResolvePath(sequence.video_path);
+    if (!std::filesystem::exists(video_path))
+      return Status::Error("video '" + sequence.video_path + "' not found (looked for " + video_path + "); relink it");
+    auto video = VideoSource::Open(video_path);
+    if (!video.ok()) return video.status().WithContext(video_path);
+    ctx.video = std::move(*video);
+  }
+  return ctx;
+}
+
+}  // namespace twinlabel
