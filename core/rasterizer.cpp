@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -169,8 +170,10 @@ void ShadePixel(const PatientTwin& twin, int s, const std::array<uint32_t, 3>& f
 void FillBackground(RasterImage* image, size_t begin, size_t end) {
   if (begin >= end) return;
   std::fill(image->depth.begin() + begin, image->depth.begin() + end, kInf);
-  std::fill(image->face_id.begin() + begin, image->face_id.begin() + end, -1);
-  std::fill(image->bary.begin() + begin, image->bary.begin() + end, Eigen::Vector2f::Zero());
+  // -1 is all one bits and 0.0f all zero bits: byte fills, which the C library does fastest.
+  static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
+  std::memset(image->face_id.data() + begin, 0xff, (end - begin) * sizeof(int32_t));
+  std::memset(static_cast<void*>(image->bary.data() + begin), 0, (end - begin) * sizeof(Eigen::Vector2f));
 }
 
 // Per covered pixel: exact depth and barycentrics from the ray through the pixel centre, then colour. Only the

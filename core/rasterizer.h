@@ -16,7 +16,8 @@
 
 namespace twinlabel {
 
-// Colour (RGB 0-1) of a structure's surface at texture coordinate uv; used for meshes that have uvs.
+// Colour (RGB 0-1) of a structure's surface at texture coordinate uv; used for meshes that have uvs. It must not
+// call the rasterizer itself (rendering keeps per-thread scratch buffers); different threads may render at once.
 using TextureFn = std::function<Eigen::Vector3f(int structure, const Eigen::Vector2f& uv)>;
 
 struct RasterOptions {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "core/mesh_primitives.h"
 
@@ -485,6 +486,29 @@ TEST(RasterizerTest, RasterizeIntoAReusedImageEqualsAFreshOne) {
   RenderDepthInto(cam, poses[1], twin, {}, &depth);
   EXPECT_EQ(std::count_if(depth.begin(), depth.end(), [](float d) { return std::isfinite(d); }),
             static_cast<long>(Rasterize(cam, poses[1], twin).CountPixels()));
+}
+
+TEST(RasterizerTest, ThreadsRenderIndependently) {
+  const PatientTwin twin = SingleStructureTwin(MakeEllipsoid(Eigen::Vector3d(40, 25, 20), 10));
+  const CameraModel cam = MakeCamera(160, 120, 170.0, 80, 60);
+  std::mt19937 gen(21);
+  std::vector<Rigid3> poses;
+  for (int k = 0; k < 4; ++k) poses.push_back(RandomPose(gen, 150));
+  std::vector<RasterImage> expected;
+  for (const Rigid3& pose : poses) expected.push_back(Rasterize(cam, pose, twin));
+  std::vector<int> mismatches(poses.size(), 0);
+  std::vector<std::thread> threads;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    threads.emplace_back([&, k] {
+      RasterImage image;
+      for (int repeat = 0; repeat < 5; ++repeat) {
+        RasterizeInto(cam, poses[k], twin, {}, &image);
+        mismatches[k] += image.face_id != expected[k].face_id || image.depth != expected[k].depth;
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (size_t k = 0; k < poses.size(); ++k) EXPECT_EQ(mismatches[k], 0) << "thread " << k;
 }
 
 TEST(RasterizerTest, VisibilityOfAStructureBehindAnother) {
