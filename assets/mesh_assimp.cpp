@@ -27,6 +27,31 @@ Eigen::Matrix4d ToEigen(const aiMatrix4x4& m) {
   return e;
 }
 
+// Every array a post-processing step will walk exists and every face index is in range.
+Status CheckRawScene(const aiScene& scene) {
+  if (scene.mNumMeshes > 0 && scene.mMeshes == nullptr) return Status::Error("the scene lists meshes it does not hold");
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh* mesh = scene.mMeshes[m];
+    if (mesh == nullptr) return Status::Error("mesh " + std::to_string(m) + " is missing");
+    if (mesh->mNumVertices > kMaxMeshElements || mesh->mNumFaces > kMaxMeshElements)
+      return Status::Error("mesh " + std::to_string(m) + " is too large");
+    if (mesh->mNumVertices > 0 && mesh->mVertices == nullptr)
+      return Status::Error("mesh " + std::to_string(m) + " has no vertex positions");
+    if (mesh->mNumFaces > 0 && mesh->mFaces == nullptr)
+      return Status::Error("mesh " + std::to_string(m) + " has a face count but no faces");
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices > 0 && face.mIndices == nullptr)
+        return Status::Error("face " + std::to_string(f) + " has no indices");
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
+        if (face.mIndices[k] >= mesh->mNumVertices)
+          return Status::Error("face " + std::to_string(f) + " refers to vertex " + std::to_string(face.mIndices[k]) +
+                               " but the mesh has " + std::to_string(mesh->mNumVertices));
+    }
+  }
+  return Status::Ok();
+}
+
 class AssimpReader {
  public:
   AssimpReader(const aiScene& scene, std::string file, bool allow_points)
@@ -168,7 +193,12 @@ StatusOr<std::vector<MeshPart>> ReadAssimpParts(const std::string& path, bool al
   }
   const aiScene* scene = nullptr;
   try {
-    scene = importer.ReadFile(path, flags);
+    // Parse without post-processing first: the post-processing steps trust the indices and crash on bad ones.
+    scene = importer.ReadFile(path, 0);
+    if (scene != nullptr) {
+      if (Status s = CheckRawScene(*scene); !s.ok()) return s.WithContext(path);
+      scene = importer.ApplyPostProcessing(flags);
+    }
   } catch (const std::exception& e) {
     return Status::Error(std::string("cannot read mesh: ") + e.what()).WithContext(path);
   }

@@ -73,6 +73,7 @@ StatusOr<std::vector<MeshPart>> ReadParts(const std::string& path, bool allow_po
   const std::string ext = internal::LowerExtension(path);
   if (ext == ".gltf" || ext == ".glb") return internal::ReadGltfParts(path, allow_points);
   if (ext == ".vtk") return internal::ReadVtkParts(path, allow_points);
+  if (ext == ".ply") return internal::ReadPlyParts(path, allow_points);
   if (ext == ".vtp" || ext == ".vtu")
     return Status::Error("VTK XML files are not supported; convert to legacy .vtk or .ply").WithContext(path);
   return internal::ReadAssimpParts(path, allow_points);

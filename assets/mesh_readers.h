@@ -17,6 +17,8 @@ inline constexpr size_t kMaxMeshElements = size_t{1} << 28;
 StatusOr<std::vector<MeshPart>> ReadAssimpParts(const std::string& path, bool allow_points);
 // glTF 2.0 (.gltf/.glb) through tinygltf: one part per TRIANGLES/STRIP/FAN primitive instance in the scene.
 StatusOr<std::vector<MeshPart>> ReadGltfParts(const std::string& path, bool allow_points);
+// PLY, ASCII or binary (either byte order); one part with vertex normals, colours and uvs when present.
+StatusOr<std::vector<MeshPart>> ReadPlyParts(const std::string& path, bool allow_points);
 // VTK legacy POLYDATA, ASCII or BINARY (big-endian), old and 5.1 cell layouts; one part.
 StatusOr<std::vector<MeshPart>> ReadVtkParts(const std::string& path, bool allow_points);
 // Text point list, one "x y z [nx ny nz]" per line; '#' starts a comment.

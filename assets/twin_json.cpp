@@ -153,7 +153,7 @@ StatusOr<PatientTwin> ReadTwinJson(const std::string& path, const TwinLoadOption
   }
   if (report != nullptr && scale != 1.0)
     report->warnings.push_back("twin.json gives units \"" + doc["units"].get<std::string>() +
-                               "\"; coordinates scaled by " + std::to_string(scale) + " to mm");
+                               "\"; coordinates scaled by " + nlohmann::json(scale).dump() + " to mm");
   return twin;
 }
 
