@@ -5,6 +5,19 @@
 #include <utility>
 
 namespace twinlabel::raster_internal {
+namespace {
+
+// ceil and floor for values known to be within int range; without SSE4.1 std::ceil is a library call.
+inline int CeilToInt(double v) {
+  const int i = static_cast<int>(v);
+  return i < v ? i + 1 : i;
+}
+inline int FloorToInt(double v) {
+  const int i = static_cast<int>(v);
+  return i > v ? i - 1 : i;
+}
+
+}  // namespace
 
 TriangleCoverage::Edge TriangleCoverage::MakeEdge(const ScreenVertex& a, const ScreenVertex& b) {
   Edge e;
@@ -59,7 +72,7 @@ bool TriangleCoverage::RowSpan(int y, int x_min, int x_max, int* lo_out, int* hi
       } else if (xc > hi) {
         c = hi + 1;
       } else {
-        c = static_cast<int>(std::ceil(xc));
+        c = CeilToInt(xc);
       }
       while (c <= hi && !e.Inside(c, py)) ++c;
       while (c > lo && e.Inside(c - 1, py)) --c;
@@ -71,7 +84,7 @@ bool TriangleCoverage::RowSpan(int y, int x_min, int x_max, int* lo_out, int* hi
       } else if (xc < lo) {
         c = lo - 1;
       } else {
-        c = static_cast<int>(std::floor(xc));
+        c = FloorToInt(xc);
       }
       while (c >= lo && !e.Inside(c, py)) --c;
       while (c < hi && e.Inside(c + 1, py)) ++c;
@@ -93,10 +106,10 @@ size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const Screen
   // Also rejects NaN: every comparison with NaN is false.
   if (!(max_x >= 0 && min_x <= width - 1 && max_y >= 0 && min_y <= height - 1)) return 0;
   if (!std::isfinite(min_x) || !std::isfinite(max_x) || !std::isfinite(min_y) || !std::isfinite(max_y)) return 0;
-  const int x0 = min_x <= 0 ? 0 : static_cast<int>(std::ceil(min_x));
-  const int x1 = max_x >= width - 1 ? width - 1 : static_cast<int>(std::floor(max_x));
-  const int y0 = min_y <= 0 ? 0 : static_cast<int>(std::ceil(min_y));
-  const int y1 = max_y >= height - 1 ? height - 1 : static_cast<int>(std::floor(max_y));
+  const int x0 = min_x <= 0 ? 0 : CeilToInt(min_x);
+  const int x1 = max_x >= width - 1 ? width - 1 : FloorToInt(max_x);
+  const int y0 = min_y <= 0 ? 0 : CeilToInt(min_y);
+  const int y1 = max_y >= height - 1 ? height - 1 : FloorToInt(max_y);
   if (x0 > x1 || y0 > y1) return 0;
 
   TriangleCoverage coverage;
@@ -113,13 +126,12 @@ size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const Screen
 
   size_t drawn = 0;
   int span_min_x = x1 + 1, span_max_x = x0 - 1, span_min_y = y1 + 1, span_max_y = y0 - 1;
-  for (int y = y0; y <= y1; ++y) {
-    int lo, hi;
-    if (!coverage.RowSpan(y, x0, x1, &lo, &hi)) continue;
+  // Depth test and write of pixels [lo, hi] of row y.
+  auto draw_span = [&](int y, int lo, int hi) {
     span_min_x = std::min(span_min_x, lo);
     span_max_x = std::max(span_max_x, hi);
     span_min_y = std::min(span_min_y, y);
-    span_max_y = y;
+    span_max_y = std::max(span_max_y, y);
     const double w_row = a.w + (y - a.y) * dwdy - a.x * dwdx;  // w at x = 0 on this row
     const size_t row = static_cast<size_t>(y) * width;
     float* inv_depth = target.inv_depth + row;
@@ -143,6 +155,17 @@ size_t ScanTriangle(const ScreenVertex& v0, const ScreenVertex& v1, const Screen
           ++drawn;
         }
       }
+    }
+  };
+  if ((x1 - x0 + 1) * (y1 - y0 + 1) <= 4) {
+    // Small triangles (most of a dense mesh): testing the few pixel centres directly is cheaper than spans.
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        if (coverage.Covers(x, y)) draw_span(y, x, x);
+  } else {
+    for (int y = y0; y <= y1; ++y) {
+      int lo, hi;
+      if (coverage.RowSpan(y, x0, x1, &lo, &hi)) draw_span(y, lo, hi);
     }
   }
   if (span_max_y >= span_min_y) {
