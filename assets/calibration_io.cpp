@@ -17,8 +17,9 @@ cv::Mat ToCv(const Eigen::MatrixXd& m) {
   return out;
 }
 
+// No distortion is written as five zeros: OpenCV cannot read back an empty 1x0 matrix.
 cv::Mat DistortionRow(const CameraModel& cam) {
-  cv::Mat d(1, cam.num_dist, CV_64F);
+  cv::Mat d = cv::Mat::zeros(1, cam.num_dist == 0 ? 5 : cam.num_dist, CV_64F);
   for (int i = 0; i < cam.num_dist; ++i) d.at<double>(0, i) = cam.dist[i];
   return d;
 }
