@@ -12,11 +12,12 @@
 namespace twinlabel {
 
 bool FeatureTrackerOptions::Check() const {
-  return max_features > 0 && min_features >= 0 && min_features <= max_features && min_distance_px > 0 &&
+  return max_features > 0 && min_features >= 0 && min_features <= max_features && replenish_fraction >= 0 &&
+         replenish_fraction <= 1 && min_distance_px > 0 &&
          quality_level > 0 && block_size >= 3 && klt_window_px >= 5 && klt_levels >= 0 && fb_threshold_px > 0 &&
          refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 && match_ratio > 0 && match_ratio <= 1 &&
-         relocalise_radius_px > 0 && anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 &&
-         good_visible_fraction > 0 && pnp.Check() && view.Check();
+         relocalise_radius_px > 0 && promote_age >= 0 && anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 &&
+         good_visible_fraction > 0 && pnp.Check() && refine.Check() && view.Check();
 }
 
 FeatureTracker::FeatureTracker(const CameraModel& camera, const PatientTwin& twin,
@@ -72,9 +73,27 @@ void FeatureTracker::DetectFeatures(const cv::Mat& gray) {
   if (corners.empty()) return;
   cv::cornerSubPix(gray, corners, cv::Size(3, 3), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 20, 0.01));
+  auto image = std::make_shared<const cv::Mat>(gray.clone());
   for (const cv::Point2f& c : corners) {
-    if (auto p = view_.Lift(c)) features_.push_back({c, *p});
+    auto s = view_.LiftSurface(c);
+    if (!s) continue;
+    std::shared_ptr<const FeatureTemplate> tmpl;
+    if (options_.refine_templates) {
+      auto t = std::make_shared<FeatureTemplate>();
+      t->image = image;
+      t->pixel = Eigen::Vector2d(c.x, c.y);
+      t->normal_in_twin = s->normal_in_twin;
+      t->cam_from_twin = pose_;
+      tmpl = t;
+    }
+    features_.push_back({c, s->p_in_twin, 0, tmpl});
   }
+  detected_count_ = features_.size();
+}
+
+bool FeatureTracker::NeedsFeatures() const {
+  const double wanted = std::max<double>(options_.min_features, options_.replenish_fraction * detected_count_);
+  return static_cast<double>(features_.size()) < wanted;
 }
 
 void FeatureTracker::RefreshFeatures(const cv::Mat& gray) {
@@ -85,7 +104,7 @@ void FeatureTracker::RefreshFeatures(const cv::Mat& gray) {
     if (view_.Visible(f.p_in_twin)) kept.push_back(f);
   }
   features_ = std::move(kept);
-  if (static_cast<int>(features_.size()) < options_.min_features) DetectFeatures(gray);
+  if (NeedsFeatures()) DetectFeatures(gray);
   frames_since_refresh_ = 0;
 }
 
@@ -95,21 +114,28 @@ void FeatureTracker::MakeAnchor(const cv::Mat& gray, Anchor& anchor) {
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   orb_->detectAndCompute(gray, view_.FeatureMask(), keypoints, descriptors);
+  auto image = std::make_shared<const cv::Mat>(gray.clone());
   for (size_t i = 0; i < keypoints.size(); ++i) {
-    if (auto p = view_.Lift(keypoints[i].pt)) {
-      anchor.points.push_back(*p);
+    if (auto s = view_.LiftSurface(keypoints[i].pt)) {
+      anchor.points.push_back(s->p_in_twin);
+      auto t = std::make_shared<FeatureTemplate>();
+      t->image = image;
+      t->pixel = Eigen::Vector2d(keypoints[i].pt.x, keypoints[i].pt.y);
+      t->normal_in_twin = s->normal_in_twin;
+      t->cam_from_twin = view_.pose();
+      anchor.templates.push_back(t);
       anchor.descriptors.push_back(descriptors.row(static_cast<int>(i)));
     }
   }
 }
 
-FrameQuality FeatureTracker::Quality(int features, const PnpResult& pnp) const {
+FrameQuality FeatureTracker::Quality(int features, int inliers, double median_px, const Rigid3& pose) const {
   FrameQuality q;
   q.features = features;
-  q.inliers = static_cast<int>(pnp.inliers.size());
+  q.inliers = inliers;
   q.inlier_ratio = features > 0 ? static_cast<double>(q.inliers) / features : 0.0;
-  q.median_reprojection_px = pnp.median_reprojection_px;
-  q.visible_fraction = view_.InViewFraction(pnp.cam_from_twin);
+  q.median_reprojection_px = median_px;
+  q.visible_fraction = view_.InViewFraction(pose);
   const double c_count = std::min(1.0, static_cast<double>(q.inliers) / options_.good_inliers);
   const double c_ratio = std::min(1.0, q.inlier_ratio / 0.7);
   const double c_error = std::min(1.0, options_.good_reprojection_px / std::max(q.median_reprojection_px, 1e-9));
@@ -133,6 +159,7 @@ Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) 
     return Status::Error("found only " + std::to_string(features_.size()) +
                          " trackable features on the twin at the start pose (texture too weak or twin too small)");
   }
+  for (Feature& f : features_) f.age = options_.promote_age;  // lifted at the exact keyframe pose
   BuildPyramid(gray, prev_pyramid_);
   MakeAnchor(gray, key_anchor_);
   recent_anchor_ = Anchor();
@@ -140,6 +167,28 @@ Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) 
   frames_since_anchor_ = 0;
   started_ = true;
   return Status::Ok();
+}
+
+StatusOr<PnpResult> FeatureTracker::SolveEstablished(const std::vector<Feature>& features, const Rigid3& prior,
+                                                     std::vector<Eigen::Vector3d>* points,
+                                                     std::vector<Eigen::Vector2d>* pixels) const {
+  points->clear();
+  pixels->clear();
+  std::vector<Eigen::Vector3d> solver_points;
+  std::vector<Eigen::Vector2d> solver_pixels;
+  int established = 0;
+  for (const Feature& f : features) {
+    points->push_back(f.p_in_twin);
+    pixels->push_back(Undistort(f.pixel));
+    if (f.age >= options_.promote_age) ++established;
+  }
+  if (established < options_.pnp.min_inliers) return SolvePnpPose(*points, *pixels, K_, prior, options_.pnp);
+  for (size_t i = 0; i < features.size(); ++i) {
+    if (features[i].age < options_.promote_age) continue;
+    solver_points.push_back((*points)[i]);
+    solver_pixels.push_back((*pixels)[i]);
+  }
+  return SolvePnpPose(solver_points, solver_pixels, K_, prior, options_.pnp);
 }
 
 StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) {
@@ -158,7 +207,7 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   std::vector<Feature> tracked;
   if (!prev_pts.empty()) {
     const cv::Size win(options_.klt_window_px, options_.klt_window_px);
-    const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01);
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.001);
     std::vector<uchar> status, back_status;
     std::vector<float> err;
     cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, prev_pts, next_pts, status, err, win, options_.klt_levels,
@@ -173,16 +222,31 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
       if (d.x * d.x + d.y * d.y > options_.fb_threshold_px * options_.fb_threshold_px) continue;
       const cv::Point2f& p = next_pts[i];
       if (p.x < 0 || p.y < 0 || p.x > w - 1 || p.y > h - 1) continue;
-      tracked.push_back({p, features_[i].p_in_twin});
+      tracked.push_back({p, features_[i].p_in_twin, features_[i].age, features_[i].tmpl});
     }
   }
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
-  for (const Feature& f : tracked) {
-    points.push_back(f.p_in_twin);
-    pixels.push_back(Undistort(f.pixel));
+  StatusOr<PnpResult> pnp = SolveEstablished(tracked, predicted, &points, &pixels);
+  if (pnp.ok() && options_.refine_templates) {
+    // Pull each feature back onto its original appearance, then solve again from the first pose.
+    std::vector<Feature> verified;
+    verified.reserve(tracked.size());
+    for (Feature& f : tracked) {
+      if (!f.tmpl) {
+        verified.push_back(f);
+        continue;
+      }
+      const cv::Point2f projected = ProjectRaw(pnp->cam_from_twin, f.p_in_twin);
+      const auto x = RefineAgainstTemplate(gray, Eigen::Vector2d(projected.x, projected.y), *f.tmpl, f.p_in_twin,
+                                           pnp->cam_from_twin, camera_, options_.refine);
+      if (!x) continue;
+      f.pixel = cv::Point2f(static_cast<float>(x->x()), static_cast<float>(x->y()));
+      verified.push_back(f);
+    }
+    tracked = std::move(verified);
+    pnp = SolveEstablished(tracked, pnp->cam_from_twin, &points, &pixels);
   }
-  StatusOr<PnpResult> pnp = SolvePnpPose(points, pixels, K_, predicted, options_.pnp);
   if (!pnp.ok()) {
     prev_pyramid_ = std::move(pyramid);
     features_.clear();
@@ -195,21 +259,33 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
     return Status::Error("frame " + std::to_string(index) + ": pose jumped " + std::to_string(jump) +
                          " mm from the motion prediction");
   }
+  // Every tracked feature, established or new, is judged at the final pose.
+  const std::vector<double> errors = ReprojectionErrors(points, pixels, K_, pnp->cam_from_twin);
+  std::vector<Feature> inliers;
+  std::vector<double> inlier_errors;
+  for (size_t i = 0; i < tracked.size(); ++i) {
+    if (!(errors[i] < options_.pnp.ransac_threshold_px)) continue;
+    inliers.push_back(tracked[i]);
+    ++inliers.back().age;
+    inlier_errors.push_back(errors[i]);
+  }
+  double median = 0.0;
+  if (!inlier_errors.empty()) {
+    std::nth_element(inlier_errors.begin(), inlier_errors.begin() + inlier_errors.size() / 2, inlier_errors.end());
+    median = inlier_errors[inlier_errors.size() / 2];
+  }
   TrackedPose out;
   out.index = index;
   out.cam_from_twin = pnp->cam_from_twin;
-  out.quality = Quality(static_cast<int>(tracked.size()), *pnp);
-
-  std::vector<Feature> inliers;
-  inliers.reserve(pnp->inliers.size());
-  for (int i : pnp->inliers) inliers.push_back(tracked[static_cast<size_t>(i)]);
+  out.quality = Quality(static_cast<int>(prev_pts.size()), static_cast<int>(inliers.size()), median,
+                        pnp->cam_from_twin);
   features_ = std::move(inliers);
   velocity_ = pnp->cam_from_twin * pose_.Inverse();
   pose_ = pnp->cam_from_twin;
   prev_pyramid_ = std::move(pyramid);
   ++frames_since_refresh_;
   ++frames_since_anchor_;
-  if (frames_since_refresh_ >= options_.refresh_every || static_cast<int>(features_.size()) < options_.min_features) {
+  if (frames_since_refresh_ >= options_.refresh_every || NeedsFeatures()) {
     RefreshFeatures(gray);
   }
   if (orb_ && options_.anchor_refresh_every > 0 && frames_since_anchor_ >= options_.anchor_refresh_every &&
@@ -235,6 +311,7 @@ StatusOr<TrackedPose> FeatureTracker::Relocalise(const cv::Mat& image, int64_t i
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
   std::vector<cv::Point2f> raw;
+  std::vector<std::shared_ptr<const FeatureTemplate>> templates;
   cv::BFMatcher matcher(cv::NORM_HAMMING);
   const double r2 = options_.relocalise_radius_px * options_.relocalise_radius_px;
   for (const Anchor* anchor : {&key_anchor_, &recent_anchor_}) {
@@ -252,6 +329,7 @@ StatusOr<TrackedPose> FeatureTracker::Relocalise(const cv::Mat& image, int64_t i
       points.push_back(p);
       pixels.push_back(Undistort(kp));
       raw.push_back(kp);
+      templates.push_back(options_.refine_templates ? anchor->templates[static_cast<size_t>(m[0].trainIdx)] : nullptr);
     }
   }
   PnpOptions pnp_options = options_.pnp;
@@ -265,10 +343,14 @@ StatusOr<TrackedPose> FeatureTracker::Relocalise(const cv::Mat& image, int64_t i
   TrackedPose out;
   out.index = index;
   out.cam_from_twin = pnp->cam_from_twin;
-  out.quality = Quality(static_cast<int>(points.size()), *pnp);
+  out.quality = Quality(static_cast<int>(points.size()), static_cast<int>(pnp->inliers.size()),
+                        pnp->median_reprojection_px, pnp->cam_from_twin);
   out.quality.relocalised = true;
   features_.clear();
-  for (int i : pnp->inliers) features_.push_back({raw[static_cast<size_t>(i)], points[static_cast<size_t>(i)]});
+  for (int i : pnp->inliers) {
+    features_.push_back({raw[static_cast<size_t>(i)], points[static_cast<size_t>(i)], options_.promote_age,
+                         templates[static_cast<size_t>(i)]});
+  }
   pose_ = pnp->cam_from_twin;
   velocity_ = Rigid3::Identity();
   BuildPyramid(gray, prev_pyramid_);

@@ -14,23 +14,36 @@
 #include "core/status.h"
 #include "core/twin.h"
 #include "tracking/pnp_pose.h"
+#include "tracking/template_refiner.h"
 #include "tracking/track_types.h"
 #include "tracking/twin_view.h"
 
 namespace twinlabel {
 
 struct FeatureTrackerOptions {
-  // Features kept at most, and the count below which new ones are detected on the rendered twin.
+  // Features kept at most. New ones are detected on the rendered twin when fewer than
+  // max(min_features, replenish_fraction * the count after the last detection) remain: every re-detection lifts
+  // points at an estimated (slightly wrong) pose, so it is done only when needed.
   int max_features = 300;
-  int min_features = 150;
+  int min_features = 40;
+  double replenish_fraction = 0.5;
   // goodFeaturesToTrack: minimum distance between features (px), quality level, block size.
-  double min_distance_px = 10.0;
+  double min_distance_px = 7.0;
   double quality_level = 0.005;
   int block_size = 7;
   // KLT window (px), pyramid levels above the base, and the forward-backward consistency threshold (px).
   int klt_window_px = 21;
   int klt_levels = 3;
   double fb_threshold_px = 0.5;
+  // New features join the pose estimate after being inliers for this many frames (so that a flood of features
+  // on an occluding instrument cannot take over), as long as enough old ones remain for a pose
+  // (pnp.min_inliers); otherwise all features are used.
+  int promote_age = 3;
+  // Re-align tracked features with their appearance where they were detected (removes KLT drift), then
+  // re-solve the pose. The search starts where the first pose projects the feature's twin point, so a
+  // feature that follows something else (an instrument) no longer matches and is dropped.
+  bool refine_templates = true;
+  TemplateRefineOptions refine;
   // Re-render at the current pose every this many frames to drop hidden features and replenish.
   int refresh_every = 5;
   // A pose further than this from the constant-velocity prediction (mm at the twin radius) is a failure.
@@ -75,18 +88,25 @@ class FeatureTracker {
   struct Feature {
     cv::Point2f pixel;          // raw video pixel in the last image
     Eigen::Vector3d p_in_twin;  // lifted twin point (mm)
+    int age = 0;                // frames survived as an inlier
+    std::shared_ptr<const FeatureTemplate> tmpl;  // appearance where detected (null: none)
   };
   struct Anchor {
     std::vector<Eigen::Vector3d> points;
+    std::vector<std::shared_ptr<const FeatureTemplate>> templates;
     cv::Mat descriptors;
   };
 
   cv::Mat ToGray(const cv::Mat& image) const;
   void BuildPyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) const;
   void DetectFeatures(const cv::Mat& gray);
+  StatusOr<PnpResult> SolveEstablished(const std::vector<Feature>& features, const Rigid3& prior,
+                                       std::vector<Eigen::Vector3d>* points,
+                                       std::vector<Eigen::Vector2d>* pixels) const;
   void RefreshFeatures(const cv::Mat& gray);
+  bool NeedsFeatures() const;
   void MakeAnchor(const cv::Mat& gray, Anchor& anchor);
-  FrameQuality Quality(int features, const PnpResult& pnp) const;
+  FrameQuality Quality(int features, int inliers, double median_px, const Rigid3& pose) const;
   Eigen::Vector2d Undistort(const cv::Point2f& raw) const;
   cv::Point2f ProjectRaw(const Rigid3& pose, const Eigen::Vector3d& p_in_twin) const;
 
@@ -104,6 +124,7 @@ class FeatureTracker {
   Rigid3 pose_;
   Rigid3 velocity_;  // cam-frame motion of the last step: pose_t * pose_{t-1}^-1
   int frames_since_refresh_ = 0;
+  size_t detected_count_ = 0;  // features right after the last detection
   int frames_since_anchor_ = 0;
   Anchor key_anchor_;
   Anchor recent_anchor_;

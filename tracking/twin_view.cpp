@@ -83,6 +83,11 @@ cv::Mat TwinView::FeatureMask() const {
 }
 
 std::optional<Eigen::Vector3d> TwinView::Lift(const cv::Point2f& raw_pixel) const {
+  if (auto s = LiftSurface(raw_pixel)) return s->p_in_twin;
+  return std::nullopt;
+}
+
+std::optional<TwinView::SurfacePoint> TwinView::LiftSurface(const cv::Point2f& raw_pixel) const {
   if (!rendered_) throw std::logic_error("TwinView::Lift before Render");
   const Eigen::Vector2d raw(raw_pixel.x, raw_pixel.y);
   const Eigen::Vector2d pin = camera_.HasDistortion() ? camera_.UndistortPixel(raw) : raw;
@@ -110,7 +115,8 @@ std::optional<Eigen::Vector3d> TwinView::Lift(const cv::Point2f& raw_pixel) cons
   if (std::abs(p_in_cam.z() - rendered_z) > 2.0 * (options_.depth_tolerance_mm + options_.depth_tolerance_ratio * rendered_z)) {
     return std::nullopt;
   }
-  return pose_.Inverse() * p_in_cam;
+  const Rigid3 twin_from_cam = pose_.Inverse();
+  return SurfacePoint{twin_from_cam * p_in_cam, (twin_from_cam.rotation * n).normalized()};
 }
 
 bool TwinView::Visible(const Eigen::Vector3d& p_in_twin) const {

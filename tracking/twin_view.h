@@ -43,6 +43,12 @@ class TwinView {
   cv::Mat FeatureMask() const;
   // The twin point seen at a raw video pixel: the camera ray intersected with the rendered triangle.
   std::optional<Eigen::Vector3d> Lift(const cv::Point2f& raw_pixel) const;
+  // Lift, with the unit normal of the triangle hit (twin frame).
+  struct SurfacePoint {
+    Eigen::Vector3d p_in_twin;
+    Eigen::Vector3d normal_in_twin;
+  };
+  std::optional<SurfacePoint> LiftSurface(const cv::Point2f& raw_pixel) const;
   // Whether a twin point is in the image and not hidden by the twin itself at the last pose.
   bool Visible(const Eigen::Vector3d& p_in_twin) const;
   // Fraction of sampled twin vertices (up to 512) that project into the video image at a pose (z > 0).
