@@ -15,6 +15,7 @@ void SetupGui(CLI::App& command, Runner& run) {
   command.add_option("--frames", options->max_frames, "quit after N frames (tests, benchmarks)");
   command.add_option("--screenshot", options->screenshot_path, "save the last frame as PNG on exit");
   command.add_flag("--no-vsync{false}", options->vsync, "do not wait for vertical sync");
+  command.add_flag("--hide-overlay{false}", options->show_overlay, "start with the twin overlay hidden");
   run = [options, size]() {
     int w = 0, h = 0;
     if (std::sscanf(size->c_str(), "%dx%d", &w, &h) != 2 || w < 320 || h < 240)

@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/rasterizer.h"
 #include "ui/gl.h"
 #include "ui/gl_program.h"
 #include "ui/panels.h"
@@ -179,6 +180,41 @@ void SaveScreenshot(const std::string& path, int width, int height) {
   if (!cv::imwrite(path, bgr)) std::fprintf(stderr, "twinlabel: cannot write screenshot %s\n", path.c_str());
 }
 
+// Next to a screenshot: where the image of the current frame lies in it (screenshot pixels, top-left origin),
+// the frame and the working pose, so that tests can compare the overlay with an independent rendering.
+void SaveScreenshotInfo(const AppState& app, const std::string& path) {
+  std::FILE* f = std::fopen((path + ".json").c_str(), "w");
+  if (!f) return;
+  const ViewState& v = app.view;
+  const int img_w = app.session && app.session->has_camera() ? app.session->camera().width : 0;
+  const int img_h = app.session && app.session->has_camera() ? app.session->camera().height : 0;
+  const float x0 = v.canvas_x + v.pan_x, y0 = v.canvas_y + v.pan_y;
+  std::fprintf(f, "{\"frame\": %lld, \"image_size\": [%d, %d], \"zoom\": %.6f,\n",
+               static_cast<long long>(app.session ? app.session->frame() : -1), img_w, img_h, v.zoom);
+  std::fprintf(f, " \"image_rect\": [%.2f, %.2f, %.2f, %.2f],\n", x0, y0, x0 + img_w * v.zoom, y0 + img_h * v.zoom);
+  std::fprintf(f, " \"canvas_rect\": [%.2f, %.2f, %.2f, %.2f]", v.canvas_x, v.canvas_y, v.canvas_x + v.canvas_w,
+               v.canvas_y + v.canvas_h);
+  if (app.session && app.session->has_pose()) {
+    const Rigid3& p = app.session->pose();
+    std::fprintf(f, ",\n \"cam_from_twin\": {\"q_wxyz\": [%.9f, %.9f, %.9f, %.9f], \"t\": [%.6f, %.6f, %.6f]}",
+                 p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z(), p.translation.x(),
+                 p.translation.y(), p.translation.z());
+  }
+  std::fprintf(f, "}\n");
+  std::fclose(f);
+  // The CPU rasterizer's mask of the visible structures at the working pose (image pixels, 0/255): an independent
+  // answer to where the GL overlay must appear.
+  if (!app.session || !app.session->twin() || !app.session->has_pose() || img_w == 0) return;
+  RasterOptions raster;
+  for (size_t i = 0; i < app.styles.size(); ++i)
+    if (app.styles[i].visible) raster.structures.push_back(static_cast<int>(i));
+  if (raster.structures.empty()) return;
+  const RasterImage image =
+      Rasterize(app.session->camera().WithoutDistortion(), app.session->pose(), *app.session->twin(), raster);
+  std::vector<uint8_t> mask = image.Mask();
+  cv::imwrite(path + ".mask.png", cv::Mat(img_h, img_w, CV_8UC1, mask.data()));
+}
+
 void SaveUiStateOnExit(AppState& app) {
   if (!app.session) return;
   app.session->SaveUiState("frame", std::to_string(app.session->frame()));
@@ -223,6 +259,7 @@ int RunWorkstation(const WorkstationOptions& options) {
     app.renderer = std::make_unique<TwinRenderer>();
     if (!options.project.empty()) OpenProject(app, options.project);
     else app.show_project_browser = true;
+    app.view.show_overlay = options.show_overlay;
 
     std::ofstream frame_times;
     if (!options.frame_times_path.empty()) frame_times.open(options.frame_times_path);
@@ -258,8 +295,10 @@ int RunWorkstation(const WorkstationOptions& options) {
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
       ++frame_number;
       const bool last_frame = options.max_frames > 0 && frame_number >= options.max_frames;
-      if (!options.screenshot_path.empty() && (last_frame || glfwWindowShouldClose(window) || app.quit_requested))
+      if (!options.screenshot_path.empty() && (last_frame || glfwWindowShouldClose(window) || app.quit_requested)) {
         SaveScreenshot(options.screenshot_path, fb_w, fb_h);
+        SaveScreenshotInfo(app, options.screenshot_path);
+      }
       glfwSwapBuffers(window);
       if (last_frame) break;
     }

@@ -13,6 +13,8 @@ struct WorkstationOptions {
   int max_frames = 0;
   std::string screenshot_path;
   bool vsync = true;
+  // Start with the twin overlay hidden (tests compare screenshots with and without it).
+  bool show_overlay = true;
   // Benchmarks: re-render the twin every frame even when nothing changed.
   bool force_overlay_render = false;
   // Benchmarks: where to write per-frame times (ms), one per line (empty: nowhere).
