@@ -91,6 +91,10 @@ StatusOr<Eigen::Matrix3d> ReadK(const cv::FileNode& node, const std::string& key
 
 StatusOr<std::vector<double>> ReadDistortion(const cv::FileNode& node, const std::string& key) {
   if (node.empty() || node.isNone()) return std::vector<double>{};
+  // An empty matrix (rows or cols 0, as some writers store "no distortion") is no distortion.
+  if (node.isMap() && !node["rows"].empty() && !node["cols"].empty() &&
+      static_cast<int>(node["rows"]) * static_cast<int>(node["cols"]) == 0)
+    return std::vector<double>{};
   auto m = ReadMatrixNode(node, key);
   if (!m.ok()) return m.status();
   if (m->rows() != 1 && m->cols() != 1) return Status::Error("'" + key + "' must be a vector");

@@ -83,6 +83,25 @@ TEST(CalibrationIo, SaveLoadRoundTripYamlAndXml) {
   ExpectSameCamera(loaded->left, c.left);
 }
 
+TEST(CalibrationIo, NoDistortionRoundTrips) {
+  const fs::path dir = TempDir("nodist");
+  Calibration c;
+  c.left = StereoExample().left.WithoutDistortion();
+  ASSERT_TRUE(SaveCalibration((dir / "c.yaml").string(), c).ok());
+  auto loaded = LoadCalibration((dir / "c.yaml").string());
+  ASSERT_TRUE(loaded.ok()) << loaded.status().message();
+  EXPECT_FALSE(loaded->left.HasDistortion());
+  EXPECT_DOUBLE_EQ(loaded->left.fx, c.left.fx);
+  // An explicitly empty distortion matrix also reads as none.
+  WriteText(dir / "empty.yaml",
+            "%YAML:1.0\nimage_width: 64\nimage_height: 48\n"
+            "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [60, 0, 31.5, 0, 60, 23.5, 0, 0, 1]\n"
+            "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 0\n   dt: d\n   data: []\n");
+  auto empty = LoadCalibration((dir / "empty.yaml").string());
+  ASSERT_TRUE(empty.ok()) << empty.status().message();
+  EXPECT_EQ(empty->left.num_dist, 0);
+}
+
 TEST(CalibrationIo, SaveRejectsHalfStereo) {
   Calibration c = StereoExample();
   c.right_from_left.reset();
