@@ -28,6 +28,8 @@ struct TrackingSceneOptions {
   int occluder_from = -1;
   int occluder_to = -1;
   uint32_t seed = 7;
+  // Only frames [first_frame, frames) are rendered (frames[i - first_frame]); gt covers every frame.
+  int first_frame = 0;
 };
 
 struct TrackingScene {
@@ -83,6 +85,7 @@ inline TrackingScene MakeTrackingScene(const TrackingSceneOptions& options) {
   for (int i = 0; i < options.frames; ++i) {
     const Rigid3 pose = SceneTrajectory(i, options.speed);
     scene.gt.push_back(pose);
+    if (i < options.first_frame) continue;
     const RasterImage raster = Rasterize(pinhole, pose, scene.twin);
     cv::Mat image = background.clone();
     const Eigen::Matrix3d R = pose.RotationMatrix();
