@@ -6,43 +6,59 @@
 namespace twinlabel {
 namespace {
 
+// A fixed permutation of 0..255 (doubled to avoid wrapping), the lattice hash of classic Perlin noise. Seeds
+// shift the lattice instead of changing the table, so one table serves every seed.
+struct Permutation {
+  uint8_t p[512];
+  Permutation() {
+    uint8_t base[256];
+    for (int i = 0; i < 256; ++i) base[i] = static_cast<uint8_t>(i);
+    uint32_t state = 0x2545F491u;
+    for (int i = 255; i > 0; --i) {
+      state = state * 1664525u + 1013904223u;
+      const int j = static_cast<int>((state >> 8) % static_cast<uint32_t>(i + 1));
+      std::swap(base[i], base[j]);
+    }
+    for (int i = 0; i < 512; ++i) p[i] = base[i & 255];
+  }
+};
+
+const uint8_t* Perm() {
+  static const Permutation table;
+  return table.p;
+}
+
+// Lattice offsets of a seed (large, so different seeds use unrelated parts of the lattice).
+inline void SeedOffset(uint32_t seed, int32_t* ox, int32_t* oy, int32_t* oz) {
+  uint32_t h = seed * 0x9E3779B9u + 0x7F4A7C15u;
+  h ^= h >> 16;
+  h *= 0x85EBCA6Bu;
+  h ^= h >> 13;
+  *ox = static_cast<int32_t>(h & 0xFFu) + 17;
+  *oy = static_cast<int32_t>((h >> 8) & 0xFFu) + 59;
+  *oz = static_cast<int32_t>((h >> 16) & 0xFFu) + 101;
+}
+
 inline uint32_t Hash(int32_t x, int32_t y, int32_t z, uint32_t seed) {
-  uint32_t h = seed * 0x9E3779B9u;
-  h ^= static_cast<uint32_t>(x) * 0x85EBCA6Bu;
-  h = (h << 13) | (h >> 19);
-  h ^= static_cast<uint32_t>(y) * 0xC2B2AE35u;
-  h = (h << 17) | (h >> 15);
-  h ^= static_cast<uint32_t>(z) * 0x27D4EB2Fu;
-  h ^= h >> 16;
-  h *= 0x7FEB352Du;
-  h ^= h >> 15;
-  h *= 0x846CA68Bu;
-  h ^= h >> 16;
-  return h;
+  int32_t ox, oy, oz;
+  SeedOffset(seed, &ox, &oy, &oz);
+  const uint8_t* P = Perm();
+  const uint32_t a = P[P[P[(x + ox) & 255] + ((y + oy) & 255)] + ((z + oz) & 255)];
+  const uint32_t b = P[P[P[(x + ox + 91) & 255] + ((y + oy + 37) & 255)] + ((z + oz + 13) & 255)];
+  const uint32_t c = P[(a + b + static_cast<uint32_t>(x * 7 + y * 3 + z)) & 255];
+  return a | (b << 8) | (c << 16) | ((a ^ c) << 24);
 }
 
 inline float Fade(float t) { return t * t * t * (t * (t * 6.f - 15.f) + 10.f); }
 
+// The 12 cube-edge directions of improved Perlin noise (4 repeated to fill 16).
+constexpr float kGrad[16][3] = {{1, 1, 0}, {-1, 1, 0}, {1, -1, 0}, {-1, -1, 0}, {1, 0, 1},  {-1, 0, 1},
+                                {1, 0, -1}, {-1, 0, -1}, {0, 1, 1}, {0, -1, 1}, {0, 1, -1}, {0, -1, -1},
+                                {1, 1, 0}, {0, -1, 1}, {-1, 1, 0}, {0, -1, -1}};
+
 inline float Grad(uint32_t h, float x, float y, float z) {
-  // The 12 cube-edge directions of improved Perlin noise (4 repeated to fill 16).
-  switch (h & 15u) {
-    case 0: return x + y;
-    case 1: return -x + y;
-    case 2: return x - y;
-    case 3: return -x - y;
-    case 4: return x + z;
-    case 5: return -x + z;
-    case 6: return x - z;
-    case 7: return -x - z;
-    case 8: return y + z;
-    case 9: return -y + z;
-    case 10: return y - z;
-    case 11: return -y - z;
-    case 12: return x + y;
-    case 13: return -y + z;
-    case 14: return -x + y;
-    default: return -y - z;
-  }
+  const float* g = kGrad[h & 15u];
+  return g[0] * x + g[1] * y + g[2] * z;
 }
 
 inline float Lerp(float a, float b, float t) { return a + t * (b - a); }
@@ -64,17 +80,19 @@ inline float Ridge(const Eigen::Vector3f& p, uint32_t seed, float sharpness) {
 
 float GradientNoise(const Eigen::Vector3f& p, uint32_t seed) {
   const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
-  const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy), iz = static_cast<int32_t>(fz);
+  int32_t ox, oy, oz;
+  SeedOffset(seed, &ox, &oy, &oz);
+  const int X = (static_cast<int32_t>(fx) + ox) & 255, Y = (static_cast<int32_t>(fy) + oy) & 255,
+            Z = (static_cast<int32_t>(fz) + oz) & 255;
   const float x = p.x() - fx, y = p.y() - fy, z = p.z() - fz;
   const float u = Fade(x), v = Fade(y), w = Fade(z);
-  const float n000 = Grad(Hash(ix, iy, iz, seed), x, y, z);
-  const float n100 = Grad(Hash(ix + 1, iy, iz, seed), x - 1, y, z);
-  const float n010 = Grad(Hash(ix, iy + 1, iz, seed), x, y - 1, z);
-  const float n110 = Grad(Hash(ix + 1, iy + 1, iz, seed), x - 1, y - 1, z);
-  const float n001 = Grad(Hash(ix, iy, iz + 1, seed), x, y, z - 1);
-  const float n101 = Grad(Hash(ix + 1, iy, iz + 1, seed), x - 1, y, z - 1);
-  const float n011 = Grad(Hash(ix, iy + 1, iz + 1, seed), x, y - 1, z - 1);
-  const float n111 = Grad(Hash(ix + 1, iy + 1, iz + 1, seed), x - 1, y - 1, z - 1);
+  const uint8_t* P = Perm();
+  const int A = P[X] + Y, AA = P[A] + Z, AB = P[A + 1] + Z;
+  const int B = P[X + 1] + Y, BA = P[B] + Z, BB = P[B + 1] + Z;
+  const float n000 = Grad(P[AA], x, y, z), n100 = Grad(P[BA], x - 1, y, z);
+  const float n010 = Grad(P[AB], x, y - 1, z), n110 = Grad(P[BB], x - 1, y - 1, z);
+  const float n001 = Grad(P[AA + 1], x, y, z - 1), n101 = Grad(P[BA + 1], x - 1, y, z - 1);
+  const float n011 = Grad(P[AB + 1], x, y - 1, z - 1), n111 = Grad(P[BB + 1], x - 1, y - 1, z - 1);
   return Lerp(Lerp(Lerp(n000, n100, u), Lerp(n010, n110, u), v), Lerp(Lerp(n001, n101, u), Lerp(n011, n111, u), v),
               w);
 }
@@ -93,19 +111,22 @@ float FractalNoise(const Eigen::Vector3f& p, int octaves, uint32_t seed) {
 }
 
 CellularSample CellularNoise(const Eigen::Vector3f& p, uint32_t seed) {
-  const int32_t ix = static_cast<int32_t>(std::floor(p.x()));
-  const int32_t iy = static_cast<int32_t>(std::floor(p.y()));
-  const int32_t iz = static_cast<int32_t>(std::floor(p.z()));
+  // Feature points stay in the middle 70% of their cells, so the 2 x 2 x 2 cells nearest to p (instead of all
+  // 27 neighbours) almost always hold the nearest and second-nearest points.
+  const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+  const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy), iz = static_cast<int32_t>(fz);
+  const float rx = p.x() - fx, ry = p.y() - fy, rz = p.z() - fz;
+  const int sx = rx < 0.5f ? -1 : 0, sy = ry < 0.5f ? -1 : 0, sz = rz < 0.5f ? -1 : 0;
   float d1 = 1e9f, d2 = 1e9f;
   uint32_t best = 0;
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
+  for (int dz = sz; dz <= sz + 1; ++dz)
+    for (int dy = sy; dy <= sy + 1; ++dy)
+      for (int dx = sx; dx <= sx + 1; ++dx) {
         const uint32_t h = Hash(ix + dx, iy + dy, iz + dz, seed);
-        const float ox = static_cast<float>(h & 1023u) / 1024.f;
-        const float oy = static_cast<float>((h >> 10) & 1023u) / 1024.f;
-        const float oz = static_cast<float>((h >> 20) & 1023u) / 1024.f;
-        const float qx = ix + dx + ox - p.x(), qy = iy + dy + oy - p.y(), qz = iz + dz + oz - p.z();
+        const float ox = 0.15f + 0.7f * static_cast<float>(h & 1023u) / 1024.f;
+        const float oy = 0.15f + 0.7f * static_cast<float>((h >> 10) & 1023u) / 1024.f;
+        const float oz = 0.15f + 0.7f * static_cast<float>((h >> 20) & 1023u) / 1024.f;
+        const float qx = dx + ox - rx, qy = dy + oy - ry, qz = dz + oz - rz;
         const float d = qx * qx + qy * qy + qz * qz;
         if (d < d1) {
           d2 = d1;
@@ -122,16 +143,39 @@ CellularSample CellularNoise(const Eigen::Vector3f& p, uint32_t seed) {
   return s;
 }
 
+Eigen::Vector4f MaterialLowFrequency(SynthMaterial material, const Eigen::Vector3f& p, uint32_t seed) {
+  switch (material) {
+    case SynthMaterial::kParenchyma:
+      return {GradientNoise(p / 25.f, seed + 1), GradientNoise(p / 25.f, seed + 2),
+              0.5f + 0.5f * FractalNoise(p / 9.f, 3, seed + 3),
+              FractalNoise(p / 14.f + Eigen::Vector3f(3.1f, 0, 0), 2, seed + 5)};
+    case SynthMaterial::kTumour: return {0.5f + 0.5f * FractalNoise(p / 5.f, 3, seed + 12), 0, 0, 0};
+    case SynthMaterial::kArtery: return {0.5f + 0.5f * FractalNoise(p / 4.f, 3, seed + 21), 0, 0, 0};
+    case SynthMaterial::kVein: return {0.5f + 0.5f * FractalNoise(p / 5.f, 3, seed + 31), 0, 0, 0};
+    case SynthMaterial::kUreter: return {0.5f + 0.5f * FractalNoise(p / 4.f, 3, seed + 41), 0, 0, 0};
+    case SynthMaterial::kFat:
+      return {FractalNoise(p / 30.f, 1, seed + 54), FractalNoise(p / 30.f, 1, seed + 55),
+              FractalNoise(p / 45.f, 2, seed + 53), 0};
+    case SynthMaterial::kInstrument:
+      return {0.5f + 0.5f * FractalNoise(Eigen::Vector3f(p.x() / 40.f, p.y() * 2.f, p.z() * 2.f), 2, seed + 61), 0,
+              0, 0};
+  }
+  return Eigen::Vector4f::Zero();
+}
+
 SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, uint32_t seed) {
+  return MaterialAlbedo(material, p, MaterialLowFrequency(material, p, seed), seed);
+}
+
+SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, const Eigen::Vector4f& low,
+                           uint32_t seed) {
   SynthAlbedo out;
   switch (material) {
     case SynthMaterial::kParenchyma: {
-      const Eigen::Vector3f warp(FractalNoise(p / 25.f, 2, seed + 1), FractalNoise(p / 25.f, 2, seed + 2), 0.f);
-      const float tone = 0.5f + 0.5f * FractalNoise(p / 9.f, 4, seed + 3);
-      Eigen::Vector3f c = Mix({0.42f, 0.12f, 0.11f}, {0.66f, 0.30f, 0.22f}, std::clamp(tone, 0.f, 1.f));
+      const Eigen::Vector3f warp(low[0], low[1], 0.f);
+      Eigen::Vector3f c = Mix({0.42f, 0.12f, 0.11f}, {0.66f, 0.30f, 0.22f}, std::clamp(low[2], 0.f, 1.f));
       c *= 1.f + 0.14f * FractalNoise(p / 1.6f, 2, seed + 4);
-      const float fat = SmoothStep(0.30f, 0.65f, FractalNoise(p / 14.f + Eigen::Vector3f(3.1f, 0, 0), 3, seed + 5));
-      c = Mix(c, {0.86f, 0.70f, 0.42f}, 0.75f * fat);
+      c = Mix(c, {0.86f, 0.70f, 0.42f}, 0.75f * SmoothStep(0.30f, 0.65f, low[3]));
       const float vessels = Ridge(p / 8.f + 1.5f * warp, seed + 6, 0.06f);
       const float capillaries = Ridge(p / 3.5f + warp, seed + 7, 0.05f);
       c = Mix(c, {0.28f, 0.04f, 0.09f}, 0.75f * vessels);
@@ -143,8 +187,7 @@ SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, uin
     }
     case SynthMaterial::kTumour: {
       const CellularSample cell = CellularNoise(p / 4.f, seed + 11);
-      const float mottle = 0.5f + 0.5f * FractalNoise(p / 5.f, 3, seed + 12);
-      Eigen::Vector3f c = Mix({0.70f, 0.48f, 0.30f}, {0.90f, 0.72f, 0.45f}, std::clamp(mottle, 0.f, 1.f));
+      Eigen::Vector3f c = Mix({0.70f, 0.48f, 0.30f}, {0.90f, 0.72f, 0.45f}, std::clamp(low[0], 0.f, 1.f));
       c *= 0.75f + 0.25f * SmoothStep(0.f, 0.35f, cell.f2 - cell.f1);
       c = Mix(c, {0.55f, 0.15f, 0.12f}, 0.6f * Ridge(p / 6.f, seed + 13, 0.05f));
       out.rgb = c;
@@ -153,37 +196,34 @@ SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, uin
       break;
     }
     case SynthMaterial::kArtery: {
-      const float tone = 0.5f + 0.5f * FractalNoise(p / 4.f, 3, seed + 21);
-      out.rgb = Mix({0.66f, 0.22f, 0.22f}, {0.86f, 0.42f, 0.38f}, std::clamp(tone, 0.f, 1.f));
+      out.rgb = Mix({0.66f, 0.22f, 0.22f}, {0.86f, 0.42f, 0.38f}, std::clamp(low[0], 0.f, 1.f));
       out.rgb = Mix(out.rgb, {0.45f, 0.06f, 0.08f}, 0.5f * Ridge(p / 3.f, seed + 22, 0.06f));
       out.specular = 0.45f;
       out.shininess = 50.f;
       break;
     }
     case SynthMaterial::kVein: {
-      const float tone = 0.5f + 0.5f * FractalNoise(p / 5.f, 3, seed + 31);
-      out.rgb = Mix({0.22f, 0.14f, 0.33f}, {0.40f, 0.28f, 0.52f}, std::clamp(tone, 0.f, 1.f));
+      out.rgb = Mix({0.22f, 0.14f, 0.33f}, {0.40f, 0.28f, 0.52f}, std::clamp(low[0], 0.f, 1.f));
+      out.rgb *= 1.f + 0.1f * GradientNoise(p / 1.5f, seed + 32);
       out.specular = 0.50f;
       out.shininess = 55.f;
       break;
     }
     case SynthMaterial::kUreter: {
-      const float tone = 0.5f + 0.5f * FractalNoise(p / 4.f, 3, seed + 41);
-      out.rgb = Mix({0.76f, 0.66f, 0.52f}, {0.92f, 0.84f, 0.70f}, std::clamp(tone, 0.f, 1.f));
+      out.rgb = Mix({0.76f, 0.66f, 0.52f}, {0.92f, 0.84f, 0.70f}, std::clamp(low[0], 0.f, 1.f));
       out.rgb = Mix(out.rgb, {0.62f, 0.16f, 0.14f}, 0.7f * Ridge(p / 2.5f, seed + 42, 0.05f));
       out.specular = 0.35f;
       out.shininess = 40.f;
       break;
     }
     case SynthMaterial::kFat: {
-      const CellularSample cell = CellularNoise(p / 6.f, seed + 51);
-      Eigen::Vector3f c = Mix({0.93f, 0.78f, 0.38f}, {0.80f, 0.60f, 0.28f}, cell.cell_id);
-      const float border = 1.f - SmoothStep(0.f, 0.22f, cell.f2 - cell.f1);
-      c = Mix(c, {0.72f, 0.42f, 0.30f}, 0.65f * border);
-      c *= 1.f + 0.12f * FractalNoise(p / 2.f, 2, seed + 52);
-      const float peritoneum = SmoothStep(0.05f, 0.45f, FractalNoise(p / 45.f, 3, seed + 53));
-      c = Mix(c, {0.82f, 0.50f, 0.44f}, 0.8f * peritoneum);
-      const Eigen::Vector3f warp(FractalNoise(p / 30.f, 2, seed + 54), FractalNoise(p / 30.f, 2, seed + 55), 0.f);
+      const Eigen::Vector3f warp(low[0], low[1], 0.f);
+      const CellularSample cell = CellularNoise(p / 8.f + 0.6f * warp, seed + 51);
+      Eigen::Vector3f c = Mix({0.93f, 0.78f, 0.40f}, {0.80f, 0.60f, 0.30f}, cell.cell_id);
+      const float border = 1.f - SmoothStep(0.f, 0.18f, cell.f2 - cell.f1);
+      c = Mix(c, {0.76f, 0.48f, 0.32f}, 0.5f * border);
+      c *= 1.f + 0.12f * GradientNoise(p / 1.8f, seed + 52);
+      c = Mix(c, {0.82f, 0.50f, 0.44f}, 0.8f * SmoothStep(0.05f, 0.45f, low[2]));
       c = Mix(c, {0.58f, 0.08f, 0.08f}, 0.8f * Ridge(p / 22.f + warp, seed + 56, 0.05f));
       c = Mix(c, {0.66f, 0.16f, 0.14f}, 0.5f * Ridge(p / 8.f + warp, seed + 57, 0.05f));
       out.rgb = c;
@@ -192,10 +232,8 @@ SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, uin
       break;
     }
     case SynthMaterial::kInstrument: {
-      const float brushed = 0.5f + 0.5f * FractalNoise(Eigen::Vector3f(p.x() / 40.f, p.y() * 2.f, p.z() * 2.f), 2,
-                                                        seed + 61);
       const float band = (p.x() > 12.f && p.x() < 18.f) ? 0.35f : 1.f;  // dark ring near the tip
-      out.rgb = Eigen::Vector3f::Constant((0.45f + 0.2f * brushed) * band);
+      out.rgb = Eigen::Vector3f::Constant((0.45f + 0.2f * low[0]) * band);
       out.specular = 0.9f;
       out.shininess = 70.f;
       break;

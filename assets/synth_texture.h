@@ -33,4 +33,12 @@ struct SynthAlbedo {
 };
 SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, uint32_t seed);
 
+// The slowly varying part of a material's texture at p (up to four scalars), smooth at the scale of mesh
+// triangles, so renderers may compute it at the vertices once and interpolate it.
+Eigen::Vector4f MaterialLowFrequency(SynthMaterial material, const Eigen::Vector3f& p, uint32_t seed);
+// The albedo from the point and its low-frequency part (exact or interpolated); MaterialAlbedo(m, p, seed) is
+// MaterialAlbedo(m, p, MaterialLowFrequency(m, p, seed), seed).
+SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, const Eigen::Vector4f& low,
+                           uint32_t seed);
+
 }  // namespace twinlabel

@@ -1,0 +1,52 @@
+#pragma once
+// Writes a synthetic scene to a folder: video.mp4 (H.264; right.mp4 for stereo), calib.yaml, twin/ (PLY meshes +
+// twin.json), gt.json (pose-track JSON of cam_from_twin for every frame) and synth.json (scene parameters).
+// Frames are rendered on several threads and encoded in order; the files are identical for identical options.
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "assets/synth_render.h"
+#include "assets/synth_scene.h"
+#include "core/status.h"
+
+namespace twinlabel {
+
+// Called in frame order on the calling thread with the left view and, for stereo scenes, the right view.
+// An error stops the sequence.
+using SynthFrameConsumer = std::function<Status(int index, const SynthFrame& left, const SynthFrame* right)>;
+
+// Renders every frame of the scene with `threads` render threads (one SynthRenderer each) and hands the frames
+// to `consume` in order; at most 2 * threads frames wait in memory. Render exceptions become a Status.
+Status RenderSynthSequence(const SynthScene& scene, const SynthRenderOptions& render_options, int threads,
+                           const SynthFrameConsumer& consume);
+
+struct SynthWriteOptions {
+  int threads = 2;  // render threads (the encoder runs single-threaded on the calling thread: deterministic)
+  int gop = 30;     // H.264 keyframe interval (frames)
+  int crf = 18;     // x264 constant rate factor
+  SynthRenderOptions render;
+  // Progress (frames written, total), called on the calling thread after each frame.
+  std::function<void(int, int)> progress;
+  bool Check() const { return threads >= 1 && threads <= 64 && gop >= 1 && crf >= 0 && crf <= 51 && render.Check(); }
+};
+
+struct SynthWriteResult {
+  std::string video_path;
+  std::string right_video_path;  // empty unless stereo
+  std::string calibration_path;
+  std::string twin_path;         // twin/twin.json
+  std::string ground_truth_path;
+  std::string metadata_path;     // synth.json
+  int frames = 0;
+  double wall_seconds = 0;
+  // Fraction of the image showing the twin (left view), mean and minimum over frames.
+  double mean_twin_fraction = 0;
+  double min_twin_fraction = 0;
+};
+
+// Creates `dir` when needed and writes the scene there (existing files of the same names are replaced).
+StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthScene& scene,
+                                           const SynthWriteOptions& options = {});
+
+}  // namespace twinlabel
