@@ -1,10 +1,71 @@
+#include <memory>
+
 #include "app/command.h"
+#include "labelling/anomaly_check.h"
 
 namespace twinlabel::app {
+namespace {
+
+struct CheckArgs {
+  std::string project, sequence;
+  bool json = false;
+};
+
+int RunCheck(const CheckArgs& a) {
+  auto store = ProjectStore::Open(a.project);
+  if (!store.ok()) return Fail(store.status());
+  if ((*store)->read_only()) return Fail("cannot store flags: " + (*store)->read_only_reason());
+  std::vector<SequenceRecord> sequences;
+  if (a.sequence.empty()) {
+    auto all = (*store)->ListSequences();
+    if (!all.ok()) return Fail(all.status());
+    sequences = *all;
+  } else {
+    auto one = (*store)->FindSequence(a.sequence);
+    if (!one.ok()) return Fail(one.status());
+    sequences.push_back(*one);
+  }
+  if (sequences.empty()) return Fail("the project has no sequences");
+  nlohmann::json flags = nlohmann::json::array();
+  nlohmann::json summary = nlohmann::json::object();
+  for (const SequenceRecord& seq : sequences) {
+    auto result = RunAnomalyCheck(**store, seq);
+    if (!result.ok()) return Fail(result.status().WithContext("sequence " + seq.name));
+    std::map<std::string, int> counts;
+    for (const AnomalyRecord& r : result->open) {
+      flags.push_back({{"sequence", seq.name},
+                       {"type", r.type},
+                       {"first", r.first},
+                       {"last", r.last},
+                       {"severity", r.severity},
+                       {"value", r.value}});
+      ++counts[r.type];
+    }
+    summary[seq.name] = {{"frames_checked", result->frames_checked},
+                         {"open_flags", result->open.size()},
+                         {"reviewed_kept", result->reviewed_kept},
+                         {"by_type", counts}};
+  }
+  if (a.json) {
+    PrintJson(flags);
+  } else {
+    PrintHuman(summary);
+    for (const auto& f : flags)
+      std::cout << "  " << f["sequence"].get<std::string>() << "  " << f["type"].get<std::string>() << "  frames "
+                << f["first"] << "-" << f["last"] << "  severity " << f["severity"].get<double>() << "  value "
+                << f["value"].get<double>() << "\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
 
 void SetupCheck(CLI::App& command, Runner& run) {
-  command.allow_extras();
-  run = [] { return NotImplemented("check"); };
+  auto a = std::make_shared<CheckArgs>();
+  command.add_option("PROJECT", a->project, "project file (.twinlabel)")->required();
+  command.add_option("--sequence", a->sequence, "sequence name or id (default: all)");
+  command.add_flag("--json", a->json, "print the flags as a JSON list of {type, first, last, severity, value}");
+  run = [a] { return RunCheck(*a); };
 }
 
 }  // namespace twinlabel::app

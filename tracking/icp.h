@@ -1,0 +1,50 @@
+#pragma once
+// Rigid ICP between two point sets (mm): point-to-point, point-to-plane and symmetric objectives, a KD-tree on
+// the target (nanoflann), trimming of the worst correspondences, a coarse-to-fine distance schedule and the quality
+// figures of Open3D's RegistrationResult (fitness, inlier RMSE, iterations).
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/rigid3.h"
+#include "core/status.h"
+
+namespace twinlabel {
+
+enum class IcpMethod { kPointToPoint, kPointToPlane, kSymmetric };
+
+struct IcpOptions {
+  IcpMethod method = IcpMethod::kPointToPlane;
+  double max_correspondence_mm = 10.0;  // pairs farther apart are ignored
+  int max_iterations = 50;
+  // Stop when the pose update is below both (rad, mm).
+  double min_rotation_step = 1e-6;
+  double min_translation_step = 1e-5;
+  // Keep this fraction of the closest pairs in each iteration (1 = no trimming).
+  double trim_fraction = 1.0;
+  // Coarse-to-fine: run first with max_correspondence_mm * 4, * 2 (when true), then at the final distance.
+  bool multi_scale = false;
+  bool Check() const {
+    return max_correspondence_mm > 0 && max_iterations > 0 && trim_fraction > 0 && trim_fraction <= 1 &&
+           min_rotation_step >= 0 && min_translation_step >= 0;
+  }
+};
+
+struct IcpResult {
+  Rigid3 target_from_source;
+  double rmse = 0;          // RMS distance of the inlier pairs at the final pose (mm)
+  double fitness = 0;       // inlier pairs / source points
+  int iterations = 0;
+  bool converged = false;
+};
+
+// Surface normals of a point cloud from its k nearest neighbours (PCA), oriented away from the centroid.
+std::vector<Eigen::Vector3d> EstimateNormals(const std::vector<Eigen::Vector3d>& points, int k = 16);
+
+// Registers source onto target starting from `init`. target_normals are needed for point-to-plane and symmetric
+// (computed with EstimateNormals when empty); source_normals for symmetric (likewise).
+StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
+                                const Rigid3& init, const IcpOptions& options,
+                                std::vector<Eigen::Vector3d> target_normals = {},
+                                std::vector<Eigen::Vector3d> source_normals = {});
+
+}  // namespace twinlabel
