@@ -43,7 +43,8 @@ double TimeShell(const std::string& command) {
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
-  const int frames = argc > 1 ? std::atoi(argv[1]) : 360;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  const int frames = argc > 1 ? std::atoi(argv[1]) : 240;
   const fs::path dir = fs::temp_directory_path() / "twinlabel-bench-video";
   fs::create_directories(dir);
   const std::string path = (dir / "bench_1280x1024_gop120.mp4").string();
@@ -51,7 +52,7 @@ int main(int argc, char** argv) {
     const std::string make = "ffmpeg -nostdin -y -v error -f lavfi -i testsrc2=size=1280x1024:rate=30 -frames:v " +
                              std::to_string(frames) +
                              " -c:v libx264 -preset veryfast -g 120 -keyint_min 120 -sc_threshold 0 -bf 3 "
-                             "-pix_fmt yuv420p " + path;
+                             "-pix_fmt yuv420p " + path + ".part.mp4 && mv " + path + ".part.mp4 " + path;
     if (std::system(make.c_str()) != 0) {
       std::fprintf(stderr, "bench_video: ffmpeg CLI needed to make the test file\n");
       return 1;
