@@ -4,13 +4,14 @@ JOBS ?= $(shell nproc)
 XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 DEMO ?= demo
 
-.PHONY: deps configure build test demo clean
+.PHONY: deps configure build test demo bench clean
 
 deps:
 	scripts/install-deps.sh
 
+# Benchmarks are built by `make bench` (they measure, they do not test), so `make test` stays lean.
 configure: deps
-	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=OFF
 
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
@@ -22,6 +23,11 @@ demo: build
 	$(BUILD)/app/twinlabel synth --out $(DEMO) --preset smooth --frames 300 --keyframe-every 100
 	$(BUILD)/app/twinlabel info $(DEMO)/project.twinlabel
 	$(BUILD)/app/twinlabel gui $(DEMO)/project.twinlabel
+
+bench: deps
+	cmake -S . -B $(BUILD)-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=ON
+	cmake --build $(BUILD)-bench -j $(JOBS)
+	@echo "benchmarks built in $(BUILD)-bench/bench/ (run bench_ui under xvfb-run)"
 
 clean:
 	rm -rf $(BUILD)
