@@ -10,38 +10,13 @@
 
 #include "assets/video_source.h"
 #include "labelling/sequence_context.h"
+#include "labelling/tracked_poses.h"
 #include "tracking/twin_view.h"
 
 namespace twinlabel {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-PoseSource ToPoseSource(PoseProvenance p) {
-  switch (p) {
-    case PoseProvenance::kTrackedForward: return PoseSource::kTrackedForward;
-    case PoseProvenance::kTrackedBackward: return PoseSource::kTrackedBackward;
-    case PoseProvenance::kFused: return PoseSource::kFused;
-    case PoseProvenance::kInterpolated: return PoseSource::kInterpolated;
-    case PoseProvenance::kKeyframe: return PoseSource::kManual;
-  }
-  return PoseSource::kInterpolated;
-}
-
-FramePose ToFramePose(const PropagatedPose& p) {
-  FramePose out;
-  out.frame = p.index;
-  out.cam_from_twin = p.cam_from_twin;
-  out.source = ToPoseSource(p.provenance);
-  out.quality.confidence = p.quality.confidence;
-  if (p.provenance != PoseProvenance::kInterpolated) {
-    out.quality.inliers = p.quality.inliers;
-    out.quality.inlier_ratio = p.quality.inlier_ratio;
-    out.quality.reprojection_px = p.quality.median_reprojection_px;
-    out.quality.visible_fraction = p.quality.visible_fraction;
-  }
-  return out;
-}
 
 // The settings that change tracking results, as text for the task signature.
 std::string SettingsDigest(const PropagationOptions& o) {

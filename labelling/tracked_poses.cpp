@@ -29,6 +29,12 @@ FramePose ToFramePose(const PropagatedPose& pose) {
   p.cam_from_twin = pose.cam_from_twin;
   p.source = PoseSourceFromProvenance(pose.provenance);
   p.quality = PoseQualityFromFrameQuality(pose.quality);
+  if (pose.provenance == PoseProvenance::kInterpolated) {
+    // No tracking measured an interpolated pose: keep only its confidence.
+    const double confidence = p.quality.confidence;
+    p.quality = PoseQuality{};
+    p.quality.confidence = confidence;
+  }
   return p;
 }
 
