@@ -36,7 +36,7 @@ SIZE=(--size 1280x1000 --no-vsync)
 read -r RX0 RY0 RX1 RY1 < <(json shot_ref.png.json "' '.join(str(int(v)) for v in d['image_rect'])")
 read -r IW IH < <(json shot_ref.png.json "' '.join(str(v) for v in d['image_size'])")
 # Bounding box of the twin in the image (mask), its centre mapped to the screen.
-read -r BW BH BX BY < <(convert shot_ref.png.mask.png -trim -format "%w %h %X %Y" info: | tr -d '+')
+read -r BW BH BX BY < <(convert shot_ref.png.mask.png -trim -format "%w %h %X %Y\n" info: | tr -d '+')
 DRAG_X=$(( RX0 + (BX + BW / 2) * (RX1 - RX0) / IW ))
 DRAG_Y=$(( RY0 + (BY + BH / 2) * (RY1 - RY0) / IH ))
 echo "image on screen: $RX0,$RY0-$RX1,$RY1; twin centre at $DRAG_X,$DRAG_Y"
@@ -103,7 +103,7 @@ echo "audit: $ADDS keyframe writes from nothing, $REMOVES removals at frame 13"
 RECT=$(json shot_on.png.json "d['image_rect']")
 [[ $RECT == $(json shot_off.png.json "d['image_rect']") ]] || fail "the two screenshots differ in layout"
 read -r X0 Y0 X1 Y1 < <(json shot_on.png.json "' '.join(str(int(round(v))) for v in d['image_rect'])")
-read -r SW SH < <(identify -format "%w %h" shot_on.png)
+read -r SW SH < <(identify -format "%w %h\n" shot_on.png)
 # Overlay pixels: where the two screenshots differ, restricted to the image.
 convert shot_on.png shot_off.png -compose difference -composite -colorspace gray -threshold 4% \
   \( -size "${SW}x${SH}" xc:black -fill white -draw "rectangle $X0,$Y0 $((X1 - 1)),$((Y1 - 1))" \) \
