@@ -49,7 +49,8 @@ WID=$(timeout 30 xdotool search --sync --onlyvisible --name '^twinlabel$' | head
 eval "$(xdotool getwindowgeometry --shell "$WID")"  # X, Y, WIDTH, HEIGHT
 echo "window $WID at $X,$Y size ${WIDTH}x$HEIGHT"
 # No window manager under Xvfb: give the window the input focus, then send real (XTEST) events to it.
-xdotool windowfocus --sync "$WID" 2>/dev/null || xdotool windowfocus "$WID"
+# Without a window manager focus may fail; the window then has the input focus by default.
+xdotool windowfocus "$WID" 2>/dev/null || true
 sleep 1.5  # the first frames decode and render
 key() { xdotool key --delay 60 "$@"; sleep 0.3; }
 # Scrub: Home, three steps, +10 (frame 13), one back and forth.
@@ -72,6 +73,7 @@ key ctrl+shift+z
 sleep 0.5
 key ctrl+q
 for _ in $(seq 1 50); do kill -0 $PID 2>/dev/null || break; sleep 0.2; done
+kill -0 $PID 2>/dev/null && fail "the window ignored Ctrl+Q (keyboard events not delivered?)"
 wait $PID || fail "gui exited with an error"
 trap - EXIT
 echo "interactive run done after $((SECONDS - T0)) s"
