@@ -24,7 +24,7 @@ Kind Classify(const std::string& path) {
   const std::string name = Lower(fs::path(path).filename().string());
   const std::string ext = Lower(fs::path(path).extension().string());
   if (ext == ".twinlabel") return Kind::kProject;
-  if (EndsWith(name, ".twin.json")) return Kind::kMesh;
+  if (EndsWith(name, ".twin.json") || name == "twin.json") return Kind::kMesh;
   for (const char* e : {".mp4", ".mov", ".mkv", ".avi", ".ogv", ".webm", ".m4v", ".mpg", ".mpeg", ".h264", ".hevc"})
     if (ext == e) return Kind::kVideo;
   for (const char* e : {".stl", ".obj", ".ply", ".fbx", ".dae", ".3mf", ".gltf", ".glb", ".vtk", ".off"})
