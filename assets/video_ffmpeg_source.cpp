@@ -87,7 +87,9 @@ class BgrConverter {
   }
 
  private:
-  static constexpr int kFlags = SWS_BICUBIC | SWS_ACCURATE_RND | SWS_FULL_CHR_H_INT;
+  // Plain bicubic takes swscale's SIMD unscaled path (about 7 ms for 1280x1024 against 160 ms with
+  // accurate_rnd+full_chroma_int) and equals what the ffmpeg CLI does by default.
+  static constexpr int kFlags = SWS_BICUBIC;
   SwsContext* context_ = nullptr;
   int width_ = 0, height_ = 0, format_ = -1, colorspace_ = -1;
   bool full_range_ = false;

@@ -51,7 +51,7 @@ inline std::vector<cv::Mat> DecodeWithFfmpegCli(const std::string& path, int wid
   std::vector<cv::Mat> frames;
   const std::string limit = max_frames > 0 ? " -frames:v " + std::to_string(max_frames) : std::string();
   const std::string command = "ffmpeg -nostdin -v error -i \"" + path + "\" -map 0:v:0" + limit +
-                              " -fps_mode passthrough -sws_flags bicubic+accurate_rnd+full_chroma_int"
+                              " -fps_mode passthrough -sws_flags bicubic"
                               " -f rawvideo -pix_fmt bgr24 -";
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return frames;
