@@ -126,7 +126,9 @@ TEST_P(VideoSourceFormatTest, SequentialMatchesFfmpegAndRandomAccessIsExact) {
   // back (about 150 decodes for 40 steps at GOP 25); the frames are still exact.
   if (std::string(c.name) != "Mpeg4Avi") {
     EXPECT_LE((*cached)->stats().frames_decoded, steps + 2 * info.max_gop + 8) << c.name;
-    if (info.max_gop > 1) EXPECT_GT((*cached)->stats().cache_hits, steps / 2) << c.name;
+    if (info.max_gop > 1) {
+      EXPECT_GT((*cached)->stats().cache_hits, steps / 2) << c.name;
+    }
   }
   EXPECT_FALSE((*random)->Frame(info.frame_count).ok());
   EXPECT_FALSE((*random)->Frame(-1).ok());
