@@ -253,6 +253,8 @@ class FfmpegVideoSource final : public VideoSource {
       // Rounding to the time base may jitter a step by a tick; anything beyond 2 ticks and 1% is real VFR.
       info_.variable_frame_rate = max_step - min_step > 2 && double(max_step - min_step) > 0.01 * double(max_step);
     }
+    // Constant rate: report the container's exact rational (25, not 24.999999999999996) when it agrees.
+    if (!info_.variable_frame_rate && std::abs(info_.fps - nominal_fps) < 1e-3 * nominal_fps) info_.fps = nominal_fps;
     const auto& keys = index_.keyframe_frames;
     int max_gop = keys.empty() ? static_cast<int>(n) : static_cast<int>(keys.front());
     for (size_t k = 1; k < keys.size(); ++k) max_gop = std::max(max_gop, keys[k] - keys[k - 1]);
