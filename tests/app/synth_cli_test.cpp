@@ -1,0 +1,102 @@
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <sys/wait.h>
+
+#include "assets/pose_track.h"
+#include "assets/video_source.h"
+#include "labelling/project_store.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string out;
+};
+
+// Runs the built executable with arguments; stdout is captured, stderr discarded.
+CliRun RunTwinlabel(const std::string& args) {
+  const std::string cmd = std::string(TWINLABEL_EXE) + " " + args + " 2>/dev/null";
+  CliRun r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer{};
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string OutDir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("twinlabel_synth_cli_" + name);
+  fs::remove_all(dir);
+  return dir.string();
+}
+
+TEST(SynthCli, WritesAStereoSceneAndPrintsJson) {
+  const std::string dir = OutDir("stereo");
+  const CliRun r = RunTwinlabel("synth --out " + dir +
+                             " --preset stereo --frames 20 --size 320x256 --fps 30 --seed 9 --gop 10 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["frames"], 20);
+  EXPECT_EQ(doc["preset"], "stereo");
+  for (const char* file : {"video.mp4", "right.mp4", "calib.yaml", "gt.json", "synth.json", "twin/twin.json"})
+    EXPECT_TRUE(fs::exists(fs::path(dir) / file)) << file;
+  auto video = twinlabel::VideoSource::Open((fs::path(dir) / "video.mp4").string());
+  ASSERT_TRUE(video.ok()) << video.status().message();
+  EXPECT_EQ((*video)->info().frame_count, 20);
+  EXPECT_NEAR((*video)->info().fps, 30.0, 0.01);
+  EXPECT_LE((*video)->info().max_gop, 10);
+  auto gt = twinlabel::ReadPoseTrack((fs::path(dir) / "gt.json").string());
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  EXPECT_EQ(gt->frames.size(), 20u);
+  EXPECT_NEAR(gt->fps, 30.0, 1e-9);
+}
+
+TEST(SynthCli, KeyframeEveryMakesAProjectWithGroundTruthKeyframes) {
+  const std::string dir = OutDir("project");
+  const CliRun r = RunTwinlabel("synth --out " + dir + " --preset occlusion --frames 25 --size 256x192 --keyframe-every 10");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string project = (fs::path(dir) / "project.twinlabel").string();
+  auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  auto sequence = (*store)->FindSequence("");
+  ASSERT_TRUE(sequence.ok()) << sequence.status().message();
+  EXPECT_EQ(sequence->frame_count, 25);
+  EXPECT_EQ(sequence->width, 256);
+  auto keyframes = (*store)->ListKeyframes(sequence->id);
+  ASSERT_TRUE(keyframes.ok());
+  ASSERT_EQ(keyframes->size(), 3u);  // frames 0, 10, 20
+  auto gt = twinlabel::ReadPoseTrack((fs::path(dir) / "gt.json").string());
+  ASSERT_TRUE(gt.ok());
+  for (const auto& k : *keyframes) {
+    EXPECT_EQ(k.frame % 10, 0);
+    EXPECT_TRUE(k.cam_from_twin.IsApprox(gt->frames[k.frame].cam_from_twin, 1e-9, 1e-6));
+  }
+  // Running again over the same folder replaces the project.
+  EXPECT_EQ(RunTwinlabel("synth --out " + dir + " --frames 12 --size 256x192 --keyframe-every 5").code, 0);
+  auto again = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
+  ASSERT_TRUE(again.ok());
+  auto seq2 = (*again)->FindSequence("");
+  ASSERT_TRUE(seq2.ok());
+  EXPECT_EQ(seq2->frame_count, 12);
+}
+
+TEST(SynthCli, UsageErrorsExitWithTwo) {
+  const std::string dir = OutDir("bad");
+  EXPECT_EQ(RunTwinlabel("synth --out " + dir + " --size 321x256").code, 2);
+  EXPECT_EQ(RunTwinlabel("synth --out " + dir + " --size big").code, 2);
+  EXPECT_EQ(RunTwinlabel("synth --out " + dir + " --preset wobbly").code, 2);
+  EXPECT_EQ(RunTwinlabel("synth --preset smooth").code, 2);  // --out is required
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "video.mp4"));
+}
+
+}  // namespace
