@@ -33,9 +33,34 @@ uint64_t NoiseSeed(uint32_t seed, int index, SynthView view) {
 }
 
 // Display value (0-1) of a linear radiance: gamma 2 with a soft shoulder above 0.85.
-inline float ToDisplay(float linear) {
+inline float ToDisplayExact(float linear) {
   const float y = std::sqrt(std::max(linear, 0.f));
   return y < 0.85f ? y : 0.85f + 0.15f * (1.f - std::exp(-(y - 0.85f) / 0.15f));
+}
+
+// ToDisplayExact scaled to 8-bit levels, tabulated over [0, kMaxLinear] (about 0.01 levels apart).
+class DisplayTable {
+ public:
+  static constexpr float kMaxLinear = 4.f;
+  static constexpr int kSize = 1 << 15;
+  DisplayTable() {
+    for (int i = 0; i <= kSize; ++i) table_[i] = 255.f * ToDisplayExact(kMaxLinear * i / kSize);
+  }
+  float operator()(float linear) const {
+    if (!(linear > 0.f)) return 0.f;
+    if (linear >= kMaxLinear) return 255.f * ToDisplayExact(linear);
+    const float u = linear * (kSize / kMaxLinear);
+    const int i = static_cast<int>(u);
+    return table_[i] + (u - i) * (table_[i + 1] - table_[i]);
+  }
+
+ private:
+  float table_[kSize + 1];
+};
+
+const DisplayTable& Display() {
+  static const DisplayTable table;
+  return table;
 }
 
 struct Placement {
@@ -148,6 +173,7 @@ void SynthRenderer::Shade(const SynthFrameState& state, const Rigid3& cam_from_l
   const Eigen::Vector3f light = state.light_gain * state.light_rgb;
   const float inv_f2 = static_cast<float>(1.0 / (cam.fx * cam.fy));
   const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
+  const float specular_scale = static_cast<float>(options_.specular);
   constexpr float kReferenceDistance = 200.f;  // mm at which the light's distance fall-off is 1
   for (int y = 0; y < cam.height; ++y) {
     cv::Vec3f* out = linear_rgb->ptr<cv::Vec3f>(y);
@@ -178,7 +204,7 @@ void SynthRenderer::Shade(const SynthFrameState& state, const Rigid3& cam_from_l
       const Eigen::Vector4f low_p = b0 * low[f[0]] + b1 * low[f[1]] + b2 * low[f[2]];
       const SynthAlbedo albedo = MaterialAlbedo(materials_[s], p_rest, low_p, scene_.texture_seed);
       const Eigen::Vector3f linear_albedo = albedo.rgb.cwiseProduct(albedo.rgb);
-      const float spec = albedo.specular * std::pow(ndl, albedo.shininess);
+      const float spec = specular_scale * albedo.specular * std::pow(ndl, albedo.shininess);
       const float falloff = std::min(2.5f, (kReferenceDistance * kReferenceDistance) / (distance * distance));
       const float r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) * inv_f2;
       const float vignette = 1.f / ((1.f + 1.4f * r2) * (1.f + 1.4f * r2));
@@ -223,13 +249,14 @@ SynthFrame SynthRenderer::Render(int index, SynthView view) {
     noise_.setTo(cv::Scalar::all(0));
   }
   frame.bgr.create(linear->size(), CV_8UC3);
+  const DisplayTable& display = Display();
   for (int y = 0; y < linear->rows; ++y) {
     const cv::Vec3f* in = linear->ptr<cv::Vec3f>(y);
     const cv::Vec3f* nz = noise_.ptr<cv::Vec3f>(y);
     cv::Vec3b* out = frame.bgr.ptr<cv::Vec3b>(y);
     for (int x = 0; x < linear->cols; ++x)
       for (int c = 0; c < 3; ++c)
-        out[x][c] = cv::saturate_cast<uint8_t>(std::lround(255.f * ToDisplay(in[x][c]) + nz[x][c]));
+        out[x][c] = cv::saturate_cast<uint8_t>(display(in[x][c]) + nz[x][c]);
   }
   return frame;
 }

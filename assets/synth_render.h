@@ -25,7 +25,11 @@ struct SynthRenderOptions {
   double noise_sigma = 1.5;
   // Gaussian optical blur after distortion (px); softens aliasing at silhouettes. 0 = none.
   double blur_sigma = 0.6;
-  bool Check() const { return noise_sigma >= 0 && noise_sigma < 50 && blur_sigma >= 0 && blur_sigma < 10; }
+  // Scale of the specular highlights (0 = diffuse only, e.g. to test the texture alone).
+  double specular = 1.0;
+  bool Check() const {
+    return noise_sigma >= 0 && noise_sigma < 50 && blur_sigma >= 0 && blur_sigma < 10 && specular >= 0 && specular <= 10;
+  }
 };
 
 // One rendered view, all images of the camera's size (distorted like the camera when it has distortion).

@@ -9,24 +9,25 @@ namespace {
 // A fixed permutation of 0..255 (doubled to avoid wrapping), the lattice hash of classic Perlin noise. Seeds
 // shift the lattice instead of changing the table, so one table serves every seed.
 struct Permutation {
-  uint8_t p[512];
-  Permutation() {
-    uint8_t base[256];
+  uint8_t p[512] = {};
+  constexpr Permutation() {
+    uint8_t base[256] = {};
     for (int i = 0; i < 256; ++i) base[i] = static_cast<uint8_t>(i);
     uint32_t state = 0x2545F491u;
     for (int i = 255; i > 0; --i) {
       state = state * 1664525u + 1013904223u;
       const int j = static_cast<int>((state >> 8) % static_cast<uint32_t>(i + 1));
-      std::swap(base[i], base[j]);
+      const uint8_t t = base[i];
+      base[i] = base[j];
+      base[j] = t;
     }
     for (int i = 0; i < 512; ++i) p[i] = base[i & 255];
   }
 };
 
-const uint8_t* Perm() {
-  static const Permutation table;
-  return table.p;
-}
+constexpr Permutation kPermutation{};
+
+inline const uint8_t* Perm() { return kPermutation.p; }
 
 // Lattice offsets of a seed (large, so different seeds use unrelated parts of the lattice).
 inline void SeedOffset(uint32_t seed, int32_t* ox, int32_t* oy, int32_t* oz) {
@@ -39,14 +40,13 @@ inline void SeedOffset(uint32_t seed, int32_t* ox, int32_t* oy, int32_t* oz) {
   *oz = static_cast<int32_t>((h >> 16) & 0xFFu) + 101;
 }
 
-inline uint32_t Hash(int32_t x, int32_t y, int32_t z, uint32_t seed) {
-  int32_t ox, oy, oz;
-  SeedOffset(seed, &ox, &oy, &oz);
+// Hash of a lattice cell whose seed offsets were already added: three 8-bit values (feature point offsets).
+inline uint32_t HashCell(int32_t x, int32_t y, int32_t z) {
   const uint8_t* P = Perm();
-  const uint32_t a = P[P[P[(x + ox) & 255] + ((y + oy) & 255)] + ((z + oz) & 255)];
-  const uint32_t b = P[P[P[(x + ox + 91) & 255] + ((y + oy + 37) & 255)] + ((z + oz + 13) & 255)];
-  const uint32_t c = P[(a + b + static_cast<uint32_t>(x * 7 + y * 3 + z)) & 255];
-  return a | (b << 8) | (c << 16) | ((a ^ c) << 24);
+  const uint32_t a = P[P[P[x & 255] + (y & 255)] + (z & 255)];
+  const uint32_t b = P[a + 101];
+  const uint32_t c = P[b + 57];
+  return a | (b << 8) | (c << 16);
 }
 
 inline float Fade(float t) { return t * t * t * (t * (t * 6.f - 15.f) + 10.f); }
@@ -117,15 +117,18 @@ CellularSample CellularNoise(const Eigen::Vector3f& p, uint32_t seed) {
   const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy), iz = static_cast<int32_t>(fz);
   const float rx = p.x() - fx, ry = p.y() - fy, rz = p.z() - fz;
   const int sx = rx < 0.5f ? -1 : 0, sy = ry < 0.5f ? -1 : 0, sz = rz < 0.5f ? -1 : 0;
+  int32_t ox0, oy0, oz0;
+  SeedOffset(seed, &ox0, &oy0, &oz0);
   float d1 = 1e9f, d2 = 1e9f;
   uint32_t best = 0;
   for (int dz = sz; dz <= sz + 1; ++dz)
     for (int dy = sy; dy <= sy + 1; ++dy)
       for (int dx = sx; dx <= sx + 1; ++dx) {
-        const uint32_t h = Hash(ix + dx, iy + dy, iz + dz, seed);
-        const float ox = 0.15f + 0.7f * static_cast<float>(h & 1023u) / 1024.f;
-        const float oy = 0.15f + 0.7f * static_cast<float>((h >> 10) & 1023u) / 1024.f;
-        const float oz = 0.15f + 0.7f * static_cast<float>((h >> 20) & 1023u) / 1024.f;
+        const uint32_t h = HashCell(ix + dx + ox0, iy + dy + oy0, iz + dz + oz0);
+        constexpr float kScale = 0.7f / 256.f;
+        const float ox = 0.15f + kScale * static_cast<float>(h & 255u);
+        const float oy = 0.15f + kScale * static_cast<float>((h >> 8) & 255u);
+        const float oz = 0.15f + kScale * static_cast<float>((h >> 16) & 255u);
         const float qx = dx + ox - rx, qy = dy + oy - ry, qz = dz + oz - rz;
         const float d = qx * qx + qy * qy + qz * qz;
         if (d < d1) {
@@ -139,7 +142,7 @@ CellularSample CellularNoise(const Eigen::Vector3f& p, uint32_t seed) {
   CellularSample s;
   s.f1 = std::sqrt(d1);
   s.f2 = std::sqrt(d2);
-  s.cell_id = static_cast<float>((best >> 8) & 0xFFFFu) / 65536.f;
+  s.cell_id = static_cast<float>(best & 0xFFFFu) / 65536.f;
   return s;
 }
 
@@ -181,8 +184,8 @@ SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, con
       c = Mix(c, {0.28f, 0.04f, 0.09f}, 0.75f * vessels);
       c = Mix(c, {0.40f, 0.08f, 0.10f}, 0.40f * capillaries);
       out.rgb = c;
-      out.specular = 0.35f;
-      out.shininess = 45.f;
+      out.specular = 0.5f;
+      out.shininess = 160.f;
       break;
     }
     case SynthMaterial::kTumour: {
@@ -191,29 +194,29 @@ SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, con
       c *= 0.75f + 0.25f * SmoothStep(0.f, 0.35f, cell.f2 - cell.f1);
       c = Mix(c, {0.55f, 0.15f, 0.12f}, 0.6f * Ridge(p / 6.f, seed + 13, 0.05f));
       out.rgb = c;
-      out.specular = 0.30f;
-      out.shininess = 35.f;
+      out.specular = 0.4f;
+      out.shininess = 100.f;
       break;
     }
     case SynthMaterial::kArtery: {
       out.rgb = Mix({0.66f, 0.22f, 0.22f}, {0.86f, 0.42f, 0.38f}, std::clamp(low[0], 0.f, 1.f));
       out.rgb = Mix(out.rgb, {0.45f, 0.06f, 0.08f}, 0.5f * Ridge(p / 3.f, seed + 22, 0.06f));
-      out.specular = 0.45f;
-      out.shininess = 50.f;
+      out.specular = 0.5f;
+      out.shininess = 120.f;
       break;
     }
     case SynthMaterial::kVein: {
       out.rgb = Mix({0.22f, 0.14f, 0.33f}, {0.40f, 0.28f, 0.52f}, std::clamp(low[0], 0.f, 1.f));
       out.rgb *= 1.f + 0.1f * GradientNoise(p / 1.5f, seed + 32);
-      out.specular = 0.50f;
-      out.shininess = 55.f;
+      out.specular = 0.55f;
+      out.shininess = 140.f;
       break;
     }
     case SynthMaterial::kUreter: {
       out.rgb = Mix({0.76f, 0.66f, 0.52f}, {0.92f, 0.84f, 0.70f}, std::clamp(low[0], 0.f, 1.f));
       out.rgb = Mix(out.rgb, {0.62f, 0.16f, 0.14f}, 0.7f * Ridge(p / 2.5f, seed + 42, 0.05f));
-      out.specular = 0.35f;
-      out.shininess = 40.f;
+      out.specular = 0.4f;
+      out.shininess = 100.f;
       break;
     }
     case SynthMaterial::kFat: {
@@ -222,13 +225,13 @@ SynthAlbedo MaterialAlbedo(SynthMaterial material, const Eigen::Vector3f& p, con
       Eigen::Vector3f c = Mix({0.93f, 0.78f, 0.40f}, {0.80f, 0.60f, 0.30f}, cell.cell_id);
       const float border = 1.f - SmoothStep(0.f, 0.18f, cell.f2 - cell.f1);
       c = Mix(c, {0.76f, 0.48f, 0.32f}, 0.5f * border);
-      c *= 1.f + 0.12f * GradientNoise(p / 1.8f, seed + 52);
+      c *= 0.9f + 0.2f * static_cast<float>(static_cast<int>(cell.cell_id * 7919.f) % 16) / 15.f;
       c = Mix(c, {0.82f, 0.50f, 0.44f}, 0.8f * SmoothStep(0.05f, 0.45f, low[2]));
       c = Mix(c, {0.58f, 0.08f, 0.08f}, 0.8f * Ridge(p / 22.f + warp, seed + 56, 0.05f));
       c = Mix(c, {0.66f, 0.16f, 0.14f}, 0.5f * Ridge(p / 8.f + warp, seed + 57, 0.05f));
       out.rgb = c;
-      out.specular = 0.25f;
-      out.shininess = 30.f;
+      out.specular = 0.2f;
+      out.shininess = 60.f;
       break;
     }
     case SynthMaterial::kInstrument: {

@@ -131,6 +131,74 @@ TEST(SynthRender, SameSeedSameFrameDifferentSeedDifferentFrame) {
   EXPECT_GT(cv::norm(fa.bgr, fb.bgr, cv::NORM_L1) / fa.bgr.total(), 10.0);
 }
 
+// Sum of squared differences between a patch of `a` at integer centre (x, y) and the bilinear patch of `b`
+// centred at (u, v).
+double PatchCost(const cv::Mat& a, int x, int y, const cv::Mat& b, double u, double v, int half) {
+  cv::Mat other;
+  cv::getRectSubPix(b, cv::Size(2 * half + 1, 2 * half + 1), cv::Point2f(static_cast<float>(u), static_cast<float>(v)),
+                    other);
+  return cv::norm(a(cv::Rect(x - half, y - half, 2 * half + 1, 2 * half + 1)), other, cv::NORM_L2SQR);
+}
+
+TEST(SynthRender, TextureMovesRigidlyWithTheOrgan) {
+  // Image motion of organ patches between two frames (patch matching) equals the motion predicted by the
+  // ground-truth poses: the texture is fixed to the twin, so trackers can follow it.
+  SynthSceneOptions o = SmallScene(SynthPreset::kFast);
+  o.breathing = true;
+  const SynthScene scene = MakeSynthScene(o);
+  // Diffuse only: highlights move with the light at the camera, not with the organ.
+  SynthRenderOptions clean;
+  clean.noise_sigma = 0;
+  clean.specular = 0;
+  SynthRenderer renderer(scene, clean);
+  const int a = 10, b = 12;
+  const SynthFrame fa = renderer.Render(a), fb = renderer.Render(b);
+  cv::Mat ga, gb;
+  cv::cvtColor(fa.bgr, ga, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(fb.bgr, gb, cv::COLOR_BGR2GRAY);
+  ga.convertTo(ga, CV_32F);
+  gb.convertTo(gb, CV_32F);
+  const int half = 7, search = 6;
+  const Rigid3 b_from_a = scene.frames[b].cam_from_twin * scene.frames[a].cam_from_twin.Inverse();
+  std::vector<double> errors;
+  double max_flow = 0;
+  for (int y = 20; y < 236; y += 7)
+    for (int x = 20; x < 300; x += 7) {
+      bool inside = true;
+      for (int dy = -half - search; dy <= half + search && inside; ++dy)
+        for (int dx = -half - search; dx <= half + search && inside; ++dx)
+          inside = fa.labels.at<int16_t>(y + dy, x + dx) == 0;
+      if (!inside) continue;
+      cv::Scalar mean, stddev;
+      cv::meanStdDev(ga(cv::Rect(x - half, y - half, 2 * half + 1, 2 * half + 1)), mean, stddev);
+      if (stddev[0] < 6.0) continue;
+      const double z = fa.depth.at<float>(y, x);
+      const Eigen::Vector3d p_a((x - scene.camera.cx) / scene.camera.fx * z,
+                                (y - scene.camera.cy) / scene.camera.fy * z, z);
+      const Eigen::Vector2d expected = scene.camera.ProjectPinhole(b_from_a * p_a) - Eigen::Vector2d(x, y);
+      // Integer search, then 0.05 px refinement around the best offset.
+      double best = 1e300, bu = 0, bv = 0;
+      for (int dv = -search; dv <= search; ++dv)
+        for (int du = -search; du <= search; ++du) {
+          const double c = PatchCost(ga, x, y, gb, x + du, y + dv, half);
+          if (c < best) best = c, bu = du, bv = dv;
+        }
+      const double iu = bu, iv = bv;
+      for (int kv = -20; kv <= 20; ++kv)
+        for (int ku = -20; ku <= 20; ++ku) {
+          const double c = PatchCost(ga, x, y, gb, x + iu + 0.05 * ku, y + iv + 0.05 * kv, half);
+          if (c < best) best = c, bu = iu + 0.05 * ku, bv = iv + 0.05 * kv;
+        }
+      errors.push_back((Eigen::Vector2d(bu, bv) - expected).norm());
+      max_flow = std::max(max_flow, expected.norm());
+    }
+  ASSERT_GT(errors.size(), 10u);
+  std::sort(errors.begin(), errors.end());
+  EXPECT_GT(max_flow, 1.0);  // the organ really moved between the frames
+  EXPECT_LT(errors[errors.size() / 2], 0.2);
+  EXPECT_LT(errors[errors.size() * 9 / 10], 0.5);
+}
+
 TEST(SynthRender, OcclusionPresetShowsTheInstrumentInFrontOfTheOrgan) {
   SynthSceneOptions o = SmallScene(SynthPreset::kOcclusion);
   o.breathing = true;
