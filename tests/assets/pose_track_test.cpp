@@ -130,7 +130,7 @@ TEST(PoseTrack, RejectsStructuralProblems) {
 
 TEST(PoseTrack, WriteRejectsInvalidPose) {
   PoseTrack track;
-  track.camera = *CameraModel::FromK(Eigen::Matrix3d::Identity() * 100, 10, 10);
+  track.camera = *CameraModel::FromK(Eigen::Vector3d(100, 100, 1).asDiagonal().toDenseMatrix(), 10, 10);
   PoseTrackFrame f;
   f.index = 3;
   f.cam_from_twin.translation.x() = std::numeric_limits<double>::quiet_NaN();

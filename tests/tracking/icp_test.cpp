@@ -42,7 +42,8 @@ TEST_P(IcpMethods, RecoversAKnownTransformFromAnOffsetStart) {
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_LT(RotationDistance(r->target_from_source, truth) * 180 / M_PI, 0.3);
   EXPECT_LT(TranslationDistance(r->target_from_source, truth), 0.3);
-  EXPECT_LT(r->rmse, 1.0);
+  // Source and target are different samplings (~2 mm apart), so even the exact pose leaves ~1.2 mm RMS.
+  EXPECT_LT(r->rmse, 1.5);
   EXPECT_GT(r->fitness, 0.99);
 }
 
