@@ -7,7 +7,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libsqlite3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libassimp-dev libtinygltf-dev libnanoflann-dev
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev ffmpeg
-  libglfw3-dev libimgui-dev libgl-dev libegl-dev
+  libglfw3-dev libimgui-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev
   xvfb xauth xdotool x11-apps imagemagick sqlite3 python3-numpy
 )
