@@ -49,6 +49,12 @@ inline uint32_t HashCell(int32_t x, int32_t y, int32_t z) {
   return a | (b << 8) | (c << 16);
 }
 
+// floor() for the noise lattice without a libm call (the build targets baseline x86-64, without SSE4.1 roundss).
+inline int32_t FastFloor(float x) {
+  const int32_t i = static_cast<int32_t>(x);
+  return x < static_cast<float>(i) ? i - 1 : i;
+}
+
 inline float Fade(float t) { return t * t * t * (t * (t * 6.f - 15.f) + 10.f); }
 
 // The 12 cube-edge directions of improved Perlin noise (4 repeated to fill 16).
@@ -79,12 +85,11 @@ inline float Ridge(const Eigen::Vector3f& p, uint32_t seed, float sharpness) {
 }  // namespace
 
 float GradientNoise(const Eigen::Vector3f& p, uint32_t seed) {
-  const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+  const int32_t ix = FastFloor(p.x()), iy = FastFloor(p.y()), iz = FastFloor(p.z());
   int32_t ox, oy, oz;
   SeedOffset(seed, &ox, &oy, &oz);
-  const int X = (static_cast<int32_t>(fx) + ox) & 255, Y = (static_cast<int32_t>(fy) + oy) & 255,
-            Z = (static_cast<int32_t>(fz) + oz) & 255;
-  const float x = p.x() - fx, y = p.y() - fy, z = p.z() - fz;
+  const int X = (ix + ox) & 255, Y = (iy + oy) & 255, Z = (iz + oz) & 255;
+  const float x = p.x() - static_cast<float>(ix), y = p.y() - static_cast<float>(iy), z = p.z() - static_cast<float>(iz);
   const float u = Fade(x), v = Fade(y), w = Fade(z);
   const uint8_t* P = Perm();
   const int A = P[X] + Y, AA = P[A] + Z, AB = P[A + 1] + Z;
@@ -113,9 +118,9 @@ float FractalNoise(const Eigen::Vector3f& p, int octaves, uint32_t seed) {
 CellularSample CellularNoise(const Eigen::Vector3f& p, uint32_t seed) {
   // Feature points stay in the middle 70% of their cells, so the 2 x 2 x 2 cells nearest to p (instead of all
   // 27 neighbours) almost always hold the nearest and second-nearest points.
-  const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
-  const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy), iz = static_cast<int32_t>(fz);
-  const float rx = p.x() - fx, ry = p.y() - fy, rz = p.z() - fz;
+  const int32_t ix = FastFloor(p.x()), iy = FastFloor(p.y()), iz = FastFloor(p.z());
+  const float rx = p.x() - static_cast<float>(ix), ry = p.y() - static_cast<float>(iy),
+              rz = p.z() - static_cast<float>(iz);
   const int sx = rx < 0.5f ? -1 : 0, sy = ry < 0.5f ? -1 : 0, sz = rz < 0.5f ? -1 : 0;
   int32_t ox0, oy0, oz0;
   SeedOffset(seed, &ox0, &oy0, &oz0);
