@@ -20,6 +20,23 @@ bool DatasetExportOptions::Check() const {
          jpeg_quality >= 1 && jpeg_quality <= 100 && threads >= 1;
 }
 
+StatusOr<ExportInputs> LoadExportInputs(const ProjectStore& store, const std::vector<SequenceRecord>& sequences,
+                                        const ExportFilter& filter, DatasetExportResult* result) {
+  ExportInputs in;
+  for (const SequenceRecord& seq : sequences) {
+    auto ctx = LoadSequenceContext(store, seq, true);
+    if (!ctx.ok()) return ctx.status().WithContext("sequence " + seq.name);
+    auto sel = SelectExportFrames(store, seq, filter);
+    if (!sel.ok()) return sel.status();
+    in.total_frames += static_cast<int64_t>(sel->frames.size());
+    result->frames_excluded_flagged += sel->excluded_flagged;
+    result->frames_excluded_review += sel->excluded_review;
+    in.contexts.push_back(std::move(*ctx));
+    in.selections.push_back(std::move(*sel));
+  }
+  return in;
+}
+
 StatusOr<DatasetExportResult> ExportDataset(const ProjectStore& store, const DatasetExportOptions& options, Job& job) {
   if (!options.Check())
     return Status::Error("export options: need --out, size 16-4096, .jpg or .png, quality 1-100, threads >= 1");

@@ -8,6 +8,7 @@
 #include "core/job.h"
 #include "labelling/export_selection.h"
 #include "labelling/project_store.h"
+#include "labelling/sequence_context.h"
 
 namespace twinlabel {
 
@@ -36,6 +37,16 @@ struct DatasetExportResult {
   std::string manifest_path;
   double seconds = 0;
 };
+
+// Every sequence's context (video opened) and selected frames, loaded before writing so progress has a total;
+// the excluded-frame counts are added to `result`. Shared by the exporters.
+struct ExportInputs {
+  std::vector<SequenceContext> contexts;
+  std::vector<ExportSelection> selections;
+  int64_t total_frames = 0;
+};
+StatusOr<ExportInputs> LoadExportInputs(const ProjectStore& store, const std::vector<SequenceRecord>& sequences,
+                                        const ExportFilter& filter, DatasetExportResult* result);
 
 // Runs the export; progress and cancel through `job` (frames done / total).
 StatusOr<DatasetExportResult> ExportDataset(const ProjectStore& store, const DatasetExportOptions& options, Job& job);

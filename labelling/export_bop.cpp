@@ -52,20 +52,11 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
                                         const DatasetExportOptions& options, Job& job) {
   DatasetExportResult result;
   const fs::path out(options.out_dir);
-  std::vector<SequenceContext> contexts;
-  std::vector<ExportSelection> selections;
-  int64_t total = 0;
-  for (const SequenceRecord& seq : sequences) {
-    auto ctx = LoadSequenceContext(store, seq, true);
-    if (!ctx.ok()) return ctx.status().WithContext("sequence " + seq.name);
-    auto sel = SelectExportFrames(store, seq, options.filter);
-    if (!sel.ok()) return sel.status();
-    total += static_cast<int64_t>(sel->frames.size());
-    result.frames_excluded_flagged += sel->excluded_flagged;
-    result.frames_excluded_review += sel->excluded_review;
-    contexts.push_back(std::move(*ctx));
-    selections.push_back(std::move(*sel));
-  }
+  auto loaded = LoadExportInputs(store, sequences, options.filter, &result);
+  if (!loaded.ok()) return loaded.status();
+  std::vector<SequenceContext>& contexts = loaded->contexts;
+  const std::vector<ExportSelection>& selections = loaded->selections;
+  const int64_t total = loaded->total_frames;
   if (contexts.front().twin_record.id != contexts.back().twin_record.id && !options.bop_per_structure)
     return Status::Error("BOP export of several twins needs one object per twin; export one sequence at a time");
   job.SetTotal(total);

@@ -101,21 +101,11 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
   auto K_default = ResolveKDefault(store, sequences.front(), options.size);
   if (!K_default.ok()) return K_default.status();
 
-  // Select every sequence's frames first, so progress has a total.
-  std::vector<SequenceContext> contexts;
-  std::vector<ExportSelection> selections;
-  int64_t total = 0;
-  for (const SequenceRecord& seq : sequences) {
-    auto ctx = LoadSequenceContext(store, seq, true);
-    if (!ctx.ok()) return ctx.status().WithContext("sequence " + seq.name);
-    auto sel = SelectExportFrames(store, seq, options.filter);
-    if (!sel.ok()) return sel.status();
-    total += static_cast<int64_t>(sel->frames.size());
-    result.frames_excluded_flagged += sel->excluded_flagged;
-    result.frames_excluded_review += sel->excluded_review;
-    contexts.push_back(std::move(*ctx));
-    selections.push_back(std::move(*sel));
-  }
+  auto loaded = LoadExportInputs(store, sequences, options.filter, &result);
+  if (!loaded.ok()) return loaded.status();
+  std::vector<SequenceContext>& contexts = loaded->contexts;
+  const std::vector<ExportSelection>& selections = loaded->selections;
+  const int64_t total = loaded->total_frames;
   job.SetTotal(total);
 
   const std::vector<int> params = options.image_ext == ".jpg"
