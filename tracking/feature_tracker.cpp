@@ -182,7 +182,12 @@ StatusOr<PnpResult> FeatureTracker::SolveEstablished(const std::vector<Feature>&
     pixels->push_back(Undistort(f.pixel));
     if (f.age >= options_.promote_age) ++established;
   }
-  if (established < options_.pnp.min_inliers) return SolvePnpPose(*points, *pixels, K_, prior, options_.pnp);
+  // Too few established features: the fresh ones alone may sit on an occluder that moves coherently (an
+  // instrument), and a pose fitted to them follows it with a small reprojection error. Report the loss instead;
+  // descriptor relocalisation against the anchors (verified appearance of the twin) takes over.
+  if (established < options_.pnp.min_inliers) {
+    return Status::Error("only " + std::to_string(established) + " established features left");
+  }
   for (size_t i = 0; i < features.size(); ++i) {
     if (features[i].age < options_.promote_age) continue;
     solver_points.push_back((*points)[i]);

@@ -36,8 +36,8 @@ struct FeatureTrackerOptions {
   int klt_levels = 3;
   double fb_threshold_px = 0.5;
   // New features join the pose estimate after being inliers for this many frames (so that a flood of features
-  // on an occluding instrument cannot take over), as long as enough old ones remain for a pose
-  // (pnp.min_inliers); otherwise all features are used.
+  // on an occluding instrument cannot take over). With fewer than pnp.min_inliers established features the step
+  // fails and relocalisation takes over: fresh features alone are never trusted.
   int promote_age = 3;
   // Re-align tracked features with their appearance where they were detected (removes KLT drift), then
   // re-solve the pose. The search starts where the first pose projects the feature's twin point, so a

@@ -110,10 +110,10 @@ TEST(Propagation, FastIntervalIsAccurate) {
   EXPECT_LE(f.max_rot_deg, 1.5);
 }
 
-// DISABLED: a regression seen at the end of the founding session (mean vertex error 6.8 mm, frame 70 off by 8.8 mm
-// with confidence 1 behind the occluding bar) after the last tracker/rasterizer changes; the tracking author had
-// measured 0.26 mm mean before. Re-enable once the occluder rejection is fixed (see the session note).
-TEST(Propagation, DISABLED_OccludedFramesAreAccurateOrFlagged) {
+// Once the features that survived from before the occlusion run out, fresh features detected under the bar must
+// not carry the pose: they follow the bar with a small reprojection error (the founding session saw 6.8 mm mean,
+// frame 70 off by 8.8 mm at confidence 1, when the tracker fell back to them).
+TEST(Propagation, OccludedFramesAreAccurateOrFlagged) {
   TrackingSceneOptions o;
   o.frames = 151;
   o.occluder_from = 40;
