@@ -1,0 +1,47 @@
+#pragma once
+// Partial views of a mesh surface for registration tests and benchmarks: the samples whose normal faces a viewing
+// direction (about half of a convex surface), moved by a known pose, with Gaussian noise.
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/rigid3.h"
+
+namespace twinlabel::testing {
+
+// A rotation drawn uniformly on SO(3) (normalised 4D Gaussian) and a translation in [-range, range]^3 (mm).
+inline Rigid3 RandomPose(std::mt19937& rng, double range_mm) {
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> u(-range_mm, range_mm);
+  Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
+  return Rigid3(q.normalized(), Eigen::Vector3d(u(rng), u(rng), u(rng)));
+}
+
+// Samples of mesh (about `count` over the whole surface, so fewer are kept) facing a viewer looking along
+// view_dir, mapped by moved_from_mesh and perturbed by noise_mm per axis.
+inline std::vector<Eigen::Vector3d> PartialView(const TriangleMesh& mesh, size_t count, uint32_t seed,
+                                                const Eigen::Vector3d& view_dir, const Rigid3& moved_from_mesh,
+                                                double noise_mm) {
+  std::vector<Eigen::Vector3d> normals;
+  const auto pts = mesh.SamplePoints(count, seed, &normals);
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<double> noise(0, noise_mm > 0 ? noise_mm : 1.0);
+  std::vector<Eigen::Vector3d> out;
+  const Eigen::Vector3d d = view_dir.normalized();
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (normals[i].dot(d) > -0.1) continue;  // facing away or grazing: not seen
+    out.push_back(moved_from_mesh * pts[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)) * (noise_mm > 0 ? 1.0 : 0.0));
+  }
+  return out;
+}
+
+// A unit viewing direction drawn uniformly on the sphere.
+inline Eigen::Vector3d RandomDirection(std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  return Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+}
+
+}  // namespace twinlabel::testing
