@@ -12,9 +12,6 @@ bool IsTrackingSource(PoseSource s) {
          s == PoseSource::kInterpolated;
 }
 
-// Flags only the tracker can raise; `check` keeps them.
-bool IsTrackingFlag(const std::string& type) { return type == "track_disagreement" || type == "keyframe_mismatch"; }
-
 }  // namespace
 
 StatusOr<AnomalyOptions> AnomalyOptionsFromSettings(const ProjectStore& store) {
@@ -69,14 +66,31 @@ StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, con
     s.inliers = p.quality.inliers >= 0 ? static_cast<double>(p.quality.inliers) : -1.0;
     s.reprojection_px = std::isfinite(p.quality.reprojection_px) ? p.quality.reprojection_px : -1.0;
     s.visible_fraction = std::isfinite(p.quality.visible_fraction) ? p.quality.visible_fraction : -1.0;
+    s.disagreement_mm = std::isfinite(p.quality.disagreement_mm) ? p.quality.disagreement_mm : -1.0;
     by_frame[p.frame] = s;
   }
-  for (const KeyframeRecord& k : *keyframes) {
+  auto arrivals = store.ReadTrackArrivals(sequence.id);
+  if (!arrivals.ok()) return arrivals.status();
+  for (size_t i = 0; i < keyframes->size(); ++i) {
+    const KeyframeRecord& k = (*keyframes)[i];
     PoseSample s;
     s.frame = k.frame;
     s.R = k.cam_from_twin.RotationMatrix();
     s.t = k.cam_from_twin.translation;
     s.is_keyframe = true;
+    // Only arrivals from the keyframes that are its neighbours now (older ones are from an earlier layout).
+    const int64_t previous = i > 0 ? (*keyframes)[i - 1].frame : -1;
+    const int64_t next = i + 1 < keyframes->size() ? (*keyframes)[i + 1].frame : -1;
+    for (const TrackArrival& a : *arrivals) {
+      if (a.keyframe != k.frame) continue;
+      if (a.from_keyframe == previous) {
+        s.forward_R = a.cam_from_twin.RotationMatrix();
+        s.forward_t = a.cam_from_twin.translation;
+      } else if (a.from_keyframe == next) {
+        s.backward_R = a.cam_from_twin.RotationMatrix();
+        s.backward_t = a.cam_from_twin.translation;
+      }
+    }
     by_frame[k.frame] = s;
   }
   std::vector<PoseSample> out;
@@ -113,7 +127,6 @@ StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const Sequence
       ++result.reviewed_kept;
       continue;
     }
-    if (IsTrackingFlag(a.type)) result.open.push_back(a);
   }
   auto ids = store.ReplaceAnomalies(sequence.id, result.open);
   if (!ids.ok()) return ids.status();

@@ -1,7 +1,7 @@
 #pragma once
 // Runs the anomaly detectors on a stored sequence and stores the flags: open flags are replaced, reviewed ones
-// (accepted, fixed, excluded) stay, and open flags raised while tracking (track disagreement, keyframe mismatch)
-// are kept because only the tracker can see them.
+// (accepted, fixed, excluded) stay. Track disagreement and keyframe mismatch come from what tracking stored
+// (the fused frames' disagreement, the track arrivals at keyframes).
 #include <vector>
 
 #include "labelling/anomaly_detection.h"
@@ -13,12 +13,13 @@ namespace twinlabel {
 // "anomaly.translation_cap_mm" = "20"). Unknown or malformed settings are an error naming the key.
 StatusOr<AnomalyOptions> AnomalyOptionsFromSettings(const ProjectStore& store);
 
-// The pose samples of a sequence: keyframes (is_keyframe) and stored per-frame poses (is_tracked when computed
-// by tracking), one per frame, keyframes winning.
+// The pose samples of a sequence: keyframes (is_keyframe, with the arrivals of the tracks from their current
+// neighbouring keyframes) and stored per-frame poses (is_tracked when computed by tracking), one per frame,
+// keyframes winning.
 StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, const SequenceRecord& sequence);
 
 struct AnomalyCheckResult {
-  std::vector<AnomalyRecord> open;      // flags stored as open by this run (including kept tracking flags)
+  std::vector<AnomalyRecord> open;      // flags stored as open by this run
   int64_t reviewed_kept = 0;            // reviewed flags left untouched
   int64_t frames_checked = 0;
 };

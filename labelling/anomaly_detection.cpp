@@ -150,7 +150,12 @@ void DetectWeak(const PoseSample& s, const AnomalyOptions& o, FlagCollector& fla
 }
 
 void DetectDisagreement(const PoseSample& s, const AnomalyOptions& o, FlagCollector& flags) {
-  if (!s.forward_R || !s.backward_R || !s.forward_t || !s.backward_t) return;
+  if (!s.forward_R || !s.backward_R || !s.forward_t || !s.backward_t) {
+    if (s.is_keyframe || !(s.disagreement_mm >= 0)) return;
+    const double sev = s.disagreement_mm / o.disagreement_mm;
+    if (sev > 1.0) flags.Add(AnomalyType::kTrackDisagreement, s.frame, s.frame, sev, s.disagreement_mm);
+    return;
+  }
   const double dt = (*s.forward_t - *s.backward_t).norm();
   const double dr = AngleDeg(*s.forward_R, *s.backward_R);
   const double sev = std::max(dt / o.disagreement_mm, dr / o.disagreement_deg);
@@ -160,25 +165,49 @@ void DetectDisagreement(const PoseSample& s, const AnomalyOptions& o, FlagCollec
   }
 }
 
-void DetectKeyframeMismatch(const PoseSample& s, const AnomalyOptions& o, FlagCollector& flags) {
-  if (!s.is_keyframe) return;
-  // The tracks arriving at the keyframe from its previous (forward) and next (backward) keyframes.
-  double worst = std::numeric_limits<double>::infinity(), worst_mm = 0;
-  int arrivals = 0;
-  auto judge = [&](const std::optional<Eigen::Matrix3d>& R, const std::optional<Eigen::Vector3d>& t) {
-    if (!R || !t) return;
-    ++arrivals;
-    const double dt = (*t - s.t).norm();
-    const double sev = std::max(dt / o.keyframe_mismatch_mm, AngleDeg(*R, s.R) / o.keyframe_mismatch_deg);
-    if (sev < worst) {
-      worst = sev;
-      worst_mm = dt;
-    }
+// Keyframe mismatch over the keyframes in frame order. A keyframe is flagged when every track arriving at it
+// (forward from the previous keyframe, backward from the next) disagrees with it. A keyframe reached by one
+// track only (the first or the last, say) is not flagged when that track started at a keyframe that both of its
+// own arrivals condemn: the track carried its start's error, this keyframe is fine.
+void DetectKeyframeMismatches(const std::vector<const PoseSample*>& samples, const AnomalyOptions& o,
+                              FlagCollector& flags) {
+  struct Verdict {
+    const PoseSample* sample;
+    int arrivals = 0;
+    double severity = std::numeric_limits<double>::infinity();  // of the least disagreeing arrival
+    double mm = 0;
+    bool from_previous = false;  // the only arrival (when arrivals == 1) is the forward one
   };
-  judge(s.forward_R, s.forward_t);
-  judge(s.backward_R, s.backward_t);
-  // Inconsistent with every neighbouring track that reaches it (the least disagreement still exceeds the limit).
-  if (arrivals > 0 && worst > 1.0) flags.Add(AnomalyType::kKeyframeMismatch, s.frame, s.frame, worst, worst_mm);
+  std::vector<Verdict> keys;
+  for (const PoseSample* s : samples) {
+    if (!s->is_keyframe) continue;
+    Verdict v{s};
+    auto judge = [&](const std::optional<Eigen::Matrix3d>& R, const std::optional<Eigen::Vector3d>& t, bool fwd) {
+      if (!R || !t) return;
+      ++v.arrivals;
+      v.from_previous = fwd;
+      const double dt = (*t - s->t).norm();
+      const double sev = std::max(dt / o.keyframe_mismatch_mm, AngleDeg(*R, s->R) / o.keyframe_mismatch_deg);
+      if (sev < v.severity) {
+        v.severity = sev;
+        v.mm = dt;
+      }
+    };
+    judge(s->forward_R, s->forward_t, true);
+    judge(s->backward_R, s->backward_t, false);
+    keys.push_back(v);
+  }
+  auto condemned = [&](size_t i) { return keys[i].arrivals == 2 && keys[i].severity > 1.0; };
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const Verdict& v = keys[i];
+    if (v.arrivals == 0 || !(v.severity > 1.0)) continue;
+    if (v.arrivals == 1) {
+      const bool source_known = v.from_previous ? i > 0 : i + 1 < keys.size();
+      const size_t source = v.from_previous ? i - 1 : i + 1;
+      if (source_known && condemned(source)) continue;
+    }
+    flags.Add(AnomalyType::kKeyframeMismatch, v.sample->frame, v.sample->frame, v.severity, v.mm);
+  }
 }
 
 }  // namespace
@@ -219,8 +248,8 @@ std::vector<AnomalyFlag> DetectAnomalies(std::vector<PoseSample> samples, const 
     DetectWorkspace(s, twin_centroid, camera, options, flags);
     DetectWeak(s, options, flags);
     DetectDisagreement(s, options, flags);
-    DetectKeyframeMismatch(s, options, flags);
   }
+  DetectKeyframeMismatches(valid, options, flags);
   DetectAbrupt(valid, options, flags);
   // Gaps: frames without a pose between two tracked (or keyframe-and-tracked) neighbours.
   for (size_t i = 1; i < samples.size(); ++i) {

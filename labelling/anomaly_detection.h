@@ -22,9 +22,13 @@ struct PoseSample {
   double inliers = -1;
   double reprojection_px = -1;
   double visible_fraction = -1;
-  // Separate forward and backward tracks at this frame, when both exist (for the disagreement check).
+  // Separate forward and backward tracks at this frame, when both exist (for the disagreement check). At a
+  // keyframe: where the forward track from the previous keyframe and the backward track from the next arrive.
   std::optional<Eigen::Matrix3d> forward_R, backward_R;
   std::optional<Eigen::Vector3d> forward_t, backward_t;
+  // The fused frame's forward/backward disagreement as stored (mm at the twin's radius); negative = unknown.
+  // Used when the separate tracks are not at hand.
+  double disagreement_mm = -1;
 };
 
 enum class AnomalyType {

@@ -48,6 +48,9 @@ std::vector<KeyframeSuggestion> SuggestKeyframes(const std::vector<PoseSample>& 
       const double score = std::max((*s.forward_t - *s.backward_t).norm() / th.disagreement_mm,
                                     AngleDeg(*s.forward_R, *s.backward_R) / th.disagreement_deg);
       if (score > 0.5) candidates.push_back({s.frame, score, "track_disagreement"});
+    } else if (s.disagreement_mm >= 0) {
+      const double score = s.disagreement_mm / th.disagreement_mm;
+      if (score > 0.5) candidates.push_back({s.frame, score, "track_disagreement"});
     }
     if (s.is_tracked) {
       double weak = 0;

@@ -144,7 +144,8 @@ void MigrateV0ToV1(sqlite3* db) {
                "ALTER TABLE settings RENAME TO settings_v0;"
                "ALTER TABLE sequences RENAME TO sequences_v0;"
                "ALTER TABLE keyframes RENAME TO keyframes_v0;");
-  CreateCurrent(db);
+  sqlite::Exec(db, kSchemaV1);  // later steps add their own changes
+  FillPoseSources(db);
   sqlite::Exec(db,
                "INSERT INTO settings (key, value) SELECT key, COALESCE(value, '') FROM settings_v0;"
                "INSERT INTO sequences (id, name, video_path, fps, frame_count, created_at) "
@@ -181,14 +182,35 @@ void MigrateV0ToV1(sqlite3* db) {
   sqlite::Exec(db, "DROP TABLE keyframes_v0; DROP TABLE sequences_v0; DROP TABLE settings_v0;");
 }
 
+// Version 2: the forward/backward disagreement of fused frames, and where each track arrives at the keyframe
+// it runs to (from_keyframe < keyframe: the forward track of the interval before it; > : the backward track of
+// the interval after it), so that the anomaly check can judge tracks and keyframes against each other.
+constexpr const char* kSchemaV2Delta = R"sql(
+ALTER TABLE frame_poses ADD COLUMN disagreement_mm REAL;
+
+CREATE TABLE track_arrivals (
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  keyframe INTEGER NOT NULL CHECK (keyframe >= 0),
+  from_keyframe INTEGER NOT NULL CHECK (from_keyframe >= 0 AND from_keyframe <> keyframe),
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
+  residual_mm REAL NOT NULL,
+  PRIMARY KEY (sequence_id, keyframe, from_keyframe)
+) WITHOUT ROWID;
+)sql";
+
+void MigrateV1ToV2(sqlite3* db) { sqlite::Exec(db, kSchemaV2Delta); }
+
 const Migration kMigrations[] = {
     {0, "v0 -> v1: quaternion pose columns, twins, per-frame poses, anomalies, audit log", MigrateV0ToV1},
+    {1, "v1 -> v2: forward/backward disagreement per frame, track arrivals at keyframes", MigrateV1ToV2},
 };
 
 }  // namespace
 
 void CreateCurrent(sqlite3* db) {
   sqlite::Exec(db, kSchemaV1);
+  sqlite::Exec(db, kSchemaV2Delta);
   FillPoseSources(db);
 }
 

@@ -107,6 +107,12 @@ class ProjectStore {
   StatusOr<int64_t> DeleteFramePoses(int64_t sequence_id, int64_t first, int64_t last,
                                      std::optional<PoseSource> only = std::nullopt);
   StatusOr<int64_t> CountFramePoses(int64_t sequence_id) const;
+  // Track arrivals at keyframes (see TrackArrival): insert or replace by (keyframe, from_keyframe), in one
+  // transaction; the tracking job writes them with the interval's poses.
+  Status WriteTrackArrivals(int64_t sequence_id, const std::vector<TrackArrival>& arrivals);
+  // Every arrival of the sequence, ordered by keyframe then from_keyframe (stale ones included: callers keep
+  // those whose from_keyframe is still the neighbouring keyframe).
+  StatusOr<std::vector<TrackArrival>> ReadTrackArrivals(int64_t sequence_id) const;
 
   // Anomaly flags. ReplaceAnomalies drops the sequence's OPEN flags and adds `anomalies` (reviewed flags stay),
   // in one transaction; returns the new ids.

@@ -204,8 +204,8 @@ Status ProjectStore::WriteFramePoses(int64_t sequence_id, const std::vector<Fram
     const SequenceRecord seq = LoadSequence(sequence_id);
     sqlite::Statement put(db_,
                           "INSERT OR REPLACE INTO frame_poses (sequence_id, frame, qw, qx, qy, qz, tx, ty, tz, source, "
-                          "inliers, inlier_ratio, reprojection_px, visible_fraction, confidence) "
-                          "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+                          "inliers, inlier_ratio, reprojection_px, visible_fraction, confidence, disagreement_mm) "
+                          "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     std::vector<int64_t> by_source(kNumPoseSources, 0);
     int64_t first = std::numeric_limits<int64_t>::max(), last = -1;
     for (const FramePose& p : poses) {
@@ -217,6 +217,7 @@ Status ProjectStore::WriteFramePoses(int64_t sequence_id, const std::vector<Fram
       if (p.quality.inliers >= 0) put.BindInt(11, p.quality.inliers); else put.BindNull(11);
       put.BindReal(12, p.quality.inlier_ratio).BindReal(13, p.quality.reprojection_px);
       put.BindReal(14, p.quality.visible_fraction).BindReal(15, p.quality.confidence);
+      put.BindReal(16, p.quality.disagreement_mm);
       put.Run();
       ++by_source[static_cast<int>(p.source)];
       first = std::min(first, p.frame);
@@ -241,7 +242,7 @@ StatusOr<std::vector<FramePose>> ProjectStore::ReadFramePoses(int64_t sequence_i
   std::lock_guard lock(mutex_);
   return Guarded("read frame poses", [&]() -> StatusOr<std::vector<FramePose>> {
     sqlite::Statement get(db_, "SELECT frame, qw, qx, qy, qz, tx, ty, tz, source, inliers, inlier_ratio, "
-                               "reprojection_px, visible_fraction, confidence FROM frame_poses "
+                               "reprojection_px, visible_fraction, confidence, disagreement_mm FROM frame_poses "
                                "WHERE sequence_id = ? AND frame BETWEEN ? AND ? ORDER BY frame");
     get.BindInt(1, sequence_id).BindInt(2, first).BindInt(3, last);
     std::vector<FramePose> out;
@@ -259,6 +260,7 @@ StatusOr<std::vector<FramePose>> ProjectStore::ReadFramePoses(int64_t sequence_i
       p.quality.reprojection_px = get.Real(11);
       p.quality.visible_fraction = get.Real(12);
       p.quality.confidence = get.Real(13);
+      p.quality.disagreement_mm = get.Real(14);
     }
     return out;
   });
@@ -299,6 +301,53 @@ StatusOr<int64_t> ProjectStore::CountFramePoses(int64_t sequence_id) const {
     sqlite::Statement get(db_, "SELECT COUNT(*) FROM frame_poses WHERE sequence_id = ?");
     get.BindInt(1, sequence_id);
     return get.Step() ? get.Int(0) : 0;
+  });
+}
+
+Status ProjectStore::WriteTrackArrivals(int64_t sequence_id, const std::vector<TrackArrival>& arrivals) {
+  std::lock_guard lock(mutex_);
+  const std::string what = "write " + std::to_string(arrivals.size()) + " track arrivals";
+  if (Status s = CheckWritable(what); !s.ok()) return s;
+  for (const TrackArrival& a : arrivals) {
+    if (!a.cam_from_twin.IsValid() || !std::isfinite(a.residual_mm))
+      return Status::Error(what + ": keyframe " + std::to_string(a.keyframe) + " has a NaN/inf arrival; nothing was written");
+    if (a.keyframe == a.from_keyframe)
+      return Status::Error(what + ": keyframe " + std::to_string(a.keyframe) + " cannot arrive from itself");
+  }
+  return Guarded(what, [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    const SequenceRecord seq = LoadSequence(sequence_id);
+    sqlite::Statement put(db_, "INSERT OR REPLACE INTO track_arrivals (sequence_id, keyframe, from_keyframe, qw, qx, "
+                               "qy, qz, tx, ty, tz, residual_mm) VALUES (?,?,?,?,?,?,?,?,?,?,?)");
+    for (const TrackArrival& a : arrivals) {
+      for (int64_t frame : {a.keyframe, a.from_keyframe})
+        if (std::string problem = FrameProblem(seq, frame); !problem.empty()) Refuse(problem + "; nothing was written");
+      put.Reset();
+      put.BindInt(1, sequence_id).BindInt(2, a.keyframe).BindInt(3, a.from_keyframe);
+      BindPose(put, 4, a.cam_from_twin);
+      put.BindReal(11, a.residual_mm);
+      put.Run();
+    }
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
+StatusOr<std::vector<TrackArrival>> ProjectStore::ReadTrackArrivals(int64_t sequence_id) const {
+  std::lock_guard lock(mutex_);
+  return Guarded("read track arrivals", [&]() -> StatusOr<std::vector<TrackArrival>> {
+    sqlite::Statement get(db_, "SELECT keyframe, from_keyframe, qw, qx, qy, qz, tx, ty, tz, residual_mm "
+                               "FROM track_arrivals WHERE sequence_id = ? ORDER BY keyframe, from_keyframe");
+    get.BindInt(1, sequence_id);
+    std::vector<TrackArrival> out;
+    while (get.Step()) {
+      TrackArrival& a = out.emplace_back();
+      a.keyframe = get.Int(0);
+      a.from_keyframe = get.Int(1);
+      a.cam_from_twin = ReadPose(get, 2);
+      a.residual_mm = get.Real(9);
+    }
+    return out;
   });
 }
 

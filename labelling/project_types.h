@@ -109,6 +109,8 @@ struct PoseQuality {
   double reprojection_px = std::numeric_limits<double>::quiet_NaN();  // median, undistorted pixels
   double visible_fraction = std::numeric_limits<double>::quiet_NaN(); // 0..1 of the twin in the image
   double confidence = std::numeric_limits<double>::quiet_NaN();       // 0..1
+  // Fused frames: forward vs backward track after drift correction (mm at the twin's radius); NaN otherwise.
+  double disagreement_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 // A computed (tracked, fused, registered, imported ...) pose of one frame.
@@ -117,6 +119,16 @@ struct FramePose {
   Rigid3 cam_from_twin;
   PoseSource source = PoseSource::kFused;
   PoseQuality quality;
+};
+
+// Where the track of one keyframe interval arrives at the keyframe it runs to: the forward track from the
+// previous keyframe (from_keyframe < keyframe) or the backward track from the next (from_keyframe > keyframe).
+// residual_mm: PoseDifferenceMm between the arrival and the keyframe's pose when tracked.
+struct TrackArrival {
+  int64_t keyframe = 0;
+  int64_t from_keyframe = 0;
+  Rigid3 cam_from_twin;
+  double residual_mm = 0.0;
 };
 
 // A flagged frame range of a sequence (see labelling/anomaly_detection.h for the types).

@@ -1,5 +1,6 @@
 #include "labelling/track_job.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -168,11 +169,15 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
           throw std::logic_error("keyframe missing from the plan");
         };
         std::vector<PropagatedPose> poses;
+        std::vector<TrackArrival> arrivals;
         if (t.kind == TrackTaskKind::kInterval) {
           IntervalTrackingResult r = TrackInterval(frames, t.key0, pose_of(t.key0), t.key1, pose_of(t.key1), camera,
                                                    twin, options.propagation, hooks);
           if (!r.status.ok()) throw std::runtime_error(r.status.message());
           poses = std::move(r.fusion.poses);
+          arrivals = ArrivalsOfInterval(t.key0, pose_of(t.key0), t.key1, pose_of(t.key1), r.forward.poses,
+                                        r.backward.poses, twin.Centroid(),
+                                        std::max(1.0, 0.5 * twin.Bounds().Diagonal()));
           if (!r.forward.completed) report.message += "forward stopped: " + r.forward.stop_reason + "; ";
           if (!r.backward.completed) report.message += "backward stopped: " + r.backward.stop_reason + "; ";
         } else {
@@ -202,6 +207,9 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
           }
           if (!rows.empty()) {
             if (Status s = store.WriteFramePoses(sequence->id, rows, "track"); !s.ok()) return s;
+          }
+          if (!arrivals.empty()) {
+            if (Status s = store.WriteTrackArrivals(sequence->id, arrivals); !s.ok()) return s;
           }
           if (whole) return store.SetSetting(TrackSignatureKey(sequence->id, t), signatures[i]);
           return Status::Ok();

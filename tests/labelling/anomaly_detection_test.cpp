@@ -135,6 +135,57 @@ TEST(AnomalyDetection, KeyframeOffBy15mmDisagreesWithBothArrivals) {
   EXPECT_NEAR(mismatch[0].value, 15.0, 0.5);
 }
 
+// Arrivals as the tracker stores them: a track starting at a misplaced keyframe carries the error to the keyframe
+// it reaches. Keyframes 0, 100, 200, 300 (300 frames + 1); keyframe 100 is off by 12 mm.
+TEST(AnomalyDetection, AMisplacedKeyframeIsFlaggedAloneNotTheEndsItsTracksReach) {
+  auto track = SmoothTrack(301);
+  const Eigen::Vector3d error(12, 0, 0);
+  auto arrive = [&](int at, int from) {
+    PoseSample& s = track[static_cast<size_t>(at)];
+    const Eigen::Vector3d carried = from == 100 ? error : Eigen::Vector3d::Zero();
+    if (from < at) {
+      s.forward_R = s.R;
+      s.forward_t = s.t + carried + Eigen::Vector3d(0.2, 0, 0);
+    } else {
+      s.backward_R = s.R;
+      s.backward_t = s.t + carried - Eigen::Vector3d(0.2, 0, 0);
+    }
+  };
+  arrive(0, 100);
+  arrive(100, 0);
+  arrive(100, 200);
+  arrive(200, 100);
+  arrive(200, 300);
+  arrive(300, 200);
+  track[100].t += error;  // the expert's misplaced keyframe (the true pose is what the tracks see)
+  const auto mismatch = OfType(DetectAnomalies(track, Eigen::Vector3d::Zero(), TestCamera()),
+                               AnomalyType::kKeyframeMismatch);
+  ASSERT_EQ(mismatch.size(), 1u);
+  EXPECT_EQ(mismatch[0].first, 100);
+  EXPECT_NEAR(mismatch[0].value, 12.0, 0.5);
+
+  // Without the arrival from 200, keyframe 100 has one (disagreeing) arrival and so does keyframe 0: nothing
+  // tells which end is wrong, so both are flagged.
+  track[100].backward_R.reset();
+  track[100].backward_t.reset();
+  const auto both = OfType(DetectAnomalies(track, Eigen::Vector3d::Zero(), TestCamera()),
+                           AnomalyType::kKeyframeMismatch);
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_EQ(both[0].first, 0);
+  EXPECT_EQ(both[1].first, 100);
+}
+
+TEST(AnomalyDetection, StoredDisagreementFlagsFusedFrames) {
+  auto track = SmoothTrack(100);
+  for (int f = 20; f < 60; ++f) track[f].disagreement_mm = f >= 40 && f < 45 ? 8.0 : 0.5;
+  const auto flags = OfType(DetectAnomalies(track, Eigen::Vector3d::Zero(), TestCamera()),
+                            AnomalyType::kTrackDisagreement);
+  ASSERT_EQ(flags.size(), 1u);
+  EXPECT_EQ(flags[0].first, 40);
+  EXPECT_EQ(flags[0].last, 44);
+  EXPECT_NEAR(flags[0].value, 8.0, 1e-9);
+}
+
 TEST(AnomalyDetection, ForwardBackwardDisagreement) {
   auto track = SmoothTrack(100);
   for (int f = 30; f < 40; ++f) {

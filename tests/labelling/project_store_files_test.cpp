@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -91,6 +92,35 @@ TEST(ProjectFile, MigratesVersion0Forward) {
   EXPECT_EQ(sqlite3_column_int(stmt, 0), ProjectStore::SchemaVersion());
   sqlite3_finalize(stmt);
   sqlite3_close(db);
+}
+
+TEST(ProjectFile, MigratesVersion1ForwardKeepingPoses) {
+  TempDir dir;
+  const std::string path = dir.File("v1.twinlabel");
+  std::mt19937 rng(5);
+  const Rigid3 pose = RandomPose(rng);
+  {
+    auto store = ProjectStore::Create(path);
+    ASSERT_TRUE(store.ok());
+    const int64_t seq = MakeSequence(**store, 100);
+    FramePose p;
+    p.frame = 7;
+    p.cam_from_twin = pose;
+    p.quality.confidence = 0.9;
+    ASSERT_TRUE((*store)->WriteFramePoses(seq, {p}).ok());
+  }
+  // Back to the v1 layout: no disagreement column, no arrivals table.
+  RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE track_arrivals;"
+                "ALTER TABLE frame_poses DROP COLUMN disagreement_mm; PRAGMA user_version = 1;");
+  auto store = ProjectStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  EXPECT_TRUE(std::filesystem::exists(path + ".v1.bak"));
+  auto poses = (*store)->ReadFramePoses(1);
+  ASSERT_TRUE(poses.ok()) << poses.status().message();
+  ASSERT_EQ(poses->size(), 1u);
+  EXPECT_LT(RotationDistance((*poses)[0].cam_from_twin, pose), 1e-12);
+  EXPECT_TRUE(std::isnan((*poses)[0].quality.disagreement_mm));
+  EXPECT_TRUE((*store)->WriteTrackArrivals(1, {TrackArrival{50, 7, pose, 1.0}}).ok());
 }
 
 TEST(ProjectFile, BrokenVersion0IsLeftUnchanged) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -205,6 +206,54 @@ TEST(ProjectStore, BulkFramePosesRoundTripAndReplace) {
   ASSERT_TRUE(removed.ok());
   EXPECT_EQ(*removed, 499);  // even frames of 0..999 except 150 (now ICP)
   EXPECT_EQ(*store->CountFramePoses(seq), 5000 - 499);
+}
+
+TEST(ProjectStore, DisagreementAndTrackArrivalsRoundTrip) {
+  TempDir dir;
+  int64_t seq = 0;
+  auto store = MakeProject(dir, &seq, 200);
+  std::mt19937 rng(3);
+  FramePose fused;
+  fused.frame = 10;
+  fused.cam_from_twin = RandomPose(rng);
+  fused.quality.confidence = 0.8;
+  fused.quality.disagreement_mm = 2.5;
+  FramePose forward = fused;
+  forward.frame = 11;
+  forward.source = PoseSource::kTrackedForward;
+  forward.quality.disagreement_mm = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_TRUE(store->WriteFramePoses(seq, {fused, forward}).ok());
+  std::vector<TrackArrival> arrivals(2);
+  arrivals[0] = {100, 0, RandomPose(rng), 1.25};
+  arrivals[1] = {0, 100, RandomPose(rng), 0.5};
+  ASSERT_TRUE(store->WriteTrackArrivals(seq, arrivals).ok());
+  arrivals[0].residual_mm = 4.0;  // re-tracking replaces by (keyframe, from_keyframe)
+  ASSERT_TRUE(store->WriteTrackArrivals(seq, {arrivals[0]}).ok());
+
+  store.reset();
+  auto reopened = ProjectStore::Open(dir.File("p.twinlabel"));
+  ASSERT_TRUE(reopened.ok()) << reopened.status().message();
+  auto poses = (*reopened)->ReadFramePoses(seq);
+  ASSERT_TRUE(poses.ok());
+  ASSERT_EQ(poses->size(), 2u);
+  EXPECT_DOUBLE_EQ((*poses)[0].quality.disagreement_mm, 2.5);
+  EXPECT_TRUE(std::isnan((*poses)[1].quality.disagreement_mm));
+  auto read = (*reopened)->ReadTrackArrivals(seq);
+  ASSERT_TRUE(read.ok()) << read.status().message();
+  ASSERT_EQ(read->size(), 2u);
+  EXPECT_EQ((*read)[0].keyframe, 0);
+  EXPECT_EQ((*read)[0].from_keyframe, 100);
+  EXPECT_DOUBLE_EQ((*read)[1].residual_mm, 4.0);
+  EXPECT_LT(RotationDistance((*read)[1].cam_from_twin, arrivals[0].cam_from_twin), 1e-12);
+
+  // Bad arrivals are refused whole.
+  TrackArrival self{50, 50, RandomPose(rng), 0.0};
+  TrackArrival beyond{250, 100, RandomPose(rng), 0.0};
+  TrackArrival nan{100, 0, RandomPose(rng), std::numeric_limits<double>::quiet_NaN()};
+  for (const TrackArrival& bad : {self, beyond, nan}) {
+    EXPECT_FALSE((*reopened)->WriteTrackArrivals(seq, {arrivals[1], bad}).ok());
+  }
+  EXPECT_EQ((*reopened)->ReadTrackArrivals(seq)->size(), 2u);
 }
 
 TEST(ProjectStore, RejectsNanPosesAtTheBoundaryAndWritesNothing) {

@@ -9,6 +9,7 @@
 #include "assets/calibration_io.h"
 #include "assets/twin_io.h"
 #include "assets/video_writer.h"
+#include "labelling/anomaly_check.h"
 #include "labelling/project_setup.h"
 #include "tests/tracking/tracking_scene.h"
 
@@ -222,6 +223,34 @@ TEST_F(TrackJobTest, ShardsSplitTheWorkAndRangesLimitTheWrites) {
   StatusOr<TrackJobResult> full = RunTrackJob(*ranged, TrackJobOptions());
   ASSERT_TRUE(full.ok());
   EXPECT_EQ(full->tasks_run, 3);
+}
+
+// The expert misplaced keyframe 60 by 12 mm. Both tracks arriving at it (forward from 0, backward from 120)
+// follow the video and land near the true pose, so the stored arrivals condemn keyframe 60 alone; keyframe 0,
+// reached only by the track that started at the misplaced keyframe, is not flagged.
+TEST_F(TrackJobTest, AMisplacedKeyframeIsFlaggedByTheStoredArrivals) {
+  auto store = MakeProject("mismatch", {0, 60, 120, 180});
+  Rigid3 misplaced = scene_->gt[60];
+  misplaced.translation.x() += 12.0;
+  PutKey(*store, 60, misplaced);
+  StatusOr<TrackJobResult> tracked = RunTrackJob(*store, TrackJobOptions());
+  ASSERT_TRUE(tracked.ok()) << tracked.status().message();
+  auto arrivals = store->ReadTrackArrivals(sequence_id_);
+  ASSERT_TRUE(arrivals.ok());
+  EXPECT_EQ(arrivals->size(), 6u);  // both ends of the three intervals
+  for (const TrackArrival& a : *arrivals) {
+    const bool involves_60 = a.keyframe == 60 || a.from_keyframe == 60;
+    if (involves_60) EXPECT_GT(a.residual_mm, 6.0) << a.from_keyframe << " -> " << a.keyframe;
+    else EXPECT_LT(a.residual_mm, 2.0) << a.from_keyframe << " -> " << a.keyframe;
+  }
+  auto sequence = store->GetSequence(sequence_id_);
+  ASSERT_TRUE(sequence.ok());
+  StatusOr<AnomalyCheckResult> check = RunAnomalyCheck(*store, *sequence);
+  ASSERT_TRUE(check.ok()) << check.status().message();
+  std::vector<int64_t> mismatched;
+  for (const AnomalyRecord& a : check->open)
+    if (a.type == "keyframe_mismatch") mismatched.push_back(a.first);
+  EXPECT_EQ(mismatched, std::vector<int64_t>{60});
 }
 
 TEST_F(TrackJobTest, BadInputFailsWithAMessageAndWritesNothing) {
