@@ -1,9 +1,12 @@
+#include <Eigen/Core>
 #include <fstream>
 #include <memory>
 
 #include "app/command.h"
-#include "assets/mesh_io.h"
+#include "app/register_io.h"
+#include "tracking/global_registration.h"
 #include "tracking/icp.h"
+#include "tracking/landmark_registration.h"
 
 namespace twinlabel::app {
 namespace {
@@ -16,31 +19,17 @@ struct IcpArgs {
   bool multi_scale = false, json = false;
 };
 
-// {"R": [9 row-major], "t": [3]} or the first frame of a pose-track JSON.
-StatusOr<Rigid3> ReadPoseJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Status::Error("cannot open " + path);
-  try {
-    nlohmann::json doc = nlohmann::json::parse(in);
-    if (doc.contains("frames") && !doc["frames"].empty()) doc = doc["frames"][0];
-    std::array<double, 9> r{};
-    for (int i = 0; i < 9; ++i) r[i] = doc.at("R").at(i).get<double>();
-    const auto& t = doc.at("t");
-    return Rigid3::FromRowMajor(r, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()));
-  } catch (const std::exception& e) {
-    return Status::Error(path + ": expected {\"R\": [9], \"t\": [3]} (" + e.what() + ")");
-  }
-}
+struct GlobalArgs {
+  std::string source, target;
+  double voxel = 0;
+  uint32_t seed = 1;
+  bool json = false;
+};
 
-StatusOr<std::pair<std::vector<Eigen::Vector3d>, std::vector<Eigen::Vector3d>>> Points(const std::string& path) {
-  auto cloud = LoadPointCloud(path);
-  if (!cloud.ok()) return cloud.status();
-  std::vector<Eigen::Vector3d> pts, normals;
-  for (const auto& p : cloud->positions) pts.push_back(p.cast<double>());
-  if (cloud->normals.size() == cloud->positions.size())
-    for (const auto& n : cloud->normals) normals.push_back(n.cast<double>().normalized());
-  return std::make_pair(pts, normals);
-}
+struct LandmarkArgs {
+  std::string pairs;
+  bool scale = false, json = false;
+};
 
 int RunIcp(const IcpArgs& a) {
   IcpOptions o;
@@ -58,22 +47,128 @@ int RunIcp(const IcpArgs& a) {
     if (!p.ok()) return Fail(p.status());
     init = *p;
   }
-  auto src = Points(a.source);
+  auto src = LoadRegistrationCloud(a.source);
   if (!src.ok()) return Fail(src.status().WithContext(a.source));
-  auto dst = Points(a.target);
+  auto dst = LoadRegistrationCloud(a.target);
   if (!dst.ok()) return Fail(dst.status().WithContext(a.target));
-  auto r = RegisterIcp(src->first, dst->first, init, o, dst->second, src->second);
+  auto r = RegisterIcp(src->points, dst->points, init, o, dst->normals, src->normals);
   if (!r.ok()) return Fail(r.status());
-  const auto R = r->target_from_source.RotationRowMajor();
-  const Eigen::Vector3d& t = r->target_from_source.translation;
-  const nlohmann::json doc = {{"R", std::vector<double>(R.begin(), R.end())},
-                              {"t", {t.x(), t.y(), t.z()}},
-                              {"rmse", r->rmse},
-                              {"fitness", r->fitness},
-                              {"iterations", r->iterations},
-                              {"converged", r->converged}};
-  if (a.json) PrintJson(doc); else PrintHuman(doc);
-  return kExitOk;
+  nlohmann::json doc = PoseJson(r->target_from_source);
+  doc["rmse"] = r->rmse;
+  doc["fitness"] = r->fitness;
+  doc["iterations"] = r->iterations;
+  doc["converged"] = r->converged;
+  return PrintRegistration(doc, a.json);
+}
+
+int RunGlobal(const GlobalArgs& a) {
+  GlobalRegistrationOptions o;
+  o.voxel_mm = a.voxel;
+  o.seed = a.seed;
+  if (!o.Check()) return Fail("--voxel must be >= 0 (0 = automatic)");
+  auto src = LoadRegistrationCloud(a.source);
+  if (!src.ok()) return Fail(src.status().WithContext(a.source));
+  auto dst = LoadRegistrationCloud(a.target);
+  if (!dst.ok()) return Fail(dst.status().WithContext(a.target));
+  auto r = RegisterGlobal(src->points, dst->points, o, dst->normals);
+  if (!r.ok()) return Fail(r.status());
+  nlohmann::json doc = PoseJson(r->target_from_source);
+  doc["rmse"] = r->rmse;
+  doc["fitness"] = r->fitness;
+  doc["iterations"] = r->icp_iterations;
+  doc["voxel_mm"] = r->voxel_mm;
+  doc["correspondences"] = r->correspondences;
+  doc["ransac_inliers"] = r->ransac_inliers;
+  doc["ransac_iterations"] = r->ransac_iterations;
+  doc["time_ms"] = r->timing.total_ms;
+  doc["timing_ms"] = {{"downsample", r->timing.downsample_ms}, {"features", r->timing.features_ms},
+                      {"matching", r->timing.matching_ms},     {"ransac", r->timing.ransac_ms},
+                      {"verify", r->timing.verify_ms},         {"refine", r->timing.refine_ms}};
+  return PrintRegistration(doc, a.json);
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> ReadVector(const nlohmann::json& v, const char* what) {
+  if (!v.is_array() || v.size() != N)
+    throw std::runtime_error(std::string(what) + " must be an array of " + std::to_string(N) + " numbers");
+  Eigen::Matrix<double, N, 1> out;
+  for (int i = 0; i < N; ++i) out[i] = v.at(static_cast<size_t>(i)).get<double>();
+  return out;
+}
+
+// K as 9 numbers (row-major) or as 3 rows of 3.
+Eigen::Matrix3d ReadK(const nlohmann::json& k) {
+  nlohmann::json flat = nlohmann::json::array();
+  if (k.is_array() && k.size() == 3 && k[0].is_array())
+    for (const auto& row : k)
+      for (const auto& x : row) flat.push_back(x);
+  else
+    flat = k;
+  const Eigen::Matrix<double, 9, 1> v = ReadVector<9>(flat, "\"K\"");
+  Eigen::Matrix3d K;
+  K << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
+  return K;
+}
+
+nlohmann::json Residuals(const std::vector<double>& r) { return nlohmann::json(r); }
+
+int RunLandmarks(const LandmarkArgs& a) {
+  std::ifstream in(a.pairs);
+  if (!in) return Fail("cannot open " + a.pairs);
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    return Fail(a.pairs + ": not JSON (" + e.what() + ")");
+  }
+  const bool has3d = doc.contains("pairs3d"), has2d = doc.contains("pairs2d");
+  if (has3d == has2d)
+    return Fail(a.pairs + ": expected exactly one of \"pairs3d\" [{\"source\": [x,y,z], \"target\": [x,y,z]}] or "
+                          "\"pairs2d\" [{\"pixel\": [u,v], \"point\": [x,y,z]}] with \"K\"");
+  try {
+    if (has3d) {
+      std::vector<Eigen::Vector3d> source, target;
+      for (const auto& p : doc.at("pairs3d")) {
+        source.push_back(ReadVector<3>(p.at("source"), "\"source\""));
+        target.push_back(ReadVector<3>(p.at("target"), "\"target\""));
+      }
+      PointPairRegistrationOptions o;
+      o.estimate_scale = a.scale;
+      auto r = RegisterPointPairs(source, target, o);
+      if (!r.ok()) return Fail(r.status().WithContext(a.pairs));
+      nlohmann::json out = PoseJson(r->target_from_source);
+      out["kind"] = "pairs3d";
+      out["pairs"] = source.size();
+      out["fre"] = r->fre_mm;
+      out["rmsd"] = r->fre_mm;
+      out["max_residual"] = r->max_residual_mm;
+      out["residuals"] = Residuals(r->residuals_mm);
+      out["units"] = "mm";
+      if (a.scale) out["scale"] = r->scale;
+      return PrintRegistration(out, a.json);
+    }
+    if (!doc.contains("K")) return Fail(a.pairs + ": \"pairs2d\" needs the camera matrix \"K\" (9 numbers, row-major)");
+    if (a.scale) return Fail("--scale applies to 3D pairs only");
+    const Eigen::Matrix3d K = ReadK(doc.at("K"));
+    std::vector<Eigen::Vector2d> pixels;
+    std::vector<Eigen::Vector3d> points;
+    for (const auto& p : doc.at("pairs2d")) {
+      pixels.push_back(ReadVector<2>(p.at("pixel"), "\"pixel\""));
+      points.push_back(ReadVector<3>(p.at("point"), "\"point\""));
+    }
+    auto r = RegisterPixelPoints(pixels, points, K);
+    if (!r.ok()) return Fail(r.status().WithContext(a.pairs));
+    nlohmann::json out = PoseJson(r->cam_from_source);
+    out["kind"] = "pairs2d";
+    out["pairs"] = pixels.size();
+    out["rmsd"] = r->rmsd_px;
+    out["max_residual"] = r->max_residual_px;
+    out["residuals"] = Residuals(r->residuals_px);
+    out["units"] = "px";
+    return PrintRegistration(out, a.json);
+  } catch (const std::exception& e) {
+    return Fail(a.pairs + ": " + e.what());
+  }
 }
 
 }  // namespace
@@ -91,14 +186,37 @@ void SetupRegister(CLI::App& command, Runner& run) {
   icp->add_option("--trim", a->trim, "keep this fraction of the closest pairs")->capture_default_str();
   icp->add_flag("--multi-scale", a->multi_scale, "coarse-to-fine distances (x4, x2, x1)");
   icp->add_flag("--json", a->json, "print one JSON document");
+
+  auto g = std::make_shared<GlobalArgs>();
+  CLI::App* global = command.add_subcommand(
+      "global", "global registration without an initial pose (FPFH + RANSAC, then point-to-plane ICP)");
+  global->add_option("SOURCE", g->source, "point set or mesh (PLY/XYZ/any mesh format)")->required();
+  global->add_option("TARGET", g->target, "point set or mesh")->required();
+  global->add_option("--voxel", g->voxel, "downsampling voxel (mm); 0 = 2.5 % of the larger bounding-box diagonal")
+      ->capture_default_str();
+  global->add_option("--seed", g->seed, "RANSAC seed (the result is deterministic for a seed)")->capture_default_str();
+  global->add_flag("--json", g->json, "print one JSON document");
+
+  auto l = std::make_shared<LandmarkArgs>();
+  CLI::App* landmarks = command.add_subcommand(
+      "landmarks", "pose from landmark pairs: 3D-3D (Kabsch) or pixel-3D (PnP); prints fre/rmsd and residuals");
+  landmarks->add_option("--pairs", l->pairs,
+                        "PAIRS.json: {\"pairs3d\": [{\"source\": [x,y,z], \"target\": [x,y,z]}]} or "
+                        "{\"pairs2d\": [{\"pixel\": [u,v], \"point\": [x,y,z]}], \"K\": [9]}")
+      ->required();
+  landmarks->add_flag("--scale", l->scale, "3D pairs: also estimate a uniform scale (Umeyama)");
+  landmarks->add_flag("--json", l->json, "print one JSON document");
+
   std::vector<CLI::App*> later;
-  for (const char* name : {"global", "canonical", "align", "stereo", "landmarks", "learned"}) {
+  for (const char* name : {"canonical", "align", "stereo", "learned"}) {
     CLI::App* sub = command.add_subcommand(name, std::string(name) + " registration (not implemented yet)");
     sub->allow_extras();
     later.push_back(sub);
   }
-  run = [a, icp, later]() {
+  run = [a, g, l, icp, global, landmarks, later]() {
     if (icp->parsed()) return RunIcp(*a);
+    if (global->parsed()) return RunGlobal(*g);
+    if (landmarks->parsed()) return RunLandmarks(*l);
     for (CLI::App* sub : later)
       if (sub->parsed()) return NotImplemented("register " + sub->get_name());
     return Fail("choose a registration: icp, global, canonical, align, stereo, landmarks, learned");

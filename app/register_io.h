@@ -1,0 +1,32 @@
+#pragma once
+// Inputs and outputs shared by the `register` subcommands: point sets from files, poses as {"R": [9], "t": [3]}
+// JSON, and printing of a result document (JSON or human-readable).
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/rigid3.h"
+#include "core/status.h"
+
+namespace twinlabel::app {
+
+// A point set (mm) with its normals when the file has one per point (else normals is empty).
+struct RegistrationCloud {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector3d> normals;
+};
+
+// Any format LoadPointCloud reads (PLY/XYZ/any mesh).
+StatusOr<RegistrationCloud> LoadRegistrationCloud(const std::string& path);
+
+// {"R": [9 row-major], "t": [3]} or the first frame of a pose-track JSON.
+StatusOr<Rigid3> ReadPoseJson(const std::string& path);
+
+// {"R": [9 row-major], "t": [3]}, the pose part of every register result; more keys are added by the caller.
+nlohmann::json PoseJson(const Rigid3& target_from_source);
+
+// Prints the result as one JSON document (json) or as "key: value" lines, and returns kExitOk.
+int PrintRegistration(const nlohmann::json& doc, bool json);
+
+}  // namespace twinlabel::app
