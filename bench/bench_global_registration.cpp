@@ -1,0 +1,97 @@
+// Global registration (FPFH + RANSAC + point-to-plane ICP) of partial kidney surfaces (~10k points, half the
+// organ seen from a random direction, 0.1 mm noise) onto the full prototype kidney (10k points) from uniformly
+// random rotations, against plain point-to-plane ICP from the identity on the same inputs in the same run.
+// Goal (issue 10): >= 95 % success, < 1 s per registration. Success: within 3 degrees and 3 mm of the truth.
+// Usage: bench_global_registration [--starts N] [--seed S]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "assets/synth_kidney.h"
+#include "tests/tracking/partial_surface.h"
+#include "tracking/global_registration.h"
+#include "tracking/icp.h"
+
+namespace tl = twinlabel;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double Ms(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+bool Success(const tl::Rigid3& estimate, const tl::Rigid3& truth) {
+  return tl::RotationDistance(estimate, truth) < 3 * M_PI / 180 && tl::TranslationDistance(estimate, truth) < 3.0;
+}
+
+struct Tally {
+  int ok = 0, failed_runs = 0;
+  std::vector<double> ms;
+  double Median() {
+    std::sort(ms.begin(), ms.end());
+    return ms.empty() ? 0 : ms[ms.size() / 2];
+  }
+  double Mean() const {
+    double s = 0;
+    for (double m : ms) s += m;
+    return ms.empty() ? 0 : s / static_cast<double>(ms.size());
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int starts = 100;
+  uint32_t seed = 2024;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--starts")) starts = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seed")) seed = static_cast<uint32_t>(std::atoi(argv[i + 1]));
+  }
+  const tl::TriangleMesh kidney = tl::MakePrototypeKidney().structures.at(0).mesh;
+  const std::vector<Eigen::Vector3d> target = kidney.SamplePoints(10000, 101);
+  const std::vector<Eigen::Vector3d> target_normals = tl::EstimateNormals(target);
+  std::mt19937 rng(seed);
+  Tally global, icp;
+  size_t source_points = 0;
+  for (int s = 0; s < starts; ++s) {
+    const tl::Rigid3 source_from_model = tl::testing::RandomPose(rng, 80);
+    const auto source = tl::testing::PartialView(kidney, 20000, 500 + static_cast<uint32_t>(s),
+                                                 tl::testing::RandomDirection(rng), source_from_model, 0.1);
+    source_points += source.size();
+    const tl::Rigid3 truth = source_from_model.Inverse();
+
+    tl::GlobalRegistrationOptions go;
+    go.seed = static_cast<uint32_t>(s + 1);
+    auto t0 = Clock::now();
+    auto g = tl::RegisterGlobal(source, target, go, target_normals);
+    global.ms.push_back(Ms(t0));
+    if (!g.ok()) ++global.failed_runs;
+    else if (Success(g->target_from_source, truth)) ++global.ok;
+
+    tl::IcpOptions io;
+    io.max_correspondence_mm = 10;
+    io.multi_scale = true;
+    io.max_iterations = 50;
+    t0 = Clock::now();
+    auto r = tl::RegisterIcp(source, target, tl::Rigid3::Identity(), io, target_normals);
+    icp.ms.push_back(Ms(t0));
+    if (!r.ok()) ++icp.failed_runs;
+    else if (Success(r->target_from_source, truth)) ++icp.ok;
+  }
+  const double n = starts;
+  std::printf("partial kidney, %d random starts, mean %.0f source points, 10000 target points\n", starts,
+              source_points / n);
+  std::printf("global (FPFH+RANSAC+ICP): success %5.1f %% (%d/%d, %d errors), median %7.1f ms, mean %7.1f ms\n",
+              100.0 * global.ok / n, global.ok, starts, global.failed_runs, global.Median(), global.Mean());
+  std::printf("ICP from identity:        success %5.1f %% (%d/%d, %d errors), median %7.1f ms, mean %7.1f ms\n",
+              100.0 * icp.ok / n, icp.ok, starts, icp.failed_runs, icp.Median(), icp.Mean());
+  std::printf("ratio global / ICP: success x%.1f, median time x%.2f\n",
+              icp.ok > 0 ? static_cast<double>(global.ok) / icp.ok : static_cast<double>(global.ok),
+              icp.Median() > 0 ? global.Median() / icp.Median() : 0.0);
+  std::printf("goal: success >= 95 %% -> %s; median time < 1000 ms -> %s\n", global.ok >= 0.95 * n ? "met" : "NOT met",
+              global.Median() < 1000 ? "met" : "NOT met");
+  return 0;
+}
