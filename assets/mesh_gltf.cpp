@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
@@ -17,6 +18,8 @@ namespace {
 
 constexpr int kMaxNodeDepth = 128;
 constexpr size_t kMaxInstances = 100000;
+// Elements of an accessor without a buffer view (implicitly zero): nothing in the file bounds them.
+constexpr size_t kMaxBufferlessElements = size_t{1} << 22;
 
 // Textures are not needed for geometry; accepting every image keeps a missing picture from failing the mesh.
 bool IgnoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
@@ -89,7 +92,6 @@ Status GltfReader::ReadAccessor(int index, bool normalise, std::vector<double>* 
   const uint64_t elem_size = static_cast<uint64_t>(comp_size) * comps;
   *components = comps;
   *count = acc.count;
-  out->assign(acc.count * comps, 0.0);
   auto read_view = [&](int view_index, uint64_t byte_offset, uint64_t n, uint64_t element_bytes,
                        const std::string& label) -> StatusOr<std::pair<const unsigned char*, uint64_t>> {
     if (view_index < 0 || view_index >= static_cast<int>(model_.bufferViews.size()))
@@ -109,10 +111,20 @@ Status GltfReader::ReadAccessor(int index, bool normalise, std::vector<double>* 
       return Error(label + " reads past the end of buffer view " + std::to_string(view_index));
     return std::make_pair(buffer.data.data() + view.byteOffset + byte_offset, stride);
   };
+  // The element count is checked against the bytes behind it before anything is allocated; an accessor without
+  // a buffer view (all zeros, perhaps with sparse values) has no bytes behind it and gets a fixed bound.
+  std::pair<const unsigned char*, uint64_t> view(nullptr, 0);
   if (acc.bufferView >= 0) {
-    auto view = read_view(acc.bufferView, acc.byteOffset, acc.count, elem_size, what);
-    if (!view.ok()) return view.status();
-    const auto [base, stride] = *view;
+    auto checked = read_view(acc.bufferView, acc.byteOffset, acc.count, elem_size, what);
+    if (!checked.ok()) return checked.status();
+    view = *checked;
+  } else if (acc.count > kMaxBufferlessElements) {
+    return Error(what + " has no buffer view but " + std::to_string(acc.count) + " elements (at most " +
+                 std::to_string(kMaxBufferlessElements) + ")");
+  }
+  out->assign(acc.count * comps, 0.0);
+  if (acc.bufferView >= 0) {
+    const auto [base, stride] = view;
     const bool norm = normalise && acc.normalized;
     for (size_t i = 0; i < acc.count; ++i)
       for (int c = 0; c < comps; ++c)
@@ -327,11 +339,32 @@ StatusOr<std::vector<MeshPart>> GltfReader::Read() {
   return std::move(parts_);
 }
 
+// tinygltf's file reader, refusing any file outside the glTF's own folder (user_data: that folder, absolute and
+// normalised): a URI like "../../secret.bin", an absolute path or a file found in the working directory.
+bool ReadInsideFolder(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user_data) {
+  const auto& folder = *static_cast<const std::filesystem::path*>(user_data);
+  const std::filesystem::path file = std::filesystem::absolute(path).lexically_normal();
+  const std::filesystem::path relative = file.lexically_relative(folder);
+  if (relative.empty() || *relative.begin() == "..") {
+    if (err) *err = "refused: the file lies outside the glTF's folder " + folder.string();
+    return false;
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) {
+    if (err) *err = "not a regular file";
+    return false;
+  }
+  return tinygltf::ReadWholeFile(out, err, path, nullptr);
+}
+
 }  // namespace
 
 StatusOr<std::vector<MeshPart>> ReadGltfParts(const std::string& path, bool allow_points) {
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(IgnoreImage, nullptr);
+  std::filesystem::path folder = std::filesystem::absolute(path).lexically_normal().parent_path();
+  loader.SetFsCallbacks(tinygltf::FsCallbacks{&tinygltf::FileExists, &tinygltf::ExpandFilePath, &ReadInsideFolder,
+                                              &tinygltf::WriteWholeFile, &folder});
   tinygltf::Model model;
   std::string err, warn;
   const bool binary = LowerExtension(path) == ".glb";

@@ -87,7 +87,9 @@ TEST(MeshCorpusTest, BrokenFilesFailForTheRightReason) {
       {"tinygltf-models/BoundsChecking/invalid-primitive-indices.gltf", "out of bounds"},
       {"tinygltf-models/BoundsChecking/integer-out-of-bounds.gltf", "byteLength"},
       {"tinygltf-models/BoundsChecking/invalid-buffer-index.gltf", "cannot read glTF"},
-      {"tinygltf-models/tests/issue-416.gltf", "cannot read glTF"},
+      // Its image URI decodes to the model's own folder, which is no longer read as a file (tinygltf's reader
+      // asked for the folder's "size" in bytes and ran out of memory); the model then simply has no meshes.
+      {"tinygltf-models/tests/issue-416.gltf", "no meshes"},
   };
   for (const auto& [file, reason] : expected) {
     SCOPED_TRACE(file);
