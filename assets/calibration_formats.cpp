@@ -120,6 +120,11 @@ StatusOr<CameraModel> MakeCamera(const Eigen::Matrix3d& K, const std::vector<dou
     height = options.height_hint;
   }
   const bool unknown = width <= 0 || height <= 0;
+  // Sizes feed image allocations (undistortion maps, renders): a damaged file must not ask for gigabytes.
+  if (width > kMaxCalibrationImageSide || height > kMaxCalibrationImageSide)
+    return Status::Error(what + ": image size " + std::to_string(width) + "x" + std::to_string(height) +
+                         " is larger than " + std::to_string(kMaxCalibrationImageSide) +
+                         " pixels a side; the file is damaged or not a calibration");
   if (unknown && !options.allow_unknown_size)
     return Status::Error(what + ": the calibration stores no image size; give the size of the video it belongs to");
   auto d = NormaliseDistortion(dist, what);

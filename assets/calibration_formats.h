@@ -23,6 +23,9 @@ enum class CalibrationFormat {
 // "opencv", "opencv-stereo-calib", "ros-camera-info", "scikit-surgery", "q-matrix" or "unknown".
 const char* CalibrationFormatName(CalibrationFormat format);
 
+// Largest image width or height a calibration may state (16K video is 15360 wide).
+inline constexpr int kMaxCalibrationImageSide = 32768;
+
 struct CalibrationReadOptions {
   // Image size for formats that do not store one (scikit-surgery, stereo_calib, Q); 0 = unknown.
   int width_hint = 0;

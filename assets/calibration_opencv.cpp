@@ -1,7 +1,9 @@
 // OpenCV FileStorage calibration readers: our keys, OpenCV's calibration/stereo_calib samples and ROS camera_info.
 #include <filesystem>
 #include <cctype>
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -59,7 +61,8 @@ StatusOr<Eigen::MatrixXd> ReadMatrixNode(const cv::FileNode& node, const std::st
         rows = node["rows"].empty() ? 1 : static_cast<int>(node["rows"]);
         cols = node["cols"].empty() ? static_cast<int>(values.size()) : static_cast<int>(node["cols"]);
       }
-      if (rows * cols != static_cast<int>(values.size()))
+      // In 64 bits, and never negative: "rows: 65536, cols: 65536, data: []" must not pass as 0 values.
+      if (rows < 0 || cols < 0 || int64_t{rows} * cols != static_cast<int64_t>(values.size()))
         return Status::Error("'" + key + "' says " + std::to_string(rows) + "x" + std::to_string(cols) + " but has " +
                              std::to_string(values.size()) + " values");
       Eigen::MatrixXd m(rows, cols);
@@ -102,9 +105,14 @@ StatusOr<std::vector<double>> ReadDistortion(const cv::FileNode& node, const std
   return NormaliseDistortion(d, key);
 }
 
+// An image size entry; 0 when absent. Values beyond int (a damaged file) come back as INT_MAX so that the size
+// check refuses them instead of the conversion wrapping.
 int ReadInt(const cv::FileNode& node) {
   if (node.empty() || (!node.isInt() && !node.isReal())) return 0;
-  return static_cast<int>(static_cast<double>(node));
+  const double v = static_cast<double>(node);
+  if (!(v > std::numeric_limits<int>::min() && v < std::numeric_limits<int>::max()))
+    return std::numeric_limits<int>::max();
+  return static_cast<int>(v);
 }
 
 void ReadOptionalQ(const cv::FileNode& node, Calibration* calibration) {
