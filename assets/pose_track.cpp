@@ -10,6 +10,8 @@ namespace twinlabel {
 namespace {
 
 constexpr const char* kConvention = "OpenCV camera; X_cam = R * X_model + t";
+// Largest image width or height a pose track may state (as for calibrations).
+constexpr int64_t kMaxImageSide = 32768;
 
 bool IsFiniteNumber(const nlohmann::json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
 
@@ -79,9 +81,13 @@ StatusOr<PoseTrack> ParsePoseTrack(const nlohmann::json& doc) {
   if (!doc.contains("K")) return Status::Error("pose track: missing \"K\" (3x3 camera matrix)");
   std::vector<double> k;
   if (Status s = ReadNumbers(doc["K"], 9, 3, &k); !s.ok()) return s.WithContext("pose track: \"K\"");
-  for (const char* key : {"width", "height"})
+  for (const char* key : {"width", "height"}) {
     if (!doc.contains(key) || !doc[key].is_number_integer() || doc[key].get<int64_t>() <= 0)
       return Status::Error(std::string("pose track: missing or non-positive integer \"") + key + "\"");
+    if (doc[key].get<int64_t>() > kMaxImageSide)
+      return Status::Error(std::string("pose track: \"") + key + "\" " + std::to_string(doc[key].get<int64_t>()) +
+                           " is larger than " + std::to_string(kMaxImageSide) + " pixels");
+  }
   std::vector<double> dist;
   if (doc.contains("dist") && !doc["dist"].is_null()) {
     const auto& d = doc["dist"];
@@ -166,7 +172,11 @@ Status WritePoseTrack(const std::string& path, const PoseTrack& track) {
     std::ofstream out(tmp);
     if (!out) return Status::Error("cannot write pose track: " + path);
     out << PoseTrackToJson(track).dump(1) << "\n";
-    if (!out) return Status::Error("write failed (disk full?): " + path);
+    out.close();  // the last buffer is written here: a full disk shows up only after close
+    if (!out) {
+      std::remove(tmp.c_str());
+      return Status::Error("write failed (disk full?): " + path);
+    }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::Error("cannot replace " + path);
   return Status::Ok();
