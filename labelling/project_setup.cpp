@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "assets/calibration_io.h"
+#include "assets/calibration_size.h"
 #include "assets/twin_io.h"
 #include "assets/video_source.h"
 
@@ -33,11 +34,15 @@ StatusOr<AddSequenceResult> AddSequenceFromFiles(ProjectStore& store, const AddS
   if (!twin.ok()) return twin.status().WithContext(options.twin_path);
 
   AddSequenceResult result;
-  const CameraModel& cam = calibration->left;
-  if (cam.width != info.width || cam.height != info.height)
-    result.warnings.push_back("the calibration is for " + std::to_string(cam.width) + "x" +
-                              std::to_string(cam.height) + " images but the video is " + std::to_string(info.width) +
-                              "x" + std::to_string(info.height));
+  // A calibration for another resolution would give every pose of the sequence the wrong camera: a pure resize
+  // is scaled (and said so), anything else is refused.
+  const CalibrationSizeCheck size_check = CompareCalibrationSize(calibration->left, info.width, info.height);
+  StatusOr<CameraModel> scaled = CameraForVideo(calibration->left, info.width, info.height);
+  if (!scaled.ok())
+    return scaled.status().WithContext("cannot use calibration " + options.calibration_path + " for video " +
+                                       options.video_path);
+  if (!size_check.same_size) result.warnings.push_back(size_check.message + "; the sequence uses the scaled camera");
+  const CameraModel& cam = *scaled;
 
   Status written = store.RunInTransaction([&]() -> Status {
     const std::string twin_rel = store.RelativePath(options.twin_path);

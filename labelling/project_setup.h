@@ -23,11 +23,12 @@ struct AddSequenceResult {
   SequenceRecord sequence;
   TwinRecord twin;
   bool twin_reused = false;      // the project already had this twin description
-  std::vector<std::string> warnings;  // e.g. calibration size differs from the video's
+  std::vector<std::string> warnings;  // e.g. the calibration was scaled to the video's size
 };
 
 // Reads the three files, then adds the twin (unless the project already has one with the same description path)
-// and the sequence. Fails without writing when a file cannot be read or the video is already in the project.
+// and the sequence. Fails without writing when a file cannot be read, the video is already in the project or the
+// calibration is for another resolution (a pure resize of the video is scaled, with a warning).
 StatusOr<AddSequenceResult> AddSequenceFromFiles(ProjectStore& store, const AddSequenceOptions& options);
 
 }  // namespace twinlabel

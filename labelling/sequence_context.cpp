@@ -53,6 +53,13 @@ StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const S
       return Status::Error("video '" + sequence.video_path + "' not found (looked for " + video_path + "); relink it");
     auto video = VideoSource::Open(video_path);
     if (!video.ok()) return video.status().WithContext(video_path);
+    // A relinked or replaced video of another size would be drawn with the wrong camera.
+    const VideoInfo& info = (*video)->info();
+    if (info.width != ctx.camera.width || info.height != ctx.camera.height)
+      return Status::Error("video '" + sequence.video_path + "' is " + std::to_string(info.width) + "x" +
+                           std::to_string(info.height) + " but sequence '" + sequence.name + "' was calibrated for " +
+                           std::to_string(ctx.camera.width) + "x" + std::to_string(ctx.camera.height) +
+                           " images; relink the original video or add the sequence again with its calibration");
     ctx.video = std::move(*video);
   }
   return ctx;

@@ -22,7 +22,8 @@ struct SequenceContext {
 };
 
 // Loads the sequence's twin (and video when open_video). Missing files give a message naming the stored path
-// and where it was looked for, so the user can relink.
+// and where it was looked for, so the user can relink; a video whose size is not the sequence's camera size is
+// refused.
 StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const SequenceRecord& sequence,
                                               bool open_video = true);
 
