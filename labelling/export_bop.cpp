@@ -93,6 +93,8 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
     const CameraModel pinhole = ctx.camera.WithoutDistortion();
     BopScene scene;
     std::deque<std::future<StatusOr<FrameOutput>>> in_flight;
+    // Queued tasks use `undistorter`: an early return (a failed write, a bad frame) waits for them first.
+    const export_util::WaitOnExit<StatusOr<FrameOutput>> wait_in_flight(in_flight);
     auto drain_one = [&]() -> Status {
       StatusOr<FrameOutput> r = in_flight.front().get();
       in_flight.pop_front();

@@ -126,6 +126,8 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
 
     // Decode in order on this thread; standardise and encode on the pool, a bounded number in flight.
     std::deque<std::future<Status>> in_flight;
+    // Queued tasks use `standardiser`: an early return (a failed write, a bad frame) waits for them first.
+    const export_util::WaitOnExit<Status> wait_in_flight(in_flight);
     auto drain_one = [&]() -> Status {
       Status s = in_flight.front().get();
       in_flight.pop_front();

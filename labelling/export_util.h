@@ -1,5 +1,7 @@
 #pragma once
 // Small pieces shared by the dataset exporters: atomic file writes, image verification, number formatting.
+#include <deque>
+#include <future>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -22,5 +24,22 @@ std::string Num(double v);
 std::string PoseValues(const Rigid3& pose, const std::string& sep);
 // Creates a folder and its parents, with a message naming it on failure.
 Status MakeDirs(const std::string& dir);
+
+// Waits, at scope exit, for every future still in `queue`: declared after the state that queued tasks point to,
+// it keeps an early return from destroying that state while a pool thread still uses it.
+template <typename T>
+class WaitOnExit {
+ public:
+  explicit WaitOnExit(std::deque<std::future<T>>& queue) : queue_(queue) {}
+  ~WaitOnExit() {
+    for (std::future<T>& f : queue_)
+      if (f.valid()) f.wait();
+  }
+  WaitOnExit(const WaitOnExit&) = delete;
+  WaitOnExit& operator=(const WaitOnExit&) = delete;
+
+ private:
+  std::deque<std::future<T>>& queue_;
+};
 
 }  // namespace twinlabel::export_util
