@@ -51,6 +51,11 @@ StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const S
     const std::string video_path = store.ResolvePath(sequence.video_path);
     if (!std::filesystem::exists(video_path))
       return Status::Error("video '" + sequence.video_path + "' not found (looked for " + video_path + "); relink it");
+    // A project file names its own paths: a device or a FIFO there would hang or flood the decoder.
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(video_path, ec) && !std::filesystem::is_directory(video_path, ec))
+      return Status::Error("video '" + sequence.video_path + "' (" + video_path +
+                           ") is neither a file nor an image folder; relink it");
     auto video = VideoSource::Open(video_path);
     if (!video.ok()) return video.status().WithContext(video_path);
     // A relinked or replaced video of another size would be drawn with the wrong camera.

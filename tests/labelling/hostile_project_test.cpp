@@ -7,6 +7,7 @@
 #include <sqlite3.h>
 #include <sys/mount.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -278,6 +279,33 @@ TEST(HostileProject, RealFullTmpfsDuringExport) {
   EXPECT_EQ(Read(project), before);
   std::printf("[ figures  ] full disk (96 KiB tmpfs, ENOSPC): %d exports failed with a message, project intact\n",
               runs);
+  fs::remove_all(p.dir);
+}
+
+TEST(HostileProject, VideoPathToADeviceOrFifoIsRefusedWithoutReadingIt) {
+  testing::SynthProject p = testing::MakeSynthProject(TestName());
+  const std::string fifo = (p.dir / "video.fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  int refused = 0;
+  for (const std::string& target : {fifo, std::string("/dev/zero")}) {
+    SCOPED_TRACE(target);
+    SequenceRecord odd = p.sequence;
+    odd.id = 0;
+    odd.name = "odd_" + std::to_string(refused);
+    odd.video_path = target;
+    auto id = p.store->AddSequence(odd);
+    ASSERT_TRUE(id.ok()) << id.status().message();
+    auto stored = p.store->GetSequence(*id);
+    ASSERT_TRUE(stored.ok());
+    // Opening a FIFO without a writer would block here for ever.
+    auto ctx = LoadSequenceContext(*p.store, *stored);
+    ASSERT_FALSE(ctx.ok());
+    EXPECT_NE(ctx.status().message().find("neither a file nor an image folder"), std::string::npos)
+        << ctx.status().message();
+    ++refused;
+  }
+  EXPECT_TRUE(LoadSequenceContext(*p.store, p.sequence).ok());
+  p.store.reset();
   fs::remove_all(p.dir);
 }
 
