@@ -1,8 +1,19 @@
 #include "labelling/sqlite_db.h"
 
 #include <cmath>
+#include <cstring>
 
 namespace twinlabel::sqlite {
+namespace {
+
+// The extended code of the call that just failed on `db` (it says which I/O failed), else `rc`.
+int ExtendedCode(sqlite3* db, int rc) {
+  if (db == nullptr) return rc;
+  const int extended = sqlite3_extended_errcode(db);
+  return (extended & 0xff) == (rc & 0xff) ? extended : rc;
+}
+
+}  // namespace
 
 std::string Explain(int code, const std::string& detail) {
   switch (code & 0xff) {
@@ -19,6 +30,10 @@ std::string Explain(int code, const std::string& detail) {
     case SQLITE_CANTOPEN:
       return "cannot open the project file (" + detail + ")";
     case SQLITE_IOERR:
+      // Writes failing with EFBIG/EIO (a file size limit, a failing disk) come here, ENOSPC as SQLITE_FULL.
+      if (code == SQLITE_IOERR_WRITE || code == SQLITE_IOERR_FSYNC || code == SQLITE_IOERR_TRUNCATE ||
+          code == SQLITE_IOERR_SHMSIZE)
+        return "cannot write the project file: the disk may be full or failing (" + detail + ")";
       return "disk I/O error (" + detail + ")";
     default:
       return detail;
@@ -27,17 +42,21 @@ std::string Explain(int code, const std::string& detail) {
 
 void Check(sqlite3* db, int rc, std::string_view what) {
   if (rc == SQLITE_OK || rc == SQLITE_ROW || rc == SQLITE_DONE) return;
-  const std::string detail = std::string(what) + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc));
-  throw SqliteError(rc, Explain(rc, detail));
+  std::string detail = std::string(what) + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc));
+  if (db && ((rc & 0xff) == SQLITE_IOERR || (rc & 0xff) == SQLITE_FULL) && sqlite3_system_errno(db) != 0)
+    detail += std::string(": ") + std::strerror(sqlite3_system_errno(db));
+  throw SqliteError(rc, Explain(ExtendedCode(db, rc), detail));
 }
 
 void Exec(sqlite3* db, std::string_view sql) {
   char* error = nullptr;
   const int rc = sqlite3_exec(db, std::string(sql).c_str(), nullptr, nullptr, &error);
   if (rc != SQLITE_OK) {
-    const std::string detail = std::string(error ? error : sqlite3_errstr(rc));
+    std::string detail = std::string(error ? error : sqlite3_errstr(rc));
     sqlite3_free(error);
-    throw SqliteError(rc, Explain(rc, detail));
+    if (((rc & 0xff) == SQLITE_IOERR || (rc & 0xff) == SQLITE_FULL) && sqlite3_system_errno(db) != 0)
+      detail += std::string(": ") + std::strerror(sqlite3_system_errno(db));
+    throw SqliteError(rc, Explain(ExtendedCode(db, rc), detail));
   }
 }
 

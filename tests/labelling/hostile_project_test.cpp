@@ -237,6 +237,58 @@ TEST(HostileProject, FullDiskDuringExportFailsClearlyAndKeepsTheProject) {
   fs::remove_all(p.dir);
 }
 
+TEST(HostileProject, FullDiskDuringAProjectWriteRollsBackAndKeepsEarlierWork) {
+  TempDir dir;
+  const std::string project = dir.File("p.twinlabel");
+  int64_t seq = 0;
+  {
+    auto store = ProjectStore::Create(project);
+    ASSERT_TRUE(store.ok());
+    SequenceRecord s;
+    s.video_path = "video.mp4";
+    s.frame_count = 100000;
+    seq = *(*store)->AddSequence(s);
+    KeyframeRecord k;
+    k.sequence_id = seq;
+    k.frame = 5;
+    ASSERT_TRUE((*store)->PutKeyframe(k).ok());
+  }
+  const Contents before = Read(project);
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    std::string message;
+    {
+      auto store = ProjectStore::Open(project);
+      ::signal(SIGXFSZ, SIG_IGN);
+      const rlimit limit{64 * 1024, 64 * 1024};  // the WAL cannot grow past 64 KiB: the batch needs ~1.5 MB
+      ::setrlimit(RLIMIT_FSIZE, &limit);
+      std::vector<FramePose> poses(20000);
+      for (size_t i = 0; i < poses.size(); ++i) poses[i].frame = static_cast<int64_t>(i);
+      const Status s = store.ok() ? (*store)->WriteFramePoses(seq, poses) : store.status();
+      message = s.ok() ? "ok" : s.message();
+    }
+    const ssize_t n = ::write(fds[1], message.data(), message.size());
+    _exit(n == static_cast<ssize_t>(message.size()) ? 0 : 1);
+  }
+  ::close(fds[1]);
+  std::string message;
+  char buf[512];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof(buf))) > 0;) message.append(buf, static_cast<size_t>(n));
+  ::close(fds[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  ASSERT_NE(message, "ok");
+  EXPECT_NE(message.find("full"), std::string::npos) << message;
+  EXPECT_EQ(IntegrityCheck(project), "ok");
+  EXPECT_EQ(Read(project), before);
+  std::printf("[ figures  ] full disk during a 20000-pose write: \"%s\"; rolled back, earlier work intact\n",
+              message.c_str());
+}
+
 // A tmpfs of `kib` KiB mounted at `dir` for the fixture's lifetime (needs root in a namespace that allows it).
 class TinyTmpfs {
  public:
