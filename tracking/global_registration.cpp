@@ -1,5 +1,6 @@
 #include "tracking/global_registration.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -147,6 +148,38 @@ double PlaneAgreement(const Rigid3& pose, const std::vector<Eigen::Vector3d>& sr
   return src.empty() ? 0.0 : score / static_cast<double>(src.size());
 }
 
+// Rotations by 180 degrees about each principal axis of the points, through their centroid.
+std::vector<Rigid3> PrincipalTurns(const std::vector<Eigen::Vector3d>& pts) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<double>(pts.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) C += (p - c) * (p - c).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  std::vector<Rigid3> turns;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI, es.eigenvectors().col(k).normalized()).toRotationMatrix();
+    turns.emplace_back(R, c - R * c);
+  }
+  return turns;
+}
+
+// Inlier RMSE and fitness of source against target at a pose, as ICP defines them (pairs within max_d).
+void EvaluateFit(const Rigid3& pose, const std::vector<Eigen::Vector3d>& source,
+                 const std::vector<Eigen::Vector3d>& target, double max_d, double* rmse, double* fitness) {
+  const Point3Tree tree(target);
+  double sum = 0;
+  size_t n = 0;
+  for (const auto& p : source) {
+    const Eigen::Vector3d q = pose * p;
+    uint32_t j = 0;
+    double d2 = 0;
+    if (tree.Nearest(q.data(), &j, &d2) && d2 <= max_d * max_d) sum += d2, ++n;
+  }
+  *rmse = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+  *fitness = source.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(source.size());
+}
+
 struct Verified {
   Rigid3 pose;
   double score = 0;
@@ -186,6 +219,24 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
   if (src.size() < 10 || dst.size() < 10)
     return Status::Error("global registration: fewer than 10 points left after downsampling at " +
                          std::to_string(voxel) + " mm; use a smaller --voxel");
+  if (options.register_smaller_onto_larger && src.size() > 1.25 * dst.size()) {
+    // The source covers more surface than the target (a model onto a partial view): solve the other way round,
+    // where the scores measure how much of the smaller cloud lies on the larger, then invert.
+    GlobalRegistrationOptions inverse_options = options;
+    inverse_options.voxel_mm = voxel;
+    inverse_options.register_smaller_onto_larger = false;
+    auto inverse = RegisterGlobal(target, source, inverse_options);
+    if (!inverse.ok()) return inverse.status();
+    result = *inverse;
+    result.swapped = true;
+    result.target_from_source = inverse->target_from_source.Inverse();
+    result.coarse_target_from_source = inverse->coarse_target_from_source.Inverse();
+    std::swap(result.source_samples, result.target_samples);
+    EvaluateFit(result.target_from_source, source, target, options.refine_voxels * voxel, &result.rmse,
+                &result.fitness);
+    result.timing.total_ms = MsSince(t_start);
+    return result;
+  }
 
   t0 = Clock::now();
   const auto n_src = EstimateNormals(src, options.normal_neighbours);
@@ -254,8 +305,19 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
     if (icp.ok()) pose = icp->target_from_source;
     verified.push_back({pose, Agreement(pose, src, dst_tree, thr2)});
   }
-  std::stable_sort(verified.begin(), verified.end(),
-                   [](const Verified& x, const Verified& y) { return x.score > y.score; });
+  const auto by_score = [](const Verified& x, const Verified& y) { return x.score > y.score; };
+  std::stable_sort(verified.begin(), verified.end(), by_score);
+  // Organs are ellipsoid-like: the best pose turned by 180 degrees about one of the target's principal axes
+  // often fits almost as well, and RANSAC may have found only one of the two. Verify those turns too.
+  if (options.try_symmetric_turns) {
+    const Verified best_so_far = verified.front();
+    for (const Rigid3& turn : PrincipalTurns(dst)) {
+      auto icp = RegisterIcp(src, dst, turn * best_so_far.pose, vo, n_dst);
+      if (!icp.ok()) continue;
+      verified.push_back({icp->target_from_source, Agreement(icp->target_from_source, src, dst_tree, thr2)});
+    }
+    std::stable_sort(verified.begin(), verified.end(), by_score);
+  }
   // Near-symmetric organs leave several poses that fit almost equally well: keep the distinct ones close to the
   // best for the full-resolution decision.
   std::vector<Verified> finalists;

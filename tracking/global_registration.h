@@ -35,6 +35,11 @@ struct GlobalRegistrationOptions {
   // separates the near-symmetric poses of an organ).
   int finalists = 3;
   double finalist_score_ratio = 0.8;
+  // Also verify the best pose turned by 180 degrees about each principal axis of the target (near-symmetric shapes).
+  bool try_symmetric_turns = true;
+  // When the source covers clearly more surface than the target (a model onto a partial view), solve target onto
+  // source and invert: the scores are measured on the smaller cloud.
+  bool register_smaller_onto_larger = true;
   // Final point-to-plane ICP on the full clouds: correspondence distance (voxels) and iteration cap.
   double refine_voxels = 1.5;
   int refine_iterations = 60;
@@ -44,8 +49,10 @@ struct GlobalRegistrationOptions {
 
 struct GlobalRegistrationResult {
   Rigid3 target_from_source;
-  double rmse = 0;     // final ICP: RMS distance of the inlier pairs (mm)
-  double fitness = 0;  // final ICP: fraction of source points with a target point within the refine distance
+  // Final ICP figures: RMS distance of the inlier pairs (mm) and the fraction of source points with a target
+  // point within the refine distance (measured source to target also when swapped).
+  double rmse = 0;
+  double fitness = 0;
   int icp_iterations = 0;
   Rigid3 coarse_target_from_source;  // the verified RANSAC hypothesis, before the final ICP
   double voxel_mm = 0;
@@ -54,6 +61,7 @@ struct GlobalRegistrationResult {
   size_t ransac_inliers = 0;                      // of those, how many agree with the coarse pose
   int ransac_iterations = 0;
   size_t finalists = 0;                           // hypotheses refined on the full clouds
+  bool swapped = false;                           // solved as target onto source, then inverted
   struct Timing {
     double downsample_ms = 0, features_ms = 0, matching_ms = 0, ransac_ms = 0, verify_ms = 0, refine_ms = 0,
            total_ms = 0;

@@ -107,6 +107,33 @@ TEST(GlobalRegistration, PartialKidneySurfaceFromRandomRotations) {
   EXPECT_LT(worst_ok_mve, 1.0);
 }
 
+TEST(GlobalRegistration, FullModelOntoAPartialViewIsSolvedTheOtherWayRound) {
+  const TriangleMesh kidney = Parenchyma();
+  const std::vector<Eigen::Vector3d> model = kidney.SamplePoints(8000, 202);
+  std::mt19937 rng(99);
+  const int starts = 8;
+  int ok = 0;
+  for (int trial = 0; trial < starts; ++trial) {
+    const Rigid3 view_from_model = testing::RandomPose(rng, 80);
+    const auto view = testing::PartialView(kidney, 16000, 700 + trial, testing::RandomDirection(rng), view_from_model,
+                                           0.2);
+    GlobalRegistrationOptions o;
+    o.seed = static_cast<uint32_t>(trial + 1);
+    auto r = RegisterGlobal(model, view, o);  // target_from_source = view_from_model
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_TRUE(r->swapped);
+    if (Success(r->target_from_source, view_from_model)) {
+      ++ok;
+      // Fitness is measured model -> view: about the visible fraction of the model.
+      EXPECT_GT(r->fitness, 0.3);
+      EXPECT_LT(r->fitness, 0.8);
+    }
+  }
+  std::printf("[ figures ] global registration, full kidney model onto a partial view: %d/%d starts succeeded\n", ok,
+              starts);
+  EXPECT_GE(ok, starts - 1);
+}
+
 TEST(GlobalRegistration, DeterministicForASeedAndReportsItsWork) {
   const TriangleMesh kidney = Parenchyma();
   const auto target = kidney.SamplePoints(4000, 7);

@@ -21,10 +21,10 @@ inline Rigid3 RandomPose(std::mt19937& rng, double range_mm) {
 }
 
 // Samples of mesh (about `count` over the whole surface, so fewer are kept) facing a viewer looking along
-// view_dir, mapped by moved_from_mesh and perturbed by noise_mm per axis.
+// view_dir (normal . view_dir < -facing_cos), mapped by moved_from_mesh and perturbed by noise_mm per axis.
 inline std::vector<Eigen::Vector3d> PartialView(const TriangleMesh& mesh, size_t count, uint32_t seed,
                                                 const Eigen::Vector3d& view_dir, const Rigid3& moved_from_mesh,
-                                                double noise_mm) {
+                                                double noise_mm, double facing_cos = 0.1) {
   std::vector<Eigen::Vector3d> normals;
   const auto pts = mesh.SamplePoints(count, seed, &normals);
   std::mt19937 rng(seed + 1);
@@ -32,7 +32,7 @@ inline std::vector<Eigen::Vector3d> PartialView(const TriangleMesh& mesh, size_t
   std::vector<Eigen::Vector3d> out;
   const Eigen::Vector3d d = view_dir.normalized();
   for (size_t i = 0; i < pts.size(); ++i) {
-    if (normals[i].dot(d) > -0.1) continue;  // facing away or grazing: not seen
+    if (normals[i].dot(d) > -facing_cos) continue;  // facing away or grazing: not seen
     out.push_back(moved_from_mesh * pts[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)) * (noise_mm > 0 ? 1.0 : 0.0));
   }
   return out;
