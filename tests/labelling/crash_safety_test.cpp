@@ -254,10 +254,16 @@ TEST(CrashSafety, EveryAcknowledgedEditSurvivesSigkill) {
     if (pid == 0) RunChild(project, acks, acked);
     int status = 0;
     bool exited = false;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     while (FileSize(acks) / kAckBytes < target) {
       if (::waitpid(pid, &status, WNOHANG) == pid) {
         exited = true;
         break;
+      }
+      if (std::chrono::steady_clock::now() > deadline) {
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+        FAIL() << "the child made no acknowledgement for 30 s (at " << FileSize(acks) / kAckBytes << ")";
       }
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
