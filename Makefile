@@ -2,6 +2,8 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
+# ccache, where installed, lets several build folders of one checkout share compiled objects.
+LAUNCHER := $(shell command -v ccache >/dev/null 2>&1 && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 DEMO ?= demo
 
 .PHONY: deps configure build test demo bench clean
@@ -11,7 +13,7 @@ deps:
 
 # Benchmarks are built by `make bench` (they measure, they do not test), so `make test` stays lean.
 configure: deps
-	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=OFF
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=OFF $(LAUNCHER)
 
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
@@ -25,7 +27,7 @@ demo: build
 	$(BUILD)/app/twinlabel gui $(DEMO)/project.twinlabel
 
 bench: deps
-	cmake -S . -B $(BUILD)-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=ON
+	cmake -S . -B $(BUILD)-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=ON $(LAUNCHER)
 	cmake --build $(BUILD)-bench -j $(JOBS)
 	@echo "benchmarks built in $(BUILD)-bench/bench/ (run bench_ui under xvfb-run)"
 

@@ -147,9 +147,8 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
   result.ground_truth_path = (root / "gt.json").string();
   result.metadata_path = (root / "synth.json").string();
 
-  // Outputs of an earlier run that this one would not overwrite: a right video, cached frame indices.
-  for (const char* stale : {"right.mp4", "video.mp4.twinlabel-index", "right.mp4.twinlabel-index"})
-    fs::remove(root / stale, ec);
+  // An output of an earlier (stereo) run that this one would not overwrite.
+  fs::remove(root / "right.mp4", ec);
 
   StatusOr<std::string> twin_json = SaveTwin((root / "twin").string(), scene.kidney.twin);
   if (!twin_json.ok()) return twin_json.status().WithContext("writing the twin");

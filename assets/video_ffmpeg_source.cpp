@@ -154,7 +154,7 @@ class FfmpegVideoSource final : public VideoSource {
 
     const bool reorders = stream_->codecpar->video_delay > 0 || decoder_->has_b_frames > 0;
     const std::string cache_path =
-        options_.index_cache_path.empty() ? path + ".twinlabel-index" : options_.index_cache_path;
+        options_.index_cache_path.empty() ? DefaultVideoIndexCachePath(path) : options_.index_cache_path;
     bool loaded = false;
     if (options_.use_index_cache) {
       auto cached = LoadVideoIndex(cache_path, path, stream_index_);

@@ -7,10 +7,12 @@ extern "C" {
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <unistd.h>
 
 #include "assets/video_ffmpeg_util.h"
 
@@ -245,10 +247,41 @@ StatusOr<VideoIndex> LoadVideoIndex(const std::string& cache_path, const std::st
   return index;
 }
 
+std::string DefaultVideoIndexCachePath(const std::string& video_path) {
+  namespace fs = std::filesystem;
+  fs::path root;
+  if (const char* dir = std::getenv("TWINLABEL_CACHE_DIR"); dir != nullptr && *dir != '\0') {
+    root = dir;
+  } else if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0') {
+    root = fs::path(xdg) / "twinlabel";
+  } else if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') {
+    root = fs::path(home) / ".cache" / "twinlabel";
+  } else {
+    std::error_code ignored;
+    root = fs::temp_directory_path(ignored) / "twinlabel-cache";
+  }
+  std::error_code error;
+  fs::path absolute = fs::absolute(video_path, error);
+  if (error) absolute = video_path;
+  const std::string key = absolute.lexically_normal().string();
+  uint64_t hash = 1469598103934665603ull;  // FNV-1a, 64 bit
+  for (unsigned char c : key) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
+  return (root / "video-index" / (absolute.filename().string() + "-" + hex + ".twinlabel-index")).string();
+}
+
 Status SaveVideoIndex(const VideoIndex& index, const std::string& cache_path, const std::string& video_path) {
   const FileStamp stamp = StampOf(video_path);
   if (stamp.size < 0) return Status::Error("cannot stat " + video_path);
-  const std::string temp_path = cache_path + ".tmp" + std::to_string(reinterpret_cast<uintptr_t>(&index) % 100000);
+  if (const std::filesystem::path folder = std::filesystem::path(cache_path).parent_path(); !folder.empty()) {
+    std::error_code ignored;
+    std::filesystem::create_directories(folder, ignored);
+  }
+  const std::string temp_path = cache_path + ".tmp" + std::to_string(::getpid());
   {
     std::ofstream out(temp_path, std::ios::binary | std::ios::trunc);
     if (!out) return Status::Error("cannot write the index cache " + cache_path);

@@ -57,9 +57,16 @@ struct VideoIndex {
 // `damaged` set. Leaves the demuxer at the end of the file.
 StatusOr<VideoIndex> BuildVideoIndex(AVFormatContext* format, int stream_index, bool codec_reorders);
 
+// Where the index of `video_path` is cached by default: never beside the video (recordings and shared data
+// folders belong to someone else), but in the user's cache folder, $TWINLABEL_CACHE_DIR or
+// $XDG_CACHE_HOME/twinlabel or ~/.cache/twinlabel (the system temp folder when none is set), under
+// video-index/<file name>-<hash of the absolute path>.twinlabel-index.
+std::string DefaultVideoIndexCachePath(const std::string& video_path);
+
 // The index cached at `cache_path` if it was written for this exact file (same size and modification time).
 StatusOr<VideoIndex> LoadVideoIndex(const std::string& cache_path, const std::string& video_path, int stream_index);
-// Writes the cache (atomically: temp file + rename). Fails quietly with a Status when the folder is read-only.
+// Writes the cache (atomically: temp file + rename), creating its folder. Fails quietly with a Status when the
+// folder cannot be written.
 Status SaveVideoIndex(const VideoIndex& index, const std::string& cache_path, const std::string& video_path);
 
 }  // namespace twinlabel

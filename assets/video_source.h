@@ -31,7 +31,7 @@ struct VideoOpenOptions {
   size_t cache_bytes = size_t(1) << 30;
   // Background prefetch of frames around the last requested one.
   bool prefetch = false;
-  // Where to cache the frame index (empty: next to the video as <video>.twinlabel-index, when writable).
+  // Where to cache the frame index (empty: DefaultVideoIndexCachePath, in the user's cache folder).
   std::string index_cache_path;
   // Read and write the index cache at all (off: always scan the packets).
   bool use_index_cache = true;

@@ -26,5 +26,7 @@ function(twinlabel_test name dir)
     TWINLABEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TWINLABEL_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
     TWINLABEL_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # The video index cache of test videos goes to the build folder, not the user's cache folder.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "TWINLABEL_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
 endfunction()

@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <random>
 
+#include "assets/video_index.h"
 #include "assets/video_writer.h"
 #include "tests/assets/video_test_util.h"
 
@@ -172,12 +174,20 @@ TEST(VideoSourceTest, IndexCacheIsReusedAndInvalidatedWhenTheFileChanges) {
   testing::TempDir dir("video-index");
   const std::string path = dir.File("v.mp4");
   ASSERT_TRUE(testing::MakeVideo("testsrc2=size=160x120:rate=25:duration=2", "-c:v libx264 -preset ultrafast", path));
+  // The default cache goes to the user's cache folder, never beside the video.
+  ASSERT_EQ(::setenv("TWINLABEL_CACHE_DIR", dir.File("cache").c_str(), 1), 0);
+  const std::string cache = DefaultVideoIndexCachePath(path);
+  EXPECT_EQ(cache.rfind(dir.File("cache") + "/video-index/v.mp4-", 0), 0u) << cache;
+  EXPECT_NE(cache, DefaultVideoIndexCachePath(dir.File("other/v.mp4")));
   {
     auto first = VideoSource::Open(path);
     ASSERT_TRUE(first.ok()) << first.status().message();
     EXPECT_FALSE((*first)->stats().index_from_cache);
   }
-  ASSERT_TRUE(std::filesystem::exists(path + ".twinlabel-index"));
+  EXPECT_TRUE(std::filesystem::exists(cache));
+  EXPECT_FALSE(std::filesystem::exists(path + ".twinlabel-index"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 2)
+      << "only the video and the cache folder";
   {
     auto second = VideoSource::Open(path);
     ASSERT_TRUE(second.ok());
@@ -190,6 +200,7 @@ TEST(VideoSourceTest, IndexCacheIsReusedAndInvalidatedWhenTheFileChanges) {
   ASSERT_TRUE(third.ok());
   EXPECT_FALSE((*third)->stats().index_from_cache);
   EXPECT_EQ((*third)->info().frame_count, 75);
+  ::unsetenv("TWINLABEL_CACHE_DIR");
 }
 
 TEST(VideoSourceTest, MissingAndNonVideoFilesGiveErrors) {
