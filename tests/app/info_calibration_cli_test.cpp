@@ -1,46 +1,25 @@
 // End-to-end test of `twinlabel info CALIB --json` on our YAML, a scikit-surgery set and a bad file.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "assets/calibration_io.h"
+#include "tests/app/cli_test_util.h"
 
 namespace twinlabel {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+using Result = testing::CliResult;
 
 class InfoCalibrationCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("twinlabel_info_calib_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  Result Run(const std::string& args) const { return testing::RunTwinlabel(args, dir_); }
 
-  Result Run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(TWINLABEL_EXE) + " " + args + " >" + out.string() + " 2>" + err.string();
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
-  }
-
-  fs::path dir_;
+  testing::TestDir scratch_{"info_calib"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 TEST_F(InfoCalibrationCli, StereoYamlJson) {

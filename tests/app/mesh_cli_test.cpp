@@ -1,43 +1,26 @@
 // `twinlabel info MESH|TWIN --json` on the shared kidney model and on a twin folder the test saves itself.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <sys/wait.h>
 
 #include "assets/twin_io.h"
 #include "core/mesh_primitives.h"
+#include "tests/app/cli_test_util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
-
-CliRun RunCli(const std::string& args) {
-  const std::string cmd = std::string(TWINLABEL_EXE) + " " + args + " 2>/dev/null";
-  CliRun run;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return run;
-  std::array<char, 4096> buffer{};
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using twinlabel::testing::CliResult;
 
 TEST(MeshCliTest, InfoJsonDescribesTheKidneyMesh) {
   const fs::path kidney = fs::path(TWINLABEL_SHARED_DATA_DIR) / "sks-kidney-models" / "kidney.vtk";
   if (!fs::exists(kidney)) GTEST_SKIP() << "shared test data not found: " << kidney;
-  const CliRun run = RunCli("info " + kidney.string() + " --json");
-  ASSERT_EQ(run.code, 0) << run.out;
+  const twinlabel::testing::TestDir scratch("mesh_cli");
+  const CliResult run = twinlabel::testing::RunTwinlabel("info " + kidney.string() + " --json", scratch.path());
+  ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json doc = nlohmann::json::parse(run.out);
   EXPECT_EQ(doc["kind"], "mesh");
   EXPECT_EQ(doc["vertices"], 8905);
@@ -52,8 +35,8 @@ TEST(MeshCliTest, InfoJsonDescribesTheKidneyMesh) {
 }
 
 TEST(MeshCliTest, InfoJsonDescribesASavedTwinFolderAndFailsOnBadFiles) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "twinlabel_mesh_cli";
-  fs::remove_all(dir);
+  const twinlabel::testing::TestDir scratch("mesh_cli");
+  const fs::path dir = scratch.path() / "twin";
   twinlabel::PatientTwin twin;
   twin.name = "box twin";
   twinlabel::TwinStructure s;
@@ -62,8 +45,8 @@ TEST(MeshCliTest, InfoJsonDescribesASavedTwinFolderAndFailsOnBadFiles) {
   s.mesh = twinlabel::MakeBox(Eigen::Vector3d(80, 50, 40));
   twin.structures.push_back(s);
   ASSERT_TRUE(twinlabel::SaveTwin(dir.string(), twin).ok());
-  const CliRun run = RunCli("info " + dir.string() + " --json");
-  ASSERT_EQ(run.code, 0) << run.out;
+  const CliResult run = twinlabel::testing::RunTwinlabel("info " + dir.string() + " --json", scratch.path());
+  ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json doc = nlohmann::json::parse(run.out);
   EXPECT_EQ(doc["kind"], "twin");
   EXPECT_EQ(doc["name"], "box twin");
@@ -76,8 +59,9 @@ TEST(MeshCliTest, InfoJsonDescribesASavedTwinFolderAndFailsOnBadFiles) {
   ASSERT_NE(f, nullptr);
   std::fputs("solid broken\nfacet normal 0 0 1\nouter loop\nvertex 0 0\n", f);
   std::fclose(f);
-  EXPECT_EQ(RunCli("info " + (dir / "broken.stl").string() + " --json").code, 1);
-  fs::remove_all(dir);
+  const CliResult broken = twinlabel::testing::RunTwinlabel("info " + (dir / "broken.stl").string() + " --json", scratch.path());
+  EXPECT_EQ(broken.code, 1);
+  EXPECT_FALSE(broken.err.empty());
 }
 
 }  // namespace

@@ -1,8 +1,5 @@
 // End-to-end test of the project commands: new, info --json, keyframes import, poses export.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -15,46 +12,25 @@
 #include "assets/video_writer.h"
 #include "core/mesh_primitives.h"
 #include "labelling/project_store.h"
+#include "tests/app/cli_test_util.h"
 
 namespace twinlabel {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliResult {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+using testing::CliResult;
+using testing::SlurpFile;
 
 class ProjectCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("twinlabel_project_cli_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     WriteInputs();
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   std::string P(const std::string& name) const { return (dir_ / name).string(); }
 
-  CliResult Run(const std::string& args) const {
-    const std::string out = P("stdout.txt"), err = P("stderr.txt");
-    const std::string cmd = std::string(TWINLABEL_EXE) + " " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    CliResult r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = Slurp(out);
-    r.err = Slurp(err);
-    return r;
-  }
+  CliResult Run(const std::string& args) const { return testing::RunTwinlabel(args, dir_); }
 
   nlohmann::json RunJson(const std::string& args) const {
     const CliResult r = Run(args);
@@ -113,7 +89,8 @@ class ProjectCliTest : public ::testing::Test {
   }
 
   static constexpr int kWidth = 64, kHeight = 48, kFrames = 30;
-  fs::path dir_;
+  testing::TestDir scratch_{"project_cli"};
+  const fs::path& dir_ = scratch_.path();
   std::string twin_json_;
 };
 
@@ -240,7 +217,7 @@ TEST_F(ProjectCliTest, ErrorsAndExitCodes) {
     EXPECT_EQ(r.code, 1) << args;
     EXPECT_NE(r.err.find("not a twinlabel project"), std::string::npos) << r.err;
   }
-  EXPECT_EQ(Slurp(fake), "not a project");
+  EXPECT_EQ(SlurpFile(fake), "not a project");
   // A failed `new` on a fresh path leaves no half-made project.
   CliResult bad_video = Run("new " + P("q.twinlabel") + " --video " + P("nope.mp4") + " --calib " + P("calib.yaml") +
                             " --twin " + twin_json_);

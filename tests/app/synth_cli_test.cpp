@@ -1,48 +1,30 @@
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <sys/wait.h>
 
 #include "assets/pose_track.h"
 #include "assets/video_source.h"
 #include "labelling/project_store.h"
+#include "tests/app/cli_test_util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using twinlabel::testing::CliResult;
 
-struct CliRun {
-  int code = -1;
-  std::string out;
+// Each test writes its scene into `scratch/NAME` (synth creates the folder itself).
+class SynthCli : public ::testing::Test {
+ protected:
+  std::string OutDir(const std::string& name) const { return scratch_.File(name); }
+  CliResult RunTwinlabel(const std::string& args) const { return twinlabel::testing::RunTwinlabel(args, scratch_.path()); }
+  twinlabel::testing::TestDir scratch_{"synth_cli"};
 };
 
-// Runs the built executable with arguments; stdout is captured, stderr discarded.
-CliRun RunTwinlabel(const std::string& args) {
-  const std::string cmd = std::string(TWINLABEL_EXE) + " " + args + " 2>/dev/null";
-  CliRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string OutDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("twinlabel_synth_cli_" + name);
-  fs::remove_all(dir);
-  return dir.string();
-}
-
-TEST(SynthCli, WritesAStereoSceneAndPrintsJson) {
+TEST_F(SynthCli, WritesAStereoSceneAndPrintsJson) {
   const std::string dir = OutDir("stereo");
-  const CliRun r = RunTwinlabel("synth --out " + dir +
+  const CliResult r = RunTwinlabel("synth --out " + dir +
                              " --preset stereo --frames 20 --size 320x256 --fps 30 --seed 9 --gop 10 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json doc = nlohmann::json::parse(r.out);
@@ -61,9 +43,9 @@ TEST(SynthCli, WritesAStereoSceneAndPrintsJson) {
   EXPECT_NEAR(gt->fps, 30.0, 1e-9);
 }
 
-TEST(SynthCli, KeyframeEveryMakesAProjectWithGroundTruthKeyframes) {
+TEST_F(SynthCli, KeyframeEveryMakesAProjectWithGroundTruthKeyframes) {
   const std::string dir = OutDir("project");
-  const CliRun r = RunTwinlabel("synth --out " + dir + " --preset occlusion --frames 25 --size 256x192 --keyframe-every 10");
+  const CliResult r = RunTwinlabel("synth --out " + dir + " --preset occlusion --frames 25 --size 256x192 --keyframe-every 10");
   ASSERT_EQ(r.code, 0) << r.out;
   const std::string project = (fs::path(dir) / "project.twinlabel").string();
   auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
@@ -90,7 +72,7 @@ TEST(SynthCli, KeyframeEveryMakesAProjectWithGroundTruthKeyframes) {
   EXPECT_EQ(seq2->frame_count, 12);
 }
 
-TEST(SynthCli, UsageErrorsExitWithTwo) {
+TEST_F(SynthCli, UsageErrorsExitWithTwo) {
   const std::string dir = OutDir("bad");
   EXPECT_EQ(RunTwinlabel("synth --out " + dir + " --size 321x256").code, 2);
   EXPECT_EQ(RunTwinlabel("synth --out " + dir + " --size big").code, 2);

@@ -1,6 +1,7 @@
 #include "assets/pose_track.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -55,7 +56,7 @@ TEST(PoseTrack, RoundTripsThroughFileWithDistortionAndExtras) {
     f.extra["my_key"] = {{"a", i}};
     track.frames.push_back(f);
   }
-  const std::string path = (std::filesystem::temp_directory_path() / "twinlabel_pose_track_rt.json").string();
+  const std::string path = (std::filesystem::temp_directory_path() / ("twinlabel_pose_track_rt_" + std::to_string(::getpid()) + ".json")).string();
   ASSERT_TRUE(WritePoseTrack(path, track).ok());
   StatusOr<PoseTrack> back = ReadPoseTrack(path);
   ASSERT_TRUE(back.ok()) << back.status().message();
@@ -119,7 +120,7 @@ TEST(PoseTrack, RejectsStructuralProblems) {
   doc = MinimalDoc();
   doc["frames"][0]["t"] = {1, 2};
   EXPECT_FALSE(ParsePoseTrack(doc).ok());
-  const std::string path = (std::filesystem::temp_directory_path() / "twinlabel_pose_track_bad.json").string();
+  const std::string path = (std::filesystem::temp_directory_path() / ("twinlabel_pose_track_bad_" + std::to_string(::getpid()) + ".json")).string();
   std::ofstream(path) << "{ not json";
   StatusOr<PoseTrack> bad = ReadPoseTrack(path);
   ASSERT_FALSE(bad.ok());
@@ -135,7 +136,7 @@ TEST(PoseTrack, WriteRejectsInvalidPose) {
   f.index = 3;
   f.cam_from_twin.translation.x() = std::numeric_limits<double>::quiet_NaN();
   track.frames.push_back(f);
-  const std::string path = (std::filesystem::temp_directory_path() / "twinlabel_pose_track_nan.json").string();
+  const std::string path = (std::filesystem::temp_directory_path() / ("twinlabel_pose_track_nan_" + std::to_string(::getpid()) + ".json")).string();
   Status s = WritePoseTrack(path, track);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("frame 3"), std::string::npos);

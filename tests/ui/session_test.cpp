@@ -1,6 +1,7 @@
 #include "ui/session.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -14,7 +15,7 @@ namespace fs = std::filesystem;
 
 // A project whose sequence has intrinsics and a twin but whose video file is missing.
 std::string MakeProject(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("twinlabel_ui_session_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("twinlabel_ui_session_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   PatientTwin twin;
