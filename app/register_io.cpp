@@ -27,7 +27,8 @@ StatusOr<Rigid3> ReadPoseJson(const std::string& path) {
     std::array<double, 9> r{};
     for (int i = 0; i < 9; ++i) r[i] = doc.at("R").at(i).get<double>();
     const auto& t = doc.at("t");
-    return Rigid3::FromRowMajor(r, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()));
+    return Rigid3::FromRowMajor(r,
+                                Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()));
   } catch (const std::exception& e) {
     return Status::Error(path + ": expected {\"R\": [9], \"t\": [3]} (" + e.what() + ")");
   }

@@ -29,7 +29,7 @@ Eigen::Vector3d PairFeature(const Eigen::Vector3d& p1, const Eigen::Vector3d& n1
   d /= len;
   // The source of the frame is the point whose normal makes the smaller angle with the line between them.
   Eigen::Vector3d ps_n = n1, pt_n = n2, line = d;
-  if (std::acos(std::clamp(n1.dot(d), -1.0, 1.0)) > std::acos(std::clamp(-n2.dot(d), -1.0, 1.0))) {
+  if (n1.dot(d) < -n2.dot(d)) {  // angle(n1, d) > angle(n2, -d), without the arc cosines
     ps_n = n2;
     pt_n = n1;
     line = -d;

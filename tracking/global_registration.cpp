@@ -322,7 +322,8 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
   // best for the full-resolution decision.
   std::vector<Verified> finalists;
   for (const Verified& v : verified) {
-    if (static_cast<int>(finalists.size()) >= options.finalists || v.score < options.finalist_score_ratio * verified[0].score)
+    if (static_cast<int>(finalists.size()) >= options.finalists ||
+        v.score < options.finalist_score_ratio * verified[0].score)
       break;
     const bool repeat = std::any_of(finalists.begin(), finalists.end(), [&](const Verified& f) {
       return RotationDistance(f.pose, v.pose) < 10 * M_PI / 180 && TranslationDistance(f.pose, v.pose) < 3 * voxel;
@@ -331,8 +332,9 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
   }
   result.timing.verify_ms = MsSince(t0);
 
-  // Refine each finalist by point-to-plane ICP on the full clouds; keep the one whose source points lie closest
-  // to the target's tangent planes.
+  // Decide between the finalists by how closely the source lies on the target's tangent planes at full
+  // resolution, each after a short point-to-plane ICP on a subsample of the source; only the winner runs to
+  // convergence on the full clouds.
   t0 = Clock::now();
   const std::vector<Eigen::Vector3d> full_normals =
       target_normals.empty() ? EstimateNormals(target) : target_normals;
@@ -343,29 +345,33 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
   IcpOptions ro;
   ro.method = IcpMethod::kPointToPlane;
   ro.max_correspondence_mm = options.refine_voxels * voxel;
-  ro.max_iterations = options.refine_iterations;
+  ro.max_iterations = 15;
   const double plane_thr = 0.5 * voxel;
   double best_plane = -1;
-  Status last_error = Status::Ok();
+  Rigid3 winner;
   for (const Verified& f : finalists) {
-    auto refined = RegisterIcp(source, target, f.pose, ro, full_normals);
-    if (!refined.ok()) {
-      last_error = refined.status();
-      continue;
+    Rigid3 pose = f.pose;
+    if (finalists.size() > 1) {
+      auto quick = RegisterIcp(probe, target, f.pose, ro, full_normals);
+      if (!quick.ok()) continue;
+      pose = quick->target_from_source;
     }
-    const double score = PlaneAgreement(refined->target_from_source, probe, target, full_normals, full_tree,
-                                        plane_thr * plane_thr);
+    const double score = PlaneAgreement(pose, probe, target, full_normals, full_tree, plane_thr * plane_thr);
     if (score > best_plane) {
       best_plane = score;
       result.coarse_target_from_source = f.pose;
-      result.target_from_source = refined->target_from_source;
-      result.rmse = refined->rmse;
-      result.fitness = refined->fitness;
-      result.icp_iterations = refined->iterations;
+      winner = pose;
     }
   }
+  if (best_plane < 0) return Status::Error("global registration: no finalist could be refined (too little overlap?)");
+  ro.max_iterations = options.refine_iterations;
+  auto refined = RegisterIcp(source, target, winner, ro, full_normals);
+  if (!refined.ok()) return Status::Error("global registration: final ICP failed: " + refined.status().message());
+  result.target_from_source = refined->target_from_source;
+  result.rmse = refined->rmse;
+  result.fitness = refined->fitness;
+  result.icp_iterations = refined->iterations;
   result.timing.refine_ms = MsSince(t0);
-  if (best_plane < 0) return Status::Error("global registration: final ICP failed: " + last_error.message());
   result.ransac_inliers = CountInliers(result.coarse_target_from_source, matches, src, dst, thr2);
   result.finalists = finalists.size();
   result.timing.total_ms = MsSince(t_start);

@@ -69,7 +69,8 @@ StatusOr<PointPairRegistrationResult> RegisterPointPairs(const std::vector<Eigen
                          std::to_string(target.size()) + " target points");
   if (source.size() < 3)
     return Status::Error("3D landmark registration needs at least 3 pairs (got " + std::to_string(source.size()) + ")");
-  if (!AllFinite(source) || !AllFinite(target)) return Status::Error("landmark pairs contain NaN or infinite coordinates");
+  if (!AllFinite(source) || !AllFinite(target))
+    return Status::Error("landmark pairs contain NaN or infinite coordinates");
   if (PlanarSpread(source) <= options.collinear_tolerance || PlanarSpread(target) <= options.collinear_tolerance)
     return Status::Error("landmarks are collinear (or coincide): the rotation about their line is undetermined; "
                          "add a landmark off that line");
@@ -105,7 +106,8 @@ StatusOr<PixelPointRegistrationResult> RegisterPixelPoints(const std::vector<Eig
   }
   if (!AllFinite(points)) return Status::Error("landmark points contain NaN or infinite coordinates");
   if (PlanarSpread(points) <= options.collinear_tolerance)
-    return Status::Error("landmark points are collinear (or coincide): the pose is undetermined; add a point off that line");
+    return Status::Error(
+        "landmark points are collinear (or coincide): the pose is undetermined; add a point off that line");
   if (PlanarSpread(lifted) <= options.collinear_tolerance)
     return Status::Error("landmark pixels are collinear: the points lie in one plane through the camera centre");
 
@@ -127,7 +129,8 @@ StatusOr<PixelPointRegistrationResult> RegisterPixelPoints(const std::vector<Eig
   } catch (const cv::Exception& e) {
     return Status::Error(std::string("PnP failed: ") + e.what());
   }
-  if (!ok || !cv::checkRange(rvec) || !cv::checkRange(tvec)) return Status::Error("PnP found no pose for these landmarks");
+  if (!ok || !cv::checkRange(rvec) || !cv::checkRange(tvec))
+    return Status::Error("PnP found no pose for these landmarks");
   cv::Mat Rcv;
   cv::Rodrigues(rvec, Rcv);
   Eigen::Matrix3d R;

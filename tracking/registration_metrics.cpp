@@ -28,7 +28,8 @@ double FiducialRegistrationError(const std::vector<Eigen::Vector3d>& source, con
 }
 
 PointErrors TargetRegistrationError(const std::vector<Eigen::Vector3d>& points_in_source,
-                                    const Rigid3& estimate_target_from_source, const Rigid3& reference_target_from_source) {
+                                    const Rigid3& estimate_target_from_source,
+                                    const Rigid3& reference_target_from_source) {
   std::vector<double> d;
   d.reserve(points_in_source.size());
   for (const auto& p : points_in_source)

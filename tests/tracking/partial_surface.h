@@ -33,7 +33,8 @@ inline std::vector<Eigen::Vector3d> PartialView(const TriangleMesh& mesh, size_t
   const Eigen::Vector3d d = view_dir.normalized();
   for (size_t i = 0; i < pts.size(); ++i) {
     if (normals[i].dot(d) > -facing_cos) continue;  // facing away or grazing: not seen
-    out.push_back(moved_from_mesh * pts[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)) * (noise_mm > 0 ? 1.0 : 0.0));
+    const Eigen::Vector3d e(noise(rng), noise(rng), noise(rng));
+    out.push_back(moved_from_mesh * pts[i] + (noise_mm > 0 ? e : Eigen::Vector3d::Zero()));
   }
   return out;
 }
