@@ -23,6 +23,7 @@ void DrawHelpOverlay(AppState& app) {
       {"Shift+Left / Shift+Right", "step -10 / +10 frames"},
       {"Home / End", "first / last frame"},
       {"PageUp / PageDown", "previous / next keyframe"},
+      {"N / Shift+N", "next / previous open anomaly flag (Review tab)"},
       {"K", "toggle a keyframe at this frame with the current pose"},
       {"Ctrl+Z / Ctrl+Shift+Z", "undo / redo (a whole drag is one step)"},
       {"F", "fit the image in the viewport"},

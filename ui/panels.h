@@ -1,6 +1,9 @@
 #pragma once
 // The workstation's panels, one per file. Each draws into the current ImGui window/child and edits AppState;
 // document edits go through Session (and so through the store and the undo history).
+#include <vector>
+
+#include "labelling/project_types.h"
 #include "ui/app_state.h"
 
 namespace twinlabel::ui {
@@ -21,6 +24,11 @@ void DrawStructuresPanel(AppState& app);
 void DrawPosePanel(AppState& app);
 // Landmark pairs, PnP solve and residuals (landmark_panel.cpp).
 void DrawLandmarkPanel(AppState& app);
+// Anomaly flags as a review queue: go to, accept / fixed / exclude, run the check (review_panel.cpp).
+void DrawReviewPanel(AppState& app);
+// The open flags of the session's sequence in review order (review_panel.cpp; used by the N shortcut and the
+// timeline's flag marks).
+std::vector<AnomalyRecord> OpenReviewQueue(const AppState& app);
 // Background jobs with progress and cancel (jobs_panel.cpp).
 void DrawJobsPanel(AppState& app);
 // Project: open/create, recent projects, add sequence, relink missing files (project_panel.cpp).

@@ -5,6 +5,8 @@
 
 #include "assets/calibration_io.h"
 #include "assets/twin_io.h"
+#include "labelling/anomaly_check.h"
+#include "labelling/review_commands.h"
 #include "labelling/sequence_context.h"
 #include "ui/manipulation.h"
 
@@ -172,7 +174,28 @@ Status Session::Reload() {
   frame_poses_.clear();
   for (FramePose& p : *poses) frame_poses_[p.frame] = std::move(p);
   RefreshWorkingPose();
+  return ReloadAnomalies();
+}
+
+Status Session::ReloadAnomalies() {
+  if (sequence_.id == 0) return Status::Ok();
+  auto flags = store_->ListAnomalies(sequence_.id);
+  if (!flags.ok()) return flags.status();
+  anomalies_ = std::move(*flags);
   return Status::Ok();
+}
+
+Status Session::RunCheck() {
+  if (sequence_.id == 0) return Status::Error("no sequence is open");
+  auto result = RunAnomalyCheck(*store_, sequence_);
+  if (!result.ok()) return result.status();
+  return ReloadAnomalies();
+}
+
+Status Session::ReviewFlag(int64_t anomaly_id, ReviewState state, const std::string& note) {
+  Status s = history_->Apply(MakeReviewAnomaly(sequence_.id, anomaly_id, state, note));
+  if (Status r = ReloadAnomalies(); !r.ok() && s.ok()) return r;
+  return s;
 }
 
 std::optional<Rigid3> Session::StoredPose(int64_t frame) const {
@@ -360,6 +383,7 @@ Status Session::Undo() {
   Status s = history_->Undo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
+  ReloadAnomalies();  // a review may have been undone; a read error shows at the next Reload
   return s;
 }
 
@@ -368,6 +392,7 @@ Status Session::Redo() {
   Status s = history_->Redo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
+  ReloadAnomalies();  // a review may have been undone; a read error shows at the next Reload
   return s;
 }
 

@@ -84,6 +84,13 @@ class Session {
   // Updates note/phase of the keyframe at the current frame. One undo step.
   Status EditKeyframeInfo(const std::string& note, SurgicalPhase phase);
 
+  // Anomaly flags of the sequence (as stored; re-read by Reload, review edits, undo and redo).
+  const std::vector<AnomalyRecord>& anomalies() const { return anomalies_; }
+  // Runs the anomaly check over the stored poses (replaces the open flags, keeps reviewed ones).
+  Status RunCheck();
+  // Sets the review state and note of a flag. One undo step.
+  Status ReviewFlag(int64_t anomaly_id, ReviewState state, const std::string& note = "");
+
   // The store's undo stack: every edit of this session is one of its steps (a drag = one step).
   UndoStack& history() { return *history_; }
   Status Undo();
@@ -105,6 +112,7 @@ class Session {
   // Re-reads the keyframes; returns the first frame whose keyframe changed, if any.
   std::optional<int64_t> SyncKeyframes();
   void RefreshWorkingPose();
+  Status ReloadAnomalies();
 
   std::unique_ptr<ProjectStore> store_;
   std::vector<SequenceRecord> sequences_;
@@ -115,6 +123,7 @@ class Session {
   std::vector<LoadProblem> problems_;
   std::map<int64_t, KeyframeRecord> keyframes_;
   std::map<int64_t, FramePose> frame_poses_;
+  std::vector<AnomalyRecord> anomalies_;
   std::map<int64_t, Rigid3> drafts_;
   int64_t frame_ = 0;
   Rigid3 pose_;

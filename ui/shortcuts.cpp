@@ -2,6 +2,7 @@
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 
+#include "labelling/review_queue.h"
 #include "ui/manipulation.h"
 #include "ui/panels.h"
 
@@ -76,7 +77,15 @@ void HandleShortcuts(AppState& app) {
     app.Report(st);
     if (st.ok()) app.Flash(had ? "keyframe removed" : "keyframe set at frame " + std::to_string(s.frame()));
   }
-  if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
+  if (Pressed(GLFW_KEY_N)) {
+    if (auto flag = NextFlag(OpenReviewQueue(app), f, !shift)) {
+      GoToFrame(app, flag->first);
+      app.Flash(flag->type + " at frame " + std::to_string(flag->first));
+    } else {
+      app.Flash("no open flags (Review tab: Run check)");
+    }
+  }
+    if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
   if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;
   for (int i = 0; i < 9; ++i) {
     if (!Pressed(GLFW_KEY_1 + i, false) || i >= static_cast<int>(app.styles.size())) continue;

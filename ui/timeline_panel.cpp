@@ -106,7 +106,13 @@ void DrawTimelinePanel(AppState& app) {
     const float x = x_of(it->first + 0.5);
     dl->AddQuadFilled(ImVec2(x, mk_y - 6), ImVec2(x + 5, mk_y), ImVec2(x, mk_y + 6), ImVec2(x - 5, mk_y), kKeyframeColor);
   }
-  // Scrubber.
+  // Open anomaly flags: magenta bars under the markers (N walks them).
+  for (const AnomalyRecord& a : OpenReviewQueue(app)) {
+    if (a.last < t.view_first || a.first > t.view_last) continue;
+    const float x0 = x_of(static_cast<double>(a.first)), x1 = std::max(x_of(a.last + 1.0), x0 + 2.0f);
+    dl->AddRectFilled(ImVec2(x0, origin.y + height - 4), ImVec2(x1, origin.y + height), IM_COL32(235, 70, 235, 255));
+  }
+    // Scrubber.
   const float cx = x_of(s.frame() + 0.5);
   dl->AddLine(ImVec2(cx, origin.y), ImVec2(cx, origin.y + height), IM_COL32(255, 80, 80, 255), 2.0f);
   if (app.shown_frame >= 0 && app.shown_frame != s.frame()) {

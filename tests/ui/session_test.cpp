@@ -139,3 +139,55 @@ TEST(Session, NeighbouringKeyframes) {
 
 }  // namespace
 }  // namespace twinlabel::ui
+
+namespace twinlabel::ui {
+namespace {
+
+TEST(Session, CheckRaisesFlagsAndReviewsAreUndoable) {
+  const std::string project = MakeProject("review");
+  auto opened = Session::Open(project);
+  ASSERT_TRUE(opened.ok()) << opened.status().message();
+  Session& s = **opened;
+  // Tracked poses 10..60 with a 40 mm teleport at frame 35.
+  std::vector<FramePose> poses;
+  for (int64_t f = 10; f <= 60; ++f) {
+    FramePose p;
+    p.frame = f;
+    p.source = PoseSource::kFused;
+    p.cam_from_twin = Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1 * f + (f >= 35 ? 40.0 : 0.0), 0, 200));
+    p.quality.inliers = 80;
+    p.quality.reprojection_px = 0.5;
+    p.quality.visible_fraction = 0.8;
+    p.quality.confidence = 0.9;
+    poses.push_back(p);
+  }
+  ASSERT_TRUE(s.store().WriteFramePoses(s.sequence().id, poses).ok());
+  ASSERT_TRUE(s.Reload().ok());
+  EXPECT_TRUE(s.anomalies().empty());
+  ASSERT_TRUE(s.RunCheck().ok());
+  const AnomalyRecord* jump = nullptr;
+  for (const AnomalyRecord& a : s.anomalies())
+    if (a.type == "abrupt_translation") jump = &a;
+  ASSERT_NE(jump, nullptr);
+  EXPECT_EQ(jump->first, 35);
+  const int64_t id = jump->id;
+  ASSERT_TRUE(s.ReviewFlag(id, ReviewState::kExcluded, "tool in front").ok());
+  auto state_of = [&](int64_t flag) {
+    for (const AnomalyRecord& a : s.anomalies())
+      if (a.id == flag) return a.review;
+    return ReviewState::kOpen;
+  };
+  EXPECT_EQ(state_of(id), ReviewState::kExcluded);
+  ASSERT_TRUE(s.Undo().ok());
+  EXPECT_EQ(state_of(id), ReviewState::kOpen);
+  ASSERT_TRUE(s.Redo().ok());
+  EXPECT_EQ(state_of(id), ReviewState::kExcluded);
+  // A second check keeps the reviewed flag.
+  ASSERT_TRUE(s.RunCheck().ok());
+  bool kept = false;
+  for (const AnomalyRecord& a : s.anomalies()) kept |= a.type == "abrupt_translation" && a.review == ReviewState::kExcluded;
+  EXPECT_TRUE(kept);
+}
+
+}  // namespace
+}  // namespace twinlabel::ui

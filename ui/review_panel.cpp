@@ -1,0 +1,136 @@
+// Review panel: the anomaly flags of the sequence as a queue (open ones by default), each a row with its frames,
+// type, severity and review state; clicking a row goes to the flag's first frame; Accept / Fixed / Exclude
+// review the flag under the scrubber (one undo step each). N / Shift+N walk the queue from anywhere
+// (shortcuts.cpp). "Run check" re-runs the detectors over the stored poses.
+#include <imgui.h>
+
+#include <cstdio>
+
+#include "labelling/review_queue.h"
+#include "ui/panels.h"
+
+namespace twinlabel::ui {
+namespace {
+
+struct ReviewPanelState {
+  bool show_all = false;
+  char note[256] = "";
+};
+
+ReviewPanelState& State() {
+  static ReviewPanelState state;  // one workstation window per process
+  return state;
+}
+
+ImVec4 ReviewColor(ReviewState state) {
+  switch (state) {
+    case ReviewState::kOpen: return ImVec4(1.0f, 0.45f, 0.35f, 1.0f);
+    case ReviewState::kAccepted: return ImVec4(0.55f, 0.85f, 0.55f, 1.0f);
+    case ReviewState::kFixed: return ImVec4(0.5f, 0.7f, 1.0f, 1.0f);
+    case ReviewState::kExcluded: return ImVec4(0.65f, 0.65f, 0.65f, 1.0f);
+  }
+  return ImVec4(1, 1, 1, 1);
+}
+
+}  // namespace
+
+std::vector<AnomalyRecord> OpenReviewQueue(const AppState& app) {
+  if (!app.session) return {};
+  return ReviewQueue(app.session->anomalies());
+}
+
+void DrawReviewPanel(AppState& app) {
+  if (!app.session) {
+    ImGui::TextDisabled("no project");
+    return;
+  }
+  Session& s = *app.session;
+  ReviewPanelState& st = State();
+  if (ImGui::Button("Run check")) {
+    Status status = s.RunCheck();
+    app.Report(status);
+    if (status.ok()) app.Flash(std::to_string(OpenReviewQueue(app).size()) + " open flags");
+  }
+  ImGui::SameLine();
+  ImGui::Checkbox("show reviewed", &st.show_all);
+  ReviewFilter filter;
+  filter.open_only = !st.show_all;
+  const std::vector<AnomalyRecord> queue = ReviewQueue(s.anomalies(), filter);
+  const size_t open = OpenReviewQueue(app).size();
+  ImGui::TextDisabled("%zu open of %zu flags  (N / Shift+N: next / previous)", open, s.anomalies().size());
+
+  // The flags under the scrubber, with the review buttons.
+  const std::vector<AnomalyRecord> here = FlagsAt(queue, s.frame());
+  ImGui::Separator();
+  if (here.empty()) {
+    ImGui::TextDisabled("no flag at frame %lld", static_cast<long long>(s.frame()));
+  } else {
+    ImGui::InputTextWithHint("##note", "note (optional)", st.note, sizeof st.note);
+    for (const AnomalyRecord& a : here) {
+      ImGui::PushID(static_cast<int>(a.id));
+      if (a.first == a.last) {
+        ImGui::TextColored(ReviewColor(a.review), "%s at %lld: %.2f (x%.1f the limit)", a.type.c_str(),
+                           static_cast<long long>(a.first), a.value, a.severity);
+      } else {
+        ImGui::TextColored(ReviewColor(a.review), "%s %lld-%lld: %.2f (x%.1f the limit)", a.type.c_str(),
+                           static_cast<long long>(a.first), static_cast<long long>(a.last), a.value, a.severity);
+      }
+      struct Choice { const char* label; ReviewState state; };
+      const Choice choices[] = {{"Accept", ReviewState::kAccepted}, {"Fixed", ReviewState::kFixed},
+                                {"Exclude", ReviewState::kExcluded}, {"Reopen", ReviewState::kOpen}};
+      bool first_button = true;
+      for (const Choice& c : choices) {
+        if (c.state == a.review) continue;
+        if (!first_button) ImGui::SameLine();
+        first_button = false;
+        if (ImGui::SmallButton(c.label)) {
+          Status status = s.ReviewFlag(a.id, c.state, st.note);
+          app.Report(status);
+          if (status.ok()) {
+            app.Flash(std::string(a.type) + " " + ReviewStateName(c.state) + " (Ctrl+Z undoes)");
+            st.note[0] = '\0';
+          }
+        }
+      }
+      ImGui::PopID();
+    }
+  }
+  ImGui::Separator();
+
+  // The queue.
+  if (ImGui::BeginTable("##flags", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_BordersInnerV,
+                        ImVec2(0, 0))) {
+    ImGui::TableSetupScrollFreeze(0, 1);
+    ImGui::TableSetupColumn("frames");
+    ImGui::TableSetupColumn("type");
+    ImGui::TableSetupColumn("sev");
+    ImGui::TableSetupColumn("state");
+    ImGui::TableHeadersRow();
+    ImGuiListClipper clipper;
+    clipper.Begin(static_cast<int>(queue.size()));
+    while (clipper.Step()) {
+      for (int row = clipper.DisplayStart; row < clipper.DisplayEnd; ++row) {
+        const AnomalyRecord& a = queue[static_cast<size_t>(row)];
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        char label[64];
+        if (a.first == a.last) std::snprintf(label, sizeof label, "%lld##%lld", static_cast<long long>(a.first),
+                                             static_cast<long long>(a.id));
+        else std::snprintf(label, sizeof label, "%lld-%lld##%lld", static_cast<long long>(a.first),
+                           static_cast<long long>(a.last), static_cast<long long>(a.id));
+        const bool current = a.first <= s.frame() && s.frame() <= a.last;
+        if (ImGui::Selectable(label, current, ImGuiSelectableFlags_SpanAllColumns)) GoToFrame(app, a.first);
+        if (ImGui::IsItemHovered() && !a.note.empty()) ImGui::SetTooltip("%s", a.note.c_str());
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(a.type.c_str());
+        ImGui::TableNextColumn();
+        ImGui::Text("%.1f", a.severity);
+        ImGui::TableNextColumn();
+        ImGui::TextColored(ReviewColor(a.review), "%s", ReviewStateName(a.review));
+      }
+    }
+    ImGui::EndTable();
+  }
+}
+
+}  // namespace twinlabel::ui
