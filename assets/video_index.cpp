@@ -113,9 +113,29 @@ void VideoIndex::Finalize() {
     }
     if (!timestamps_valid) std::iota(order.begin(), order.end(), 0);
   }
-  frame_pts.resize(n);
+  int32_t frames = n;
+  if (damaged && timestamps_valid && n > 2) {
+    // A cut file can lose the last B-frames before the cut while a later reference frame survives; numbered by
+    // sorted timestamp, that frame would take a missing frame's number. Frames end at the first gap in the
+    // presentation times (a step above 1.5x the median step): fewer frames, never a frame under a wrong number.
+    std::vector<int64_t> steps(static_cast<size_t>(n - 1));
+    for (int32_t i = 1; i < n; ++i) steps[static_cast<size_t>(i - 1)] = packets[order[i]].pts - packets[order[i - 1]].pts;
+    std::vector<int64_t> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const int64_t median = sorted[sorted.size() / 2];
+    for (int32_t i = 1; i < n; ++i) {
+      if (2 * steps[static_cast<size_t>(i - 1)] > 3 * median) {
+        const std::string note = "; frames after " + std::to_string(i - 1) + " dropped (a gap in the presentation times)";
+        if (damage.find(note) == std::string::npos) damage += note;  // Finalize runs again on a cached index
+        frames = i;
+        break;
+      }
+    }
+  }
+  order.resize(static_cast<size_t>(frames));
+  frame_pts.resize(frames);
   frame_packet = order;
-  for (int32_t f = 0; f < n; ++f) frame_pts[f] = timestamps_valid ? packets[order[f]].pts : f;
+  for (int32_t f = 0; f < frames; ++f) frame_pts[f] = timestamps_valid ? packets[order[f]].pts : f;
   keyframe_packets.clear();
   for (int32_t p = 0; p < n; ++p)
     if (packets[p].key) keyframe_packets.push_back(p);
@@ -125,11 +145,11 @@ void VideoIndex::Finalize() {
   std::iota(keys.begin(), keys.end(), 0);
   auto key_pts = [&](int32_t k) { return timestamps_valid ? packets[keyframe_packets[k]].pts : keyframe_packets[k]; };
   std::sort(keys.begin(), keys.end(), [&](int32_t a, int32_t b) { return key_pts(a) < key_pts(b); });
-  frame_seek_key.assign(n, 0);
+  frame_seek_key.assign(frames, 0);
   keyframe_frames.clear();
   size_t next = 0;
   int32_t current = keys.empty() ? 0 : keys[0];
-  for (int32_t f = 0; f < n; ++f) {
+  for (int32_t f = 0; f < frames; ++f) {
     while (next < keys.size() && key_pts(keys[next]) <= frame_pts[f]) current = keys[next++];
     frame_seek_key[f] = current;
   }

@@ -175,10 +175,10 @@ TEST_F(TruncatedMp4, ServesTheFramesItHasOrFailsClearly) {
               inputs, opened, static_cast<long long>(failed), static_cast<long long>(wrong));
 }
 
-// Known failure, reported in docs/reliability.md: in a cut file the packets of the last B-frames before the cut
-// are missing while a later P-frame is present, so the presentation-order index numbers that P-frame as the
-// missing frame and serves its pixels under the wrong number. Enable when the index stops at the first gap.
-TEST_F(TruncatedMp4, DISABLED_TailFramesKeepTheirNumbers) {
+// In a cut file the packets of the last B-frames before the cut can be missing while a later P-frame is present;
+// numbered by sorted timestamp that P-frame took a missing frame's number (found by the reliability work). The
+// index of a damaged file now ends at the first gap in the presentation times.
+TEST_F(TruncatedMp4, TailFramesKeepTheirNumbers) {
   if (!testing::HaveFfmpeg()) GTEST_SKIP() << "ffmpeg CLI not found";
   const std::string full = MakeFull("faststart");
   VideoOpenOptions options;
