@@ -4,7 +4,9 @@
 // Goal (issue 10): >= 95 % success, < 1 s per registration. Success: within 3 degrees and 3 mm of the truth.
 // Usage: bench_global_registration [--starts N] [--seed S] [--mesh PATH (mm; default: the prototype kidney)]
 //        [--noise MM (0.1)] [--facing COS (0.1: keep samples whose normal is within acos(COS) of facing the viewer;
-//        larger keeps less)] [--reverse (register the full model onto the partial view instead)] [--verbose]
+//        larger keeps less)] [--clutter F (add F x the view's points as uniform outliers around it)]
+//        [--reverse (register the full model onto the partial view instead)] [--outlier-neighbours K (6; 0 = off)]
+//        [--verbose]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -49,8 +51,9 @@ struct Tally {
 int main(int argc, char** argv) {
   int starts = 100;
   uint32_t seed = 2024;
-  double noise = 0.1, facing = 0.1;
+  double noise = 0.1, facing = 0.1, clutter = 0.0;
   bool reverse = false, verbose = false;
+  int outlier_min_neighbours = tl::GlobalRegistrationOptions().outlier_min_neighbours;
   std::string mesh_path;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
@@ -60,6 +63,8 @@ int main(int argc, char** argv) {
     else if (has_value && !std::strcmp(argv[i], "--seed")) seed = static_cast<uint32_t>(std::atoi(argv[++i]));
     else if (has_value && !std::strcmp(argv[i], "--noise")) noise = std::atof(argv[++i]);
     else if (has_value && !std::strcmp(argv[i], "--facing")) facing = std::atof(argv[++i]);
+    else if (has_value && !std::strcmp(argv[i], "--clutter")) clutter = std::atof(argv[++i]);
+    else if (has_value && !std::strcmp(argv[i], "--outlier-neighbours")) outlier_min_neighbours = std::atoi(argv[++i]);
     else if (has_value && !std::strcmp(argv[i], "--mesh")) mesh_path = argv[++i];
   }
   tl::TriangleMesh kidney;
@@ -80,8 +85,9 @@ int main(int argc, char** argv) {
   size_t source_points = 0;
   for (int s = 0; s < starts; ++s) {
     const tl::Rigid3 source_from_model = tl::testing::RandomPose(rng, 80);
-    const auto view = tl::testing::PartialView(kidney, 20000, 500 + static_cast<uint32_t>(s),
+    auto view = tl::testing::PartialView(kidney, 20000, 500 + static_cast<uint32_t>(s),
                                                tl::testing::RandomDirection(rng), source_from_model, noise, facing);
+    tl::testing::AddClutter(&view, clutter, rng);
     source_points += view.size();
     // Partial view onto the model (target = model), or with --reverse the model onto the view.
     const std::vector<Eigen::Vector3d>& source = reverse ? model : view;
@@ -91,6 +97,7 @@ int main(int argc, char** argv) {
 
     tl::GlobalRegistrationOptions go;
     go.seed = static_cast<uint32_t>(s + 1);
+    go.outlier_min_neighbours = outlier_min_neighbours;
     auto t0 = Clock::now();
     auto g = tl::RegisterGlobal(source, target, go, target_normals);
     global.ms.push_back(Ms(t0));
@@ -120,9 +127,9 @@ int main(int argc, char** argv) {
     else if (Success(r->target_from_source, truth)) ++icp.ok;
   }
   const double n = starts;
-  std::printf("%s, %d random starts, partial view of mean %.0f points (noise %.2f mm, facing > %.2f) %s the "
-              "10000-point model\n", mesh_path.empty() ? "prototype kidney" : mesh_path.c_str(), starts,
-              source_points / n, noise, facing, reverse ? "as target of" : "onto");
+  std::printf("%s, %d random starts, partial view of mean %.0f points (noise %.2f mm, facing > %.2f, clutter %.2f) "
+              "%s the 10000-point model\n", mesh_path.empty() ? "prototype kidney" : mesh_path.c_str(), starts,
+              source_points / n, noise, facing, clutter, reverse ? "as target of" : "onto");
   std::printf("global (FPFH+RANSAC+ICP): success %5.1f %% (%d/%d, %d errors), median %7.1f ms, mean %7.1f ms\n",
               100.0 * global.ok / n, global.ok, starts, global.failed_runs, global.Median(), global.Mean());
   std::printf("ICP from identity:        success %5.1f %% (%d/%d, %d errors), median %7.1f ms, mean %7.1f ms\n",

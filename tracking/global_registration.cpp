@@ -11,6 +11,7 @@
 #include "tracking/fpfh_features.h"
 #include "tracking/icp.h"
 #include "tracking/landmark_registration.h"
+#include "tracking/outlier_filter.h"
 #include "tracking/point_kdtree.h"
 #include "tracking/voxel_downsample.h"
 
@@ -188,7 +189,8 @@ struct Verified {
 }  // namespace
 
 bool GlobalRegistrationOptions::Check() const {
-  return voxel_mm >= 0 && normal_neighbours >= 3 && feature_radius_voxels > 0 && ransac_max_iterations > 0 &&
+  return voxel_mm >= 0 && outlier_radius_voxels > 0 && normal_neighbours >= 3 && feature_radius_voxels > 0 &&
+         ransac_max_iterations > 0 &&
          ransac_min_iterations >= 0 && ransac_confidence >= 0 && ransac_confidence < 1 && edge_length_ratio > 0 &&
          edge_length_ratio < 1 && inlier_voxels > 0 && candidates >= 1 && finalists >= 1 &&
          finalist_score_ratio >= 0 && finalist_score_ratio <= 1 && refine_voxels > 0 && refine_iterations > 0;
@@ -211,8 +213,13 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
   const double voxel = result.voxel_mm;
 
   auto t0 = Clock::now();
-  const std::vector<Eigen::Vector3d> src = VoxelDownsample(source, voxel).points;
-  const std::vector<Eigen::Vector3d> dst = VoxelDownsample(target, voxel).points;
+  // Voxels hold one point each whatever their count, so scattered outliers outweigh the surface after
+  // downsampling; drop the isolated ones.
+  const double sparse_radius = options.outlier_radius_voxels * voxel;
+  const std::vector<Eigen::Vector3d> src =
+      RemoveSparsePoints(VoxelDownsample(source, voxel).points, sparse_radius, options.outlier_min_neighbours);
+  const std::vector<Eigen::Vector3d> dst =
+      RemoveSparsePoints(VoxelDownsample(target, voxel).points, sparse_radius, options.outlier_min_neighbours);
   result.source_samples = src.size();
   result.target_samples = dst.size();
   result.timing.downsample_ms = MsSince(t0);

@@ -1,8 +1,8 @@
 #pragma once
-// Global rigid registration of two point sets (mm) without an initial pose: voxel downsampling, FPFH features,
-// RANSAC over feature correspondences with edge-length pruning, verification of the best distinct hypotheses by
-// ICP on the downsampled clouds, then point-to-plane ICP (RegisterIcp) of the finalists on the full clouds.
-// Deterministic for a seed.
+// Global rigid registration of two point sets (mm) without an initial pose: voxel downsampling, removal of
+// isolated points, FPFH features, RANSAC over feature correspondences with edge-length pruning, verification of
+// the best distinct hypotheses by ICP on the downsampled clouds, then point-to-plane ICP (RegisterIcp) of the
+// finalists on the full clouds. Deterministic for a seed.
 #include <Eigen/Core>
 #include <cstdint>
 #include <vector>
@@ -15,6 +15,10 @@ namespace twinlabel {
 struct GlobalRegistrationOptions {
   // Voxel edge for downsampling (mm); 0 = 2.5 % of the larger bounding-box diagonal of the two clouds.
   double voxel_mm = 0;
+  // After downsampling, points with fewer than outlier_min_neighbours others within outlier_radius_voxels are
+  // dropped (clutter); 0 keeps all. A surface sampled at the voxel size has about 12 within 2 voxels.
+  double outlier_radius_voxels = 2.0;
+  int outlier_min_neighbours = 6;
   // Neighbours for the normals of the downsampled clouds (EstimateNormals).
   int normal_neighbours = 16;
   // FPFH neighbourhood radius, in voxels.
@@ -56,6 +60,10 @@ struct GlobalRegistrationResult {
   int icp_iterations = 0;
   Rigid3 coarse_target_from_source;  // the verified RANSAC hypothesis, before the final ICP
   double voxel_mm = 0;
+  // After downsampling, points with fewer than outlier_min_neighbours others within outlier_radius_voxels are
+  // dropped (clutter); 0 keeps all. A surface sampled at the voxel size has about 12 within 2 voxels.
+  double outlier_radius_voxels = 2.0;
+  int outlier_min_neighbours = 6;
   size_t source_samples = 0, target_samples = 0;  // points after downsampling
   size_t correspondences = 0;                     // feature matches RANSAC drew from
   size_t ransac_inliers = 0;                      // of those, how many agree with the coarse pose

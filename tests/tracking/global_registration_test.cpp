@@ -13,6 +13,7 @@
 #include "tests/tracking/partial_surface.h"
 #include "tracking/fpfh_features.h"
 #include "tracking/icp.h"
+#include "tracking/outlier_filter.h"
 #include "tracking/registration_metrics.h"
 #include "tracking/voxel_downsample.h"
 
@@ -131,6 +132,42 @@ TEST(GlobalRegistration, FullModelOntoAPartialViewIsSolvedTheOtherWayRound) {
   }
   std::printf("[ figures ] global registration, full kidney model onto a partial view: %d/%d starts succeeded\n", ok,
               starts);
+  EXPECT_GE(ok, starts - 1);
+}
+
+TEST(OutlierFilter, DropsIsolatedPointsAndKeepsTheSurface) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) pts.emplace_back(i, j, 0);  // a 1 mm grid
+  pts.emplace_back(10, 10, 30);
+  pts.emplace_back(-40, 0, 0);
+  const auto kept = RemoveSparsePoints(pts, 2.5, 6);
+  EXPECT_EQ(kept.size(), 400u);  // even a corner has 7 others within 2.5 mm
+  EXPECT_TRUE(std::none_of(kept.begin(), kept.end(), [](const Eigen::Vector3d& p) { return p.z() != 0; }));
+  EXPECT_EQ(RemoveSparsePoints(pts, 2.5, 8).size(), 396u);  // but not 8: the 4 corners go
+  EXPECT_EQ(RemoveSparsePoints(pts, 2.5, 0).size(), pts.size());
+  EXPECT_THROW(RemoveSparsePoints(pts, 0.0, 6), std::invalid_argument);
+}
+
+TEST(GlobalRegistration, ToleratesScatteredOutliersInThePartialView) {
+  const TriangleMesh kidney = Parenchyma();
+  const std::vector<Eigen::Vector3d> target = kidney.SamplePoints(10000, 303);
+  std::mt19937 rng(31);
+  const int starts = 10;
+  int ok = 0;
+  for (int trial = 0; trial < starts; ++trial) {
+    const Rigid3 source_from_model = testing::RandomPose(rng, 80);
+    auto source = testing::PartialView(kidney, 20000, 800 + trial, testing::RandomDirection(rng), source_from_model,
+                                       0.1);
+    testing::AddClutter(&source, 0.1, rng);  // 10 % more points scattered around the view
+    GlobalRegistrationOptions o;
+    o.seed = static_cast<uint32_t>(trial + 1);
+    auto r = RegisterGlobal(source, target, o);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    if (Success(r->target_from_source, source_from_model.Inverse())) ++ok;
+  }
+  std::printf("[ figures ] global registration, partial kidney with 10 %% scattered outliers: %d/%d starts "
+              "succeeded\n", ok, starts);
   EXPECT_GE(ok, starts - 1);
 }
 

@@ -45,4 +45,17 @@ inline Eigen::Vector3d RandomDirection(std::mt19937& rng) {
   return Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
 }
 
+// Appends fraction * size points drawn uniformly in the points' bounding box grown by 20 mm (other tissue, tools).
+inline void AddClutter(std::vector<Eigen::Vector3d>* pts, double fraction, std::mt19937& rng) {
+  if (fraction <= 0 || pts->empty()) return;
+  Eigen::Vector3d lo = pts->front(), hi = pts->front();
+  for (const auto& p : *pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  lo.array() -= 20;
+  hi.array() += 20;
+  std::uniform_real_distribution<double> u(0, 1);
+  const size_t n = static_cast<size_t>(fraction * static_cast<double>(pts->size()));
+  for (size_t i = 0; i < n; ++i)
+    pts->push_back(lo + Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(hi - lo));
+}
+
 }  // namespace twinlabel::testing
