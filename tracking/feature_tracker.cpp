@@ -12,7 +12,7 @@
 namespace twinlabel {
 
 bool FeatureTrackerOptions::Check() const {
-  return max_features > 0 && min_features >= 0 && min_features <= max_features && replenish_fraction >= 0 &&
+  return max_features > 0 && min_features >= 0 && min_intensity >= 0 && min_intensity < 255 && min_features <= max_features && replenish_fraction >= 0 &&
          replenish_fraction <= 1 && min_distance_px > 0 &&
          quality_level > 0 && block_size >= 3 && klt_window_px >= 5 && klt_levels >= 0 && fb_threshold_px > 0 &&
          refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 && match_ratio > 0 && match_ratio <= 1 &&
@@ -61,10 +61,22 @@ cv::Point2f FeatureTracker::ProjectRaw(const Rigid3& pose, const Eigen::Vector3d
   return cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
 }
 
+cv::Mat FeatureTracker::DetectionMask(const cv::Mat& gray) const {
+  cv::Mat mask = view_.FeatureMask();
+  if (options_.min_intensity <= 0) return mask;
+  cv::Mat dark;
+  cv::threshold(gray, dark, options_.min_intensity - 1, 255, cv::THRESH_BINARY_INV);
+  if (cv::countNonZero(dark) == 0) return mask;
+  const int grow = options_.klt_window_px | 1;
+  cv::dilate(dark, dark, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(grow, grow)));
+  mask.setTo(cv::Scalar(0), dark);
+  return mask;
+}
+
 void FeatureTracker::DetectFeatures(const cv::Mat& gray) {
   const int wanted = options_.max_features - static_cast<int>(features_.size());
   if (wanted <= 0) return;
-  cv::Mat mask = view_.FeatureMask();
+  cv::Mat mask = DetectionMask(gray);
   const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
   for (const Feature& f : features_) cv::circle(mask, f.pixel, radius, cv::Scalar(0), -1);
   std::vector<cv::Point2f> corners;
@@ -113,7 +125,7 @@ void FeatureTracker::MakeAnchor(const cv::Mat& gray, Anchor& anchor) {
   if (!orb_) return;
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
-  orb_->detectAndCompute(gray, view_.FeatureMask(), keypoints, descriptors);
+  orb_->detectAndCompute(gray, DetectionMask(gray), keypoints, descriptors);
   auto image = std::make_shared<const cv::Mat>(gray.clone());
   for (size_t i = 0; i < keypoints.size(); ++i) {
     if (auto s = view_.LiftSurface(keypoints[i].pt)) {

@@ -27,7 +27,10 @@ struct FeatureTrackerOptions {
   int max_features = 300;
   int min_features = 40;
   double replenish_fraction = 0.5;
-  // goodFeaturesToTrack: minimum distance between features (px), quality level, block size.
+  // Pixels darker than this (8-bit grey), grown by the KLT window, never get features: the black surround of a
+  // circular endoscope view has strong corners that do not move with the tissue. 0 = off.
+  int min_intensity = 12;
+    // goodFeaturesToTrack: minimum distance between features (px), quality level, block size.
   double min_distance_px = 7.0;
   double quality_level = 0.005;
   int block_size = 7;
@@ -98,6 +101,8 @@ class FeatureTracker {
   };
 
   cv::Mat ToGray(const cv::Mat& image) const;
+  // The twin's feature mask without the image's dark surround (see min_intensity).
+  cv::Mat DetectionMask(const cv::Mat& gray) const;
   void BuildPyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) const;
   void DetectFeatures(const cv::Mat& gray);
   StatusOr<PnpResult> SolveEstablished(const std::vector<Feature>& features, const Rigid3& prior,
