@@ -4,9 +4,15 @@
 
 #include "app/command.h"
 #include "app/register_io.h"
+#include "app/register_learned.h"
 #include "tracking/global_registration.h"
 #include "tracking/icp.h"
+#include "tracking/registration_metrics.h"
 #include "tracking/landmark_registration.h"
+#include "tracking/prototype_registration.h"
+#include "assets/mesh_io.h"
+#include "assets/synth_kidney.h"
+#include "assets/twin_io.h"
 
 namespace twinlabel::app {
 namespace {
@@ -30,6 +36,105 @@ struct LandmarkArgs {
   std::string pairs;
   bool scale = false, json = false;
 };
+
+struct CanonicalArgs {
+  std::string twin, prototype, out, residual_ply;
+  bool mirror = false, no_scale = false, json = false;
+};
+
+struct AlignArgs {
+  std::string source, target;
+  double max_distance = 0;
+  bool json = false;
+};
+
+// The parenchyma of a twin (file or folder), or all its structures merged when none has that role.
+StatusOr<TriangleMesh> TwinSurface(const std::string& path) {
+  auto twin = LoadTwin(path);
+  if (!twin.ok()) return twin.status().WithContext(path);
+  const int i = twin->FindRole(StructureRole::kParenchyma);
+  if (i >= 0) return twin->structures[static_cast<size_t>(i)].mesh;
+  TriangleMesh all;
+  for (const auto& s : twin->structures) all.Append(s.mesh);
+  return all;
+}
+
+int RunCanonical(const CanonicalArgs& a) {
+  auto twin = TwinSurface(a.twin);
+  if (!twin.ok()) return Fail(twin.status());
+  TriangleMesh prototype;
+  if (a.prototype.empty()) {
+    const PatientTwin p = MakePrototypeKidney();
+    prototype = p.structures[static_cast<size_t>(p.FindRole(StructureRole::kParenchyma))].mesh;
+  } else {
+    auto p = TwinSurface(a.prototype);
+    if (!p.ok()) return Fail(p.status());
+    prototype = *p;
+  }
+  PrototypeRegistrationOptions o;
+  o.mirror_twin = a.mirror;
+  o.estimate_scale = !a.no_scale;
+  auto r = RegisterToPrototype(*twin, prototype, o);
+  if (!r.ok()) return Fail(r.status());
+  nlohmann::json doc;
+  doc["prototype_from_twin"] = PoseJson(r->prototype_from_twin);
+  doc["R"] = doc["prototype_from_twin"]["R"];
+  doc["t"] = doc["prototype_from_twin"]["t"];
+  doc["prototype"] = a.prototype.empty() ? "default (MakePrototypeKidney)" : a.prototype;
+  doc["scale"] = r->scale;
+  doc["hypothesis"] = r->hypothesis;
+  doc["icp_direction"] = r->backward ? "backward" : "forward";
+  doc["rms_coarse"] = r->coarse_rms;
+  doc["rms_forward"] = r->forward_rms;
+  doc["rms_backward"] = r->backward_rms;
+  doc["rms_rigid"] = r->rigid_rms;
+  doc["icp_iterations"] = r->icp_iterations;
+  doc["rms_before_nonrigid"] = r->nonrigid.rms_before;
+  doc["rms_after_nonrigid"] = r->nonrigid.rms_after;
+  doc["nonrigid_iterations"] = r->nonrigid.iterations;
+  doc["iterations"] = r->icp_iterations + r->nonrigid.iterations;
+  doc["mirrored"] = r->mirrored;
+  if (r->mirrored) {
+    const Eigen::Matrix3d& M = r->mirror_linear;
+    doc["mirror"] = {{"linear", {M(0, 0), M(0, 1), M(0, 2), M(1, 0), M(1, 1), M(1, 2), M(2, 0), M(2, 1), M(2, 2)}},
+                     {"offset", {r->mirror_offset.x(), r->mirror_offset.y(), r->mirror_offset.z()}}};
+  }
+  const PointErrors shape = SummariseErrors(r->twin_vertex_distance_mm);
+  doc["shape_difference_mm"] = {{"mean", shape.mean}, {"rms", shape.rms}, {"max", shape.max}};
+  doc["time_ms"] = r->time_ms;
+  doc["units"] = "mm";
+  if (!a.residual_ply.empty()) {
+    TriangleMesh coloured = *twin;
+    coloured.colors = DistanceColors(r->twin_vertex_distance_mm, std::max(1.0, 2.0 * shape.rms));
+    if (Status s = SavePly(a.residual_ply, coloured); !s.ok()) return Fail(s.WithContext(a.residual_ply));
+    doc["residual_ply"] = a.residual_ply;
+    doc["residual_colour_max_mm"] = std::max(1.0, 2.0 * shape.rms);
+  }
+  if (!a.out.empty()) {
+    std::ofstream out(a.out);
+    if (!(out << doc.dump(2) << "\n")) return Fail("cannot write " + a.out);
+  }
+  return PrintRegistration(doc, a.json);
+}
+
+int RunAlign(const AlignArgs& a) {
+  auto src = LoadRegistrationCloud(a.source);
+  if (!src.ok()) return Fail(src.status().WithContext(a.source));
+  auto dst = LoadRegistrationCloud(a.target);
+  if (!dst.ok()) return Fail(dst.status().WithContext(a.target));
+  AlignOptions o;
+  o.icp_max_distance_mm = a.max_distance;
+  if (!o.Check()) return Fail("--max-distance must be >= 0 (0 = automatic)");
+  auto r = AlignPointSets(src->points, dst->points, o);
+  if (!r.ok()) return Fail(r.status());
+  nlohmann::json doc = PoseJson(r->target_from_source);
+  doc["rmse"] = r->rmse;
+  doc["fitness"] = r->fitness;
+  doc["iterations"] = r->iterations;
+  doc["symmetric_rms"] = r->symmetric_rms;
+  doc["hypothesis"] = r->hypothesis;
+  return PrintRegistration(doc, a.json);
+}
 
 int RunIcp(const IcpArgs& a) {
   IcpOptions o;
@@ -207,14 +312,18 @@ void SetupRegister(CLI::App& command, Runner& run) {
   landmarks->add_flag("--scale", l->scale, "3D pairs: also estimate a uniform scale (Umeyama)");
   landmarks->add_flag("--json", l->json, "print one JSON document");
 
+  auto learned_run = std::make_shared<std::function<int()>>();
+  CLI::App* learned = SetupRegisterLearned(command, learned_run.get());
+
   std::vector<CLI::App*> later;
-  for (const char* name : {"canonical", "align", "stereo", "learned"}) {
+  for (const char* name : {"canonical", "align", "stereo"}) {
     CLI::App* sub = command.add_subcommand(name, std::string(name) + " registration (not implemented yet)");
     sub->allow_extras();
     later.push_back(sub);
   }
-  run = [a, g, l, icp, global, landmarks, later]() {
+  run = [a, g, l, icp, global, landmarks, learned, learned_run, later]() {
     if (icp->parsed()) return RunIcp(*a);
+    if (learned->parsed()) return (*learned_run)();
     if (global->parsed()) return RunGlobal(*g);
     if (landmarks->parsed()) return RunLandmarks(*l);
     for (CLI::App* sub : later)

@@ -1,0 +1,372 @@
+#!/usr/bin/python3
+"""Trains the image -> pose network on regression-format exports (`twinlabel export --format regression`) and
+exports it as ONNX with its model card and reference outputs for the C++ equality test.
+
+Run with Debian's /usr/bin/python3 (python3-torch, python3-onnx, python3-pil); see README.md for the commands.
+Label: cam_from_prototype, 12 values (R row-major, t mm), in the OpenCV camera of K_default.
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+from PIL import Image
+
+FORMAT = "twinlabel-pose-network-1"
+MEAN = [0.5, 0.5, 0.5]   # after scaling to [0, 1], RGB
+STD = [0.25, 0.25, 0.25]
+
+
+def read_ply_vertices(path):
+    """Vertices of a PLY (ascii or binary_little_endian) written by the export: float x, y, z first."""
+    with open(path, "rb") as f:
+        header = []
+        while True:
+            line = f.readline().decode("ascii").strip()
+            header.append(line)
+            if line == "end_header":
+                break
+        fmt = next(l for l in header if l.startswith("format")).split()[1]
+        count = 0
+        props = []
+        in_vertex = False
+        for l in header:
+            p = l.split()
+            if p[0] == "element":
+                in_vertex = p[1] == "vertex"
+                if in_vertex:
+                    count = int(p[2])
+            elif p[0] == "property" and in_vertex:
+                props.append((p[1], p[2]))
+        if fmt == "ascii":
+            rows = [f.readline().split() for _ in range(count)]
+            return np.array([[float(r[0]), float(r[1]), float(r[2])] for r in rows], dtype=np.float64)
+        sizes = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8", "uchar": "u1", "uint8": "u1",
+                 "int": "<i4", "int32": "<i4", "uint": "<u4", "uint32": "<u4", "short": "<i2", "ushort": "<u2"}
+        dtype = np.dtype([(name, sizes[t]) for t, name in props])
+        data = np.frombuffer(f.read(count * dtype.itemsize), dtype=dtype, count=count)
+        return np.stack([data["x"], data["y"], data["z"]], axis=1).astype(np.float64)
+
+
+def load_export(folder, n_vertices, rng, stride=1):
+    m = json.load(open(os.path.join(folder, "manifest.json")))
+    if m.get("format") != "twinlabel-regression-1":
+        sys.exit(f"{folder}: not a regression-format export")
+    images, labels = [], []
+    m["frames"] = m["frames"][::stride]
+    for fr in m["frames"]:
+        img = np.asarray(Image.open(os.path.join(folder, fr["image"])).convert("RGB"), dtype=np.uint8)
+        images.append(img.transpose(2, 0, 1))
+        p = fr["cam_from_prototype"]
+        labels.append(list(p["R"]) + list(p["t"]))
+    verts = read_ply_vertices(os.path.join(folder, m["prototype_mesh"]))
+    pick = rng.choice(len(verts), size=min(n_vertices, len(verts)), replace=False)
+    return {"name": os.path.basename(os.path.normpath(folder)), "size": m["size"], "K_default": m["K_default"],
+            "images": np.stack(images), "labels": np.array(labels, dtype=np.float64), "vertices": verts[pick],
+            "patients": sorted({fr["patient_id"] for fr in m["frames"]}), "manifest": m}
+
+
+class PoseNet(nn.Module):
+    """Small CNN backbone; a regressor of 3 fully connected layers (LeakyReLU, dropout) refined by iterative error
+    feedback from the mean pose; outputs 12 pose values (R row-major, t mm) de-normalised inside the graph."""
+
+    def __init__(self, size, mu, sigma, iterations=3, width=32):
+        super().__init__()
+        chans = [3, width // 2, width, 2 * width, 3 * width, 4 * width]
+        layers = []
+        for i in range(5):
+            layers += [nn.Conv2d(chans[i], chans[i + 1], 5 if i == 0 else 3, stride=2, padding=2 if i == 0 else 1,
+                                 bias=False), nn.BatchNorm2d(chans[i + 1]), nn.LeakyReLU(0.1)]
+        self.backbone = nn.Sequential(*layers)
+        side = size
+        for _ in range(5):
+            side = (side + 1) // 2
+        feat = chans[-1] * side * side
+        self.iterations = iterations
+        hidden = 256
+        self.fc1_feat = nn.Linear(feat, hidden)
+        self.fc1_pose = nn.Linear(12, hidden, bias=False)  # the current estimate, fed back (no Concat in the graph)
+        self.fc2 = nn.Linear(hidden, hidden)
+        self.fc3 = nn.Linear(hidden, 12)
+        self.drop = nn.Dropout(0.2)
+        nn.init.zeros_(self.fc3.weight)
+        nn.init.zeros_(self.fc3.bias)
+        self.register_buffer("mu", torch.tensor(mu, dtype=torch.float32).view(1, 12))
+        self.register_buffer("sigma", torch.tensor(sigma, dtype=torch.float32).view(1, 12))
+
+    def forward_normalised(self, x):
+        f = self.fc1_feat(torch.flatten(self.backbone(x), 1))
+        # The start is the normalised mean pose, zero: the first step skips fc1_pose(0) = 0 and start + delta, so
+        # the graph has no MatMul of two constants (OpenCV 4.6 refuses those).
+        p = None
+        for _ in range(self.iterations):
+            h = self.drop(F.leaky_relu(f if p is None else f + self.fc1_pose(p), 0.1))
+            h = self.drop(F.leaky_relu(self.fc2(h), 0.1))
+            p = self.fc3(h) if p is None else p + self.fc3(h)
+        return p
+
+    def forward(self, x):
+        return self.forward_normalised(x) * self.sigma + self.mu
+
+
+def normalise_images(u8):
+    x = u8.float() / 255.0
+    mean = torch.tensor(MEAN).view(1, 3, 1, 1)
+    std = torch.tensor(STD).view(1, 3, 1, 1)
+    return (x - mean) / std
+
+
+def augment(u8, gen):
+    """Photometric augmentations only (the label fixes the geometry): gain/offset, blur, sensor noise."""
+    x = u8.float() / 255.0
+    b = x.shape[0]
+    gain = 1.0 + 0.15 * (torch.rand(b, 1, 1, 1, generator=gen) * 2 - 1)
+    offset = 0.05 * (torch.rand(b, 3, 1, 1, generator=gen) * 2 - 1)
+    x = x * gain + offset
+    sigma = max(0.05, float(torch.rand(1, generator=gen)) * 1.2)  # one blur per batch (cheap on a CPU)
+    k = torch.arange(-2, 3, dtype=torch.float32)
+    kx = torch.exp(-(k ** 2) / (2 * sigma ** 2))
+    kx = (kx / kx.sum()).view(1, 1, 1, 5).repeat(3, 1, 1, 1)
+    x = F.conv2d(F.pad(x, (2, 2, 0, 0), mode="replicate"), kx, groups=3)
+    x = F.conv2d(F.pad(x, (0, 0, 2, 2), mode="replicate"), kx.transpose(2, 3), groups=3)
+    x = x + torch.randn(x.shape, generator=gen) * (torch.rand(b, 1, 1, 1, generator=gen) * 0.03)
+    x = (x * 255).round().clamp(0, 255) / 255.0  # back to 8-bit levels, as at inference
+    mean = torch.tensor(MEAN).view(1, 3, 1, 1)
+    std = torch.tensor(STD).view(1, 3, 1, 1)
+    return (x - mean) / std
+
+
+def vertex_error(pred, label, verts):
+    """Mean distance (mm) between prototype vertices under the predicted and the true pose. pred/label: (B, 12)."""
+    Rp, tp = pred[:, :9].view(-1, 3, 3), pred[:, 9:]
+    Rl, tl = label[:, :9].view(-1, 3, 3), label[:, 9:]
+    vp = torch.einsum("bij,bvj->bvi", Rp, verts) + tp[:, None]
+    vl = torch.einsum("bij,bvj->bvi", Rl, verts) + tl[:, None]
+    return (vp - vl).norm(dim=2).mean(1)
+
+
+def orthonormalise(p):
+    R = p[:, :9].reshape(-1, 3, 3)
+    U, _, Vt = np.linalg.svd(R)
+    d = np.sign(np.linalg.det(U @ Vt))
+    D = np.tile(np.eye(3), (len(p), 1, 1))
+    D[:, 2, 2] = d
+    R = U @ D @ Vt
+    return np.concatenate([R.reshape(-1, 9), p[:, 9:]], axis=1)
+
+
+def pose_errors(pred, label, verts):
+    pred = orthonormalise(pred.astype(np.float64))
+    Rp, Rl = pred[:, :9].reshape(-1, 3, 3), label[:, :9].reshape(-1, 3, 3)
+    cos = (np.einsum("bij,bij->b", Rp, Rl) - 1) / 2
+    rot = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+    trans = np.linalg.norm(pred[:, 9:] - label[:, 9:], axis=1)
+    vp = np.einsum("bij,vj->bvi", Rp, verts) + pred[:, None, 9:]
+    vl = np.einsum("bij,vj->bvi", Rl, verts) + label[:, None, 9:]
+    vert = np.linalg.norm(vp - vl, axis=2).mean(1)
+    return trans, rot, vert
+
+
+def mean_pose(labels):
+    return orthonormalise(labels.mean(0, keepdims=True))[0]
+
+
+def fold_identities(path):
+    """OpenCV 4.6 refuses Identity nodes fed by constants: rewire their consumers to the Identity's input."""
+    import onnx
+    model = onnx.load(path)
+    g = model.graph
+    rename = {}
+    keep = []
+    for n in g.node:
+        if n.op_type == "Identity":
+            rename[n.output[0]] = n.input[0]
+        else:
+            keep.append(n)
+    graph_outputs = {o.name for o in g.output}
+    for n in keep:
+        for i, name in enumerate(n.input):
+            while name in rename:
+                name = rename[name]
+            n.input[i] = name
+    for o in list(rename):
+        if o in graph_outputs:  # an Identity producing a graph output stays
+            keep.append(next(n for n in g.node if n.op_type == "Identity" and n.output[0] == o))
+    del g.node[:]
+    g.node.extend(keep)
+    onnx.checker.check_model(model)
+    onnx.save(model, path)
+    return len(rename)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--exports", nargs="+", required=True, help="regression-format export folders (one per patient)")
+    ap.add_argument("--val", nargs="*", default=[], help="names of export folders held out for validation")
+    ap.add_argument("--out", required=True, help="output folder for pose_net.onnx, pose_net.card.json, reference/")
+    ap.add_argument("--epochs", type=int, default=30)
+    ap.add_argument("--batch", type=int, default=64)
+    ap.add_argument("--lr", type=float, default=2e-3)
+    ap.add_argument("--weight-decay", type=float, default=1e-4)
+    ap.add_argument("--lam", type=float, default=0.5, help="loss = lam * L_pose + (1 - lam) * L_mesh")
+    ap.add_argument("--mesh-scale", type=float, default=10.0, help="mm per unit of the mesh loss")
+    ap.add_argument("--width", type=int, default=32)
+    ap.add_argument("--vertices", type=int, default=256)
+    ap.add_argument("--stride", type=int, default=1, help="use every N-th frame of each export")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--version", default="0.1.0")
+    ap.add_argument("--init", help="start from this checkpoint (pose_net.pt of an earlier run); --epochs 0 only "
+                                   "re-evaluates and re-exports it")
+    a = ap.parse_args()
+    torch.set_num_threads(a.threads)
+    torch.manual_seed(a.seed)
+    rng = np.random.default_rng(a.seed)
+    t0 = time.time()
+
+    sets = [load_export(f, a.vertices, rng, a.stride) for f in a.exports]
+    size, K = sets[0]["size"], sets[0]["K_default"]
+    for s in sets:
+        if s["size"] != size or not np.allclose(s["K_default"], K):
+            sys.exit(f"{s['name']}: size/K_default differ from {sets[0]['name']}; export all with the same settings")
+    train = [s for s in sets if s["name"] not in a.val]
+    val = [s for s in sets if s["name"] in a.val]
+    if not train:
+        sys.exit("no training exports left after --val")
+
+    def stack(group):
+        imgs = torch.from_numpy(np.concatenate([s["images"] for s in group]))
+        labels = np.concatenate([s["labels"] for s in group])
+        verts = np.stack([s["vertices"] for s in group])
+        mesh_idx = np.concatenate([np.full(len(s["labels"]), i) for i, s in enumerate(group)])
+        return imgs, labels, verts, mesh_idx
+
+    tr_img, tr_lab, tr_verts, tr_mesh = stack(train)
+    mu = tr_lab.mean(0)
+    sigma = np.maximum(tr_lab.std(0), 1e-3)
+    mpose = mean_pose(tr_lab)
+    print(f"train: {len(tr_lab)} frames from {len(train)} exports; val: {sum(len(s['labels']) for s in val)} frames; "
+          f"size {size}; loaded in {time.time() - t0:.0f} s", file=sys.stderr)
+
+    model = PoseNet(size, mu, sigma, width=a.width)
+    if a.init:
+        model.load_state_dict(torch.load(a.init))  # mu/sigma come with it
+        mu, sigma = model.mu.numpy()[0].astype(np.float64), model.sigma.numpy()[0].astype(np.float64)
+    opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=a.weight_decay)
+    steps = max(1, a.epochs * math.ceil(len(tr_lab) / a.batch))
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=a.lr, total_steps=steps, pct_start=0.15)
+    gen = torch.Generator().manual_seed(a.seed)
+    lab_n = torch.tensor((tr_lab - mu) / sigma, dtype=torch.float32)
+    lab_t = torch.tensor(tr_lab, dtype=torch.float32)
+    verts_t = torch.tensor(tr_verts, dtype=torch.float32)
+    mesh_t = torch.tensor(tr_mesh)
+
+    def predict(imgs):
+        model.eval()
+        with torch.no_grad():
+            return torch.cat([model(normalise_images(imgs[i:i + 256])) for i in range(0, len(imgs), 256)]).numpy()
+
+    history = []
+    for epoch in range(a.epochs):
+        model.train()
+        perm = torch.randperm(len(lab_n), generator=gen)
+        total, count = 0.0, 0
+        for i in range(0, len(perm), a.batch):
+            idx = perm[i:i + a.batch]
+            x = augment(tr_img[idx], gen)
+            pn = model.forward_normalised(x)
+            l_pose = (pn - lab_n[idx]).abs().mean()
+            pred = pn * model.sigma + model.mu
+            l_mesh = vertex_error(pred, lab_t[idx], verts_t[mesh_t[idx]]).mean() / a.mesh_scale
+            loss = a.lam * l_pose + (1 - a.lam) * l_mesh
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            total += loss.item() * len(idx)
+            count += len(idx)
+        line = f"epoch {epoch + 1}/{a.epochs} loss {total / count:.4f}"
+        for s in val:
+            _, _, v = pose_errors(predict(torch.from_numpy(s["images"])), s["labels"], s["vertices"])
+            line += f" | {s['name']} vertex {v.mean():.2f} mm"
+        print(line + f" ({time.time() - t0:.0f} s)", file=sys.stderr)
+        history.append(total / count)
+    os.makedirs(a.out, exist_ok=True)
+    torch.save(model.state_dict(), os.path.join(a.out, "pose_net.pt"))
+
+    # Evaluation per held-out patient against the mean-pose baseline.
+    evaluation = []
+    for s in val:
+        pred = predict(torch.from_numpy(s["images"]))
+        tr, rot, vert = pose_errors(pred, s["labels"], s["vertices"])
+        _, _, base = pose_errors(np.tile(mpose, (len(pred), 1)), s["labels"], s["vertices"])
+        evaluation.append({"export": s["name"], "patients": s["patients"], "frames": len(pred),
+                           "translation_mm": float(tr.mean()), "rotation_deg": float(rot.mean()),
+                           "vertex_mm": float(vert.mean()), "vertex_mm_std": float(vert.std()),
+                           "mean_pose_vertex_mm": float(base.mean())})
+        print(f"{s['name']}: {len(pred)} frames, translation {tr.mean():.2f} mm, rotation {rot.mean():.2f} deg, "
+              f"vertex {vert.mean():.2f} +- {vert.std():.2f} mm (mean pose: {base.mean():.2f} mm)", file=sys.stderr)
+
+    os.makedirs(a.out, exist_ok=True)
+    onnx_path = os.path.join(a.out, "pose_net.onnx")
+    model.eval()
+    torch.onnx.export(model, torch.zeros(1, 3, size, size), onnx_path, input_names=["image"], output_names=["pose"],
+                      opset_version=11, do_constant_folding=True)
+    folded = fold_identities(onnx_path)
+    print(f"exported {onnx_path} ({os.path.getsize(onnx_path) / 1e6:.2f} MB, {folded} Identity nodes folded)",
+          file=sys.stderr)
+
+    # Reference outputs of PyTorch for a few exported images (held-out when there are some), for the C++ test.
+    ref_dir = os.path.join(a.out, "reference")
+    shutil.rmtree(ref_dir, ignore_errors=True)
+    os.makedirs(ref_dir)
+    src = val[0] if val else train[0]
+    refs = []
+    for j, k in enumerate(np.linspace(0, len(src["labels"]) - 1, 4).astype(int)):
+        fr = src["manifest"]["frames"][k]
+        name = f"ref_{j}.png"
+        shutil.copyfile(os.path.join(a.exports[[s["name"] for s in sets].index(src["name"])], fr["image"]),
+                        os.path.join(ref_dir, name))
+        u8 = torch.from_numpy(src["images"][k:k + 1])
+        x = normalise_images(u8)
+        with torch.no_grad():
+            out = model(x)[0].numpy()
+        flat = x.flatten().numpy()
+        probe = [0, 1, 777, size * size + 5, 2 * size * size + size * (size // 2) + size // 2, flat.size - 1]
+        refs.append({"image": name, "export": src["name"], "frame": fr["frame"], "output": [float(v) for v in out],
+                     "label": [float(v) for v in src["labels"][k]],
+                     "input_sum": float(x.double().sum()), "input_probe_index": probe,
+                     "input_probe_value": [float(flat[i]) for i in probe]})
+    json.dump({"model": "pose_net.onnx", "tolerance": 1e-4, "references": refs},
+              open(os.path.join(ref_dir, "reference.json"), "w"), indent=1)
+
+    card = {
+        "format": FORMAT, "version": a.version, "model": "pose_net.onnx",
+        "input": {"size": size, "layout": "NCHW", "colour_order": "rgb", "scale": 1.0 / 255.0, "mean": MEAN,
+                  "std": STD},
+        "K_default": K,
+        "output": {"layout": "r9t3", "count": 12,
+                   "meaning": "cam_from_prototype: R row-major (not orthonormal; SVD after) then t in mm"},
+        "pose_frame": "prototype",
+        "iterative_refinement_in_graph": True,
+        "mean_pose": {"R": [float(v) for v in mpose[:9]], "t": [float(v) for v in mpose[9:]]},
+        "training": {"exports": [s["name"] for s in train], "held_out": [s["name"] for s in val],
+                     "frames": int(len(tr_lab)), "stride": a.stride, "epochs": a.epochs, "batch": a.batch, "lr": a.lr,
+                     "weight_decay": a.weight_decay, "lambda": a.lam, "seed": a.seed, "width": a.width,
+                     "augmentations": "gain/offset, gaussian blur sigma 0-1.2 px (per batch), noise sigma 0-0.03",
+                     "final_loss": history[-1] if history else None, "seconds": round(time.time() - t0), "evaluation": evaluation,
+                     "torch": torch.__version__},
+    }
+    json.dump(card, open(os.path.join(a.out, "pose_net.card.json"), "w"), indent=1)
+    print(f"done in {time.time() - t0:.0f} s", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
