@@ -52,7 +52,12 @@ echo "window $WID at $X,$Y size ${WIDTH}x$HEIGHT"
 # Without a window manager focus may fail; the window then has the input focus by default.
 xdotool windowfocus "$WID" 2>/dev/null || true
 sleep 1.5  # the first frames decode and render
-key() { xdotool key --delay 60 "$@"; sleep 0.3; }
+# Each key is held for a while: ImGui 1.86 reads the key state once per frame, so a press and release that land
+# in the same (software-rendered, slow) frame are never seen.
+key() {
+  for k in "$@"; do xdotool keydown "$k"; sleep 0.15; xdotool keyup "$k"; sleep 0.15; done
+  sleep 0.2
+}
 # Scrub: Home, three steps, +10 (frame 13), one back and forth.
 key Home
 key Right Right Right
@@ -90,7 +95,9 @@ k, r, s = ([float(v) for v in a.split('|')] for a in sys.argv[1:4])
 angle = lambda a, b: math.degrees(2 * math.acos(min(1.0, abs(sum(x * y for x, y in zip(a[:4], b[:4]))))))
 print("keyframe 13: rotated %.2f deg from keyframe 10; differs from the shown pose by %.2g deg, %.2g mm"
       % (angle(k, r), angle(k, s), math.dist(k[4:], s[4:])))
-sys.exit(0 if angle(k, r) > 3.0 and angle(k, s) < 1e-3 and math.dist(k[4:], s[4:]) < 1e-3 else 1)
+# The shown pose is printed with 9 decimals: compare quaternion components (acos near 1 amplifies rounding).
+same_q = min(max(abs(a - b) for a, b in zip(k[:4], s[:4])), max(abs(a + b) for a, b in zip(k[:4], s[:4]))) < 1e-8
+sys.exit(0 if angle(k, r) > 3.0 and same_q and math.dist(k[4:], s[4:]) < 1e-3 else 1)
 PY
 # The keyframe was added, removed (undo) and added again (redo), each through the store.
 ADDS=$(sqlite3 "$PROJECT" "SELECT count(*) FROM audit_log WHERE author='smoke' AND target LIKE '%13%' AND before_json='null';")

@@ -13,8 +13,10 @@ if(TARGET twinlabel_app_test)
   target_compile_definitions(twinlabel_app_test PRIVATE TWINLABEL_EXE="$<TARGET_FILE:twinlabel>")
 endif()
 # The workstation driven end to end with xdotool under Xvfb (scripts/gui_smoke.sh; exit 77 = tool missing).
-# Not yet registered by default: under Xvfb without a window manager the key events do not reach the window
-# (Ctrl+Q is ignored and the script waits). Turn it on with -DTWINLABEL_GUI_SMOKE=ON while fixing that.
+# Not registered by default: the keys do reach the window under Xvfb, but ImGui 1.86 samples the key state once per
+# frame, so on a loaded machine (software GL, a few frames per second) a short press can be missed and a held
+# one can auto-repeat (seen: frame 14 instead of 13, a missed Ctrl+Shift+Z while a build ran beside it). It passes
+# the keyframe/drag/quit steps on a quiet machine. Turn it on with -DTWINLABEL_GUI_SMOKE=ON.
 option(TWINLABEL_GUI_SMOKE "Register the xdotool GUI smoke test with ctest" OFF)
 if(TWINLABEL_BUILD_GUI AND TWINLABEL_GUI_SMOKE AND TARGET twinlabel)
   add_test(NAME twinlabel_gui_smoke
