@@ -315,14 +315,37 @@ void SetupRegister(CLI::App& command, Runner& run) {
   auto learned_run = std::make_shared<std::function<int()>>();
   CLI::App* learned = SetupRegisterLearned(command, learned_run.get());
 
+  auto c = std::make_shared<CanonicalArgs>();
+  CLI::App* canonical = command.add_subcommand(
+      "canonical", "twin -> shape prototype: canonical frames, ICP forward/backward, non-rigid ICP; prints "
+                   "prototype_from_twin and the fit figures");
+  canonical->add_option("TWIN", c->twin, "twin (description, folder or mesh); its parenchyma is registered")->required();
+  canonical->add_option("--prototype", c->prototype, "prototype twin or mesh (default: the generator's mean kidney)");
+  canonical->add_option("--out", c->out, "also write the result document to this JSON file");
+  canonical->add_option("--residual-ply", c->residual_ply, "write the twin coloured by its distance to the prototype");
+  canonical->add_flag("--mirror", c->mirror, "the twin is the other side's kidney: reflect it first");
+  canonical->add_flag("--no-scale", c->no_scale, "do not estimate a uniform scale");
+  canonical->add_flag("--json", c->json, "print one JSON document");
+
+  auto al = std::make_shared<AlignArgs>();
+  CLI::App* align = command.add_subcommand("align", "PCA + ICP between any two meshes or point sets; prints "
+                                                    "target_from_source with rmse, fitness, iterations");
+  align->add_option("SOURCE", al->source, "point set or mesh")->required();
+  align->add_option("TARGET", al->target, "point set or mesh")->required();
+  align->add_option("--max-distance", al->max_distance, "final ICP distance (mm); 0 = 2 % of the target diagonal")
+      ->capture_default_str();
+  align->add_flag("--json", al->json, "print one JSON document");
+
   std::vector<CLI::App*> later;
-  for (const char* name : {"canonical", "align", "stereo"}) {
+  for (const char* name : {"stereo"}) {
     CLI::App* sub = command.add_subcommand(name, std::string(name) + " registration (not implemented yet)");
     sub->allow_extras();
     later.push_back(sub);
   }
-  run = [a, g, l, icp, global, landmarks, learned, learned_run, later]() {
+  run = [a, g, l, c, al, icp, global, landmarks, canonical, align, learned, learned_run, later]() {
     if (icp->parsed()) return RunIcp(*a);
+    if (canonical->parsed()) return RunCanonical(*c);
+    if (align->parsed()) return RunAlign(*al);
     if (learned->parsed()) return (*learned_run)();
     if (global->parsed()) return RunGlobal(*g);
     if (landmarks->parsed()) return RunLandmarks(*l);
