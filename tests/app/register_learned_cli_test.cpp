@@ -1,0 +1,69 @@
+// `twinlabel register learned` end to end: a small synthetic scene (a patient seed the shipped model never saw),
+// poses from the shipped model of tools/train/model/, compared with the scene's ground-truth keyframes.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "tests/app/cli_test_util.h"
+
+namespace twinlabel {
+namespace {
+
+using testing::RunTwinlabel;
+using testing::TestDir;
+
+const std::string kModel = std::string(TWINLABEL_SOURCE_DIR) + "/tools/train/model/pose_net.onnx";
+
+TEST(RegisterLearnedCli, PredictsPosesNearTheLabelsAndWritesThem) {
+  TestDir dir("register_learned");
+  const std::string scene = dir.File("scene");
+  auto synth = RunTwinlabel("synth --out '" + scene + "' --preset fast --frames 61 --size 192x160 --seed 505 "
+                            "--keyframe-every 10 --threads 1",
+                            dir.path());
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  const std::string project = "'" + scene + "/project.twinlabel'";
+  auto r = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0,20,40,60 --json",
+                        dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json doc = nlohmann::json::parse(r.out);
+  ASSERT_EQ(doc.at("count").get<int>(), 4);
+  EXPECT_FALSE(doc.at("written").get<bool>());
+  for (const auto& f : doc.at("frames")) {
+    Eigen::Matrix3d R;
+    for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = f.at("R")[static_cast<size_t>(i)].get<double>();
+    EXPECT_TRUE(R.isUnitary(1e-9));
+    EXPECT_GT(f.at("t")[2].get<double>(), 50.0);  // in front of the camera, at a plausible depth
+    ASSERT_TRUE(f.contains("vertex_error_mm"));   // every listed frame is a GT keyframe
+  }
+  // A loose bound: the mean-pose baseline on these scenes is about 30-40 mm (see tools/train/README.md).
+  EXPECT_LT(doc.at("mean_vertex_error_mm").get<double>(), 25.0);
+
+  auto w = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 5,15 --write --json",
+                        dir.path());
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_TRUE(nlohmann::json::parse(w.out).at("written").get<bool>());
+  auto info = RunTwinlabel("info " + project + " --json", dir.path());
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("registered_learned"), std::string::npos) << info.out;
+}
+
+TEST(RegisterLearnedCli, BadModelOrFramesFail) {
+  TestDir dir("register_learned_bad");
+  const std::string scene = dir.File("scene");
+  ASSERT_EQ(RunTwinlabel("synth --out '" + scene + "' --frames 3 --size 192x160 --keyframe-every 1 --threads 1",
+                         dir.path()).code, 0);
+  const std::string project = "'" + scene + "/project.twinlabel'";
+  auto missing = RunTwinlabel("register learned " + project + " --model '" + dir.File("none.onnx") + "'", dir.path());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("does not exist"), std::string::npos) << missing.err;
+  auto frames = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0,9", dir.path());
+  EXPECT_EQ(frames.code, 1);
+  EXPECT_NE(frames.err.find("beyond the sequence"), std::string::npos) << frames.err;
+  auto usage = RunTwinlabel("register learned " + project, dir.path());
+  EXPECT_EQ(usage.code, 2);
+}
+
+}  // namespace
+}  // namespace twinlabel
