@@ -302,10 +302,14 @@ bool LooksLikeFileStorage(const std::string& head) {
 StatusOr<Eigen::MatrixXd> ReadFirstFileStorageMatrix(const std::string& path) {
   cv::FileStorage storage;
   if (Status s = OpenStorage(path, &storage); !s.ok()) return s;
-  const cv::FileNode root = storage.root();
-  for (const cv::FileNode& node : root) {
-    auto m = ReadMatrixNode(node, node.name());
-    if (m.ok()) return m;
+  try {
+    const cv::FileNode root = storage.root();
+    for (const cv::FileNode& node : root) {
+      auto m = ReadMatrixNode(node, node.name());
+      if (m.ok()) return m;
+    }
+  } catch (const cv::Exception& e) {  // a malformed file can make even node names throw
+    return Status::Error(std::string("unreadable OpenCV file storage (") + e.what() + ")");
   }
   return Status::Error("no matrix found in the file");
 }

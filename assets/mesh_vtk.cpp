@@ -222,7 +222,8 @@ Status VtkParser::ReadCells(CellKind kind, uint64_t a, uint64_t b, const std::st
     }
   }
   const double num_points = static_cast<double>(points_.size());
-  for (const auto& [begin, end] : ranges) {
+  for (const auto& range : ranges) {
+    const uint64_t begin = range.first, end = range.second;  // plain locals: clang 14 cannot capture bindings
     for (uint64_t k = begin; k < end; ++k) {
       if (conn[k] < 0 || conn[k] >= num_points || conn[k] != std::floor(conn[k]))
         return Error(keyword + ": cell " + std::to_string(num_cells_) + " refers to point " +

@@ -126,7 +126,7 @@ StatusOr<PoseTrack> ReadPoseTrack(const std::string& path) {
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
     return Status::Error(path + ": not valid JSON (" + e.what() + ")");
   }
   StatusOr<PoseTrack> track = ParsePoseTrack(doc);

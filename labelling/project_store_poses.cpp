@@ -248,8 +248,12 @@ StatusOr<std::vector<FramePose>> ProjectStore::ReadFramePoses(int64_t sequence_i
     std::vector<FramePose> out;
     sqlite::Statement size(db_, "SELECT frame_count FROM sequences WHERE id = ?");
     size.BindInt(1, sequence_id);
-    if (size.Step() && size.Int(0) > 0 && last >= first)
-      out.reserve(static_cast<size_t>(std::min<int64_t>(size.Int(0), last - first + 1)));
+    if (size.Step() && size.Int(0) > 0 && last >= first) {
+      // Unsigned: last - first + 1 overflows int64 for the default range. Capped: frame_count comes from the file.
+      const uint64_t span = static_cast<uint64_t>(last) - static_cast<uint64_t>(first) + 1;
+      const uint64_t wanted = std::min<uint64_t>(static_cast<uint64_t>(size.Int(0)), span);
+      out.reserve(static_cast<size_t>(std::min<uint64_t>(wanted, uint64_t(1) << 22)));
+    }
     while (get.Step()) {
       FramePose& p = out.emplace_back();
       p.frame = get.Int(0);

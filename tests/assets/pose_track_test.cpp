@@ -125,6 +125,11 @@ TEST(PoseTrack, RejectsStructuralProblems) {
   StatusOr<PoseTrack> bad = ReadPoseTrack(path);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("not valid JSON"), std::string::npos);
+  // Found by fuzzing: a number too large for a double made the JSON parser throw out_of_range, which escaped.
+  std::ofstream(path) << "{\"K\": [[1e999, 0, 1], [0, 1, 1], [0, 0, 1]], \"frames\": []}";
+  StatusOr<PoseTrack> huge = ReadPoseTrack(path);
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(huge.status().message().find("not valid JSON"), std::string::npos) << huge.status().message();
   std::filesystem::remove(path);
   EXPECT_FALSE(ReadPoseTrack("/nonexistent/track.json").ok());
 }
