@@ -30,6 +30,14 @@ Status OpenStorage(const std::string& path, cv::FileStorage* storage) {
   if (text.empty()) return Status::Error("the file is empty or cannot be read");
   const size_t first = text.find_first_not_of(" \t\r\n\xEF\xBB\xBF");
   if (first == std::string::npos) return Status::Error("the file is empty");
+  // OpenCV 4.6's parsers read past the end of the buffer on some binary inputs (found by fuzzing: an XML header
+  // followed by a NUL byte crashes cv::FileStorage::open). Calibration files are text: refuse control bytes.
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 && c != '\t' && c != '\n' && c != '\r') {
+      return Status::Error("not a text file (control byte " + std::to_string(u) + "); not a calibration");
+    }
+  }
   const bool xml_or_json = text[first] == '<' || text[first] == '{';
   const bool has_directive = text.compare(first, 5, "%YAML") == 0;
   try {
