@@ -48,6 +48,8 @@ Status OpenStorage(const std::string& path, cv::FileStorage* storage) {
     }
   } catch (const cv::Exception& e) {
     return Status::Error(std::string("not a readable OpenCV FileStorage/YAML file (") + e.err + ")");
+  } catch (const std::exception& e) {  // found by fuzzing: OpenCV's parser also lets std exceptions out
+    return Status::Error(std::string("not a readable OpenCV FileStorage/YAML file (") + e.what() + ")");
   }
   if (!storage->isOpened()) return Status::Error("not a readable OpenCV FileStorage/YAML file");
   return Status::Ok();
@@ -87,6 +89,8 @@ StatusOr<Eigen::MatrixXd> ReadMatrixNode(const cv::FileNode& node, const std::st
     return m;
   } catch (const cv::Exception& e) {
     return Status::Error("'" + key + "' cannot be read as a matrix (" + e.err + ")");
+  } catch (const std::exception& e) {
+    return Status::Error("'" + key + "' cannot be read as a matrix (" + e.what() + ")");
   }
 }
 
@@ -267,6 +271,8 @@ StatusOr<Calibration> ReadFileStorageCalibration(const std::string& path, const 
     }
   } catch (const cv::Exception& e) {
     return Status::Error(std::string("OpenCV could not read a value (") + e.err + ")");
+  } catch (const std::exception& e) {
+    return Status::Error(std::string("OpenCV could not read a value (") + e.what() + ")");
   }
   return Status::Error("no calibration keys found (expected camera_matrix + distortion_coefficients, or M1 D1 "
                        "[M2 D2 R T]); the file has: " + ListKeys(root));
@@ -316,7 +322,7 @@ StatusOr<Eigen::MatrixXd> ReadFirstFileStorageMatrix(const std::string& path) {
       auto m = ReadMatrixNode(node, node.name());
       if (m.ok()) return m;
     }
-  } catch (const cv::Exception& e) {  // a malformed file can make even node names throw
+  } catch (const std::exception& e) {  // a malformed file can make even node names throw (cv::Exception too)
     return Status::Error(std::string("unreadable OpenCV file storage (") + e.what() + ")");
   }
   return Status::Error("no matrix found in the file");
