@@ -24,6 +24,7 @@
 namespace twinlabel {
 namespace {
 
+using testing_util::IntegrityCheck;
 using testing_util::RandomPose;
 using testing_util::TempDir;
 
@@ -147,22 +148,6 @@ int ReadAcks(const std::string& path) {
   }
   if (bytes.size() % kAckBytes != 0) EXPECT_EQ(::truncate(path.c_str(), off_t(lines) * kAckBytes), 0);
   return lines;
-}
-
-std::string IntegrityCheck(const std::string& path) {
-  sqlite3* db = nullptr;
-  std::string result = "cannot open";
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
-    sqlite3_stmt* stmt = nullptr;
-    if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK) {
-      result.clear();
-      while (sqlite3_step(stmt) == SQLITE_ROW)
-        result += reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
-    }
-    sqlite3_finalize(stmt);
-  }
-  sqlite3_close(db);
-  return result;
 }
 
 bool SamePose(const Rigid3& a, const Rigid3& b) {

@@ -31,6 +31,7 @@ namespace twinlabel {
 namespace {
 
 namespace fs = std::filesystem;
+using testing_util::IntegrityCheck;
 using testing_util::ReadBytes;
 using testing_util::TempDir;
 
@@ -58,21 +59,6 @@ Contents Read(const std::string& path) {
   }
   c.audit = (*store)->ReadAudit()->size();
   return c;
-}
-
-std::string IntegrityCheck(const std::string& path) {
-  sqlite3* db = nullptr;
-  std::string result = "cannot open";
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
-    sqlite3_stmt* stmt = nullptr;
-    if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK) {
-      result.clear();
-      while (sqlite3_step(stmt) == SQLITE_ROW) result += reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
-    }
-    sqlite3_finalize(stmt);
-  }
-  sqlite3_close(db);
-  return result;
 }
 
 // Files an interrupted export left under their final names must be whole: images decode, JSON parses, and no

@@ -1,6 +1,7 @@
 #pragma once
-// Helpers for the project store tests: a fresh temporary folder per test and file snapshots.
+// Helpers for the project store tests: a fresh temporary folder per test, file snapshots, integrity check.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -48,6 +49,22 @@ inline Rigid3 RandomPose(std::mt19937& rng) {
   Vector6d xi;
   xi << 10 * n(rng), 10 * n(rng), 100 + 10 * n(rng), n(rng), n(rng), n(rng);
   return Rigid3::Exp(xi);
+}
+
+// PRAGMA integrity_check of a project file opened read-only: "ok", the problems found, or "cannot open".
+inline std::string IntegrityCheck(const std::string& path) {
+  sqlite3* db = nullptr;
+  std::string result = "cannot open";
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK) {
+      result.clear();
+      while (sqlite3_step(stmt) == SQLITE_ROW) result += reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+    }
+    sqlite3_finalize(stmt);
+  }
+  sqlite3_close(db);
+  return result;
 }
 
 }  // namespace twinlabel::testing_util
