@@ -275,16 +275,7 @@ StatusOr<MeshPart> PlyParser::Parse(bool allow_points) {
 }  // namespace
 
 StatusOr<std::vector<MeshPart>> ReadPlyParts(const std::string& path, bool allow_points) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error("cannot open the file").WithContext(path);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  PlyParser parser(buffer.str(), path);
-  StatusOr<MeshPart> part = parser.Parse(allow_points);
-  if (!part.ok()) return part.status();
-  std::vector<MeshPart> parts;
-  parts.push_back(std::move(part).value());
-  return parts;
+  return ParseWholeFile<PlyParser>(path, allow_points);
 }
 
 }  // namespace twinlabel::internal

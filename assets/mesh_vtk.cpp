@@ -414,16 +414,7 @@ StatusOr<MeshPart> VtkParser::Parse(bool allow_points) {
 }  // namespace
 
 StatusOr<std::vector<MeshPart>> ReadVtkParts(const std::string& path, bool allow_points) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error("cannot open the file").WithContext(path);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  VtkParser parser(buffer.str(), path);
-  StatusOr<MeshPart> part = parser.Parse(allow_points);
-  if (!part.ok()) return part.status();
-  std::vector<MeshPart> parts;
-  parts.push_back(std::move(part).value());
-  return parts;
+  return ParseWholeFile<VtkParser>(path, allow_points);
 }
 
 }  // namespace twinlabel::internal
