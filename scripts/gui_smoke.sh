@@ -51,13 +51,10 @@ echo "window $WID at $X,$Y size ${WIDTH}x$HEIGHT"
 # No window manager under Xvfb: give the window the input focus, then send real (XTEST) events to it.
 # Without a window manager focus may fail; the window then has the input focus by default.
 xdotool windowfocus "$WID" 2>/dev/null || true
-sleep 1.5  # the first frames decode and render
-# Each key is held for a while: ImGui 1.86 reads the key state once per frame, so a press and release that land
-# in the same (software-rendered, slow) frame are never seen.
-key() {
-  for k in "$@"; do xdotool keydown "$k"; sleep 0.15; xdotool keyup "$k"; sleep 0.15; done
-  sleep 0.2
-}
+# The events are sent as fast as xdotool goes, with no waiting for frames: the workstation queues its input and
+# hands it to ImGui a frame at a time (ui/input_trickle.h), so a tap shorter than one slow software-rendered frame
+# is still seen, and nothing here depends on how fast the machine renders.
+key() { xdotool key --delay 20 "$@"; }
 # Scrub: Home, three steps, +10 (frame 13), one back and forth.
 key Home
 key Right Right Right
@@ -66,18 +63,16 @@ key Left
 key Right
 # Drag to rotate: left button from the twin's centre, 120 px right and 48 px down, in small steps.
 SX=$((X + DRAG_X)); SY=$((Y + DRAG_Y))
-xdotool mousemove "$SX" "$SY"; sleep 0.3
-xdotool mousedown 1; sleep 0.3
-for i in $(seq 1 12); do xdotool mousemove $((SX + i * 10)) $((SY + i * 4)); sleep 0.08; done
-sleep 0.3
-xdotool mouseup 1; sleep 0.5
-xdotool mousemove $((X + 5)) $((Y + HEIGHT - 5)); sleep 0.2  # off the viewport
+xdotool mousemove "$SX" "$SY"
+xdotool mousedown 1
+for i in $(seq 1 12); do xdotool mousemove $((SX + i * 10)) $((SY + i * 4)); done
+xdotool mouseup 1
+xdotool mousemove $((X + 5)) $((Y + HEIGHT - 5))  # off the viewport
 key k
 key ctrl+z
 key ctrl+shift+z
-sleep 0.5
 key ctrl+q
-for _ in $(seq 1 50); do kill -0 $PID 2>/dev/null || break; sleep 0.2; done
+for _ in $(seq 1 600); do kill -0 $PID 2>/dev/null || break; sleep 0.2; done  # up to 2 min: the queue drains a frame at a time
 kill -0 $PID 2>/dev/null && fail "the window ignored Ctrl+Q (keyboard events not delivered?)"
 wait $PID || fail "gui exited with an error"
 trap - EXIT
@@ -110,7 +105,7 @@ echo "audit: $ADDS keyframe writes from nothing, $REMOVES removals at frame 13"
 "$EXE" gui "$PROJECT" "${SIZE[@]}" --frames 20 --hide-overlay --screenshot shot_off.png
 [[ $(json shot_on.png.json "d['frame']") == 13 ]] || fail "reopening did not restore frame 13"
 RECT=$(json shot_on.png.json "d['image_rect']")
-[[ $RECT == $(json shot_off.png.json "d['image_rect']") ]] || fail "the two screenshots differ in layout"
+[[ "$RECT" == "$(json shot_off.png.json "d['image_rect']")" ]] || fail "the two screenshots differ in layout"
 read -r X0 Y0 X1 Y1 < <(json shot_on.png.json "' '.join(str(int(round(v))) for v in d['image_rect'])")
 read -r SW SH < <(identify -format "%w %h\n" shot_on.png)
 # Overlay pixels: where the two screenshots differ, restricted to the image.

@@ -13,11 +13,9 @@ if(TARGET twinlabel_app_test)
   target_compile_definitions(twinlabel_app_test PRIVATE TWINLABEL_EXE="$<TARGET_FILE:twinlabel>")
 endif()
 # The workstation driven end to end with xdotool under Xvfb (scripts/gui_smoke.sh; exit 77 = tool missing).
-# Not registered by default: the keys do reach the window under Xvfb, but ImGui 1.86 samples the key state once per
-# frame, so on a loaded machine (software GL, a few frames per second) a short press can be missed and a held
-# one can auto-repeat (seen: frame 14 instead of 13, a missed Ctrl+Shift+Z while a build ran beside it). It passes
-# the keyframe/drag/quit steps on a quiet machine. Turn it on with -DTWINLABEL_GUI_SMOKE=ON.
-option(TWINLABEL_GUI_SMOKE "Register the xdotool GUI smoke test with ctest" OFF)
+# It sends its X events without waiting for frames: the workstation queues input and hands it to ImGui a frame at a
+# time (ui/input_trickle.h), so the result does not depend on how fast the software renderer draws.
+option(TWINLABEL_GUI_SMOKE "Register the xdotool GUI smoke test with ctest" ON)
 if(TWINLABEL_BUILD_GUI AND TWINLABEL_GUI_SMOKE AND TARGET twinlabel)
   add_test(NAME twinlabel_gui_smoke
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_smoke.sh $<TARGET_FILE:twinlabel> ${PROJECT_BINARY_DIR}/gui_smoke)

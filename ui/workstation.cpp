@@ -15,6 +15,7 @@
 #include "core/rasterizer.h"
 #include "ui/gl.h"
 #include "ui/gl_program.h"
+#include "ui/glfw_input.h"
 #include "ui/panels.h"
 #include "ui/recent_projects.h"
 
@@ -249,7 +250,11 @@ int RunWorkstation(const WorkstationOptions& options) {
   ImGuiIO& io = ImGui::GetIO();
   io.IniFilename = nullptr;  // fixed layout; per-project state lives in the store
   ImGui::StyleColorsDark();
-  ImGui_ImplGlfw_InitForOpenGL(window, true);
+  // Our own callbacks queue the events and hand them over a frame at a time, so that a press and release within
+  // one slow frame are both seen (ImGui 1.86 has no input queue of its own).
+  ImGui_ImplGlfw_InitForOpenGL(window, false);
+  GlfwInput input;
+  input.Install(window);
   ImGui_ImplOpenGL3_Init("#version 330 core");
 
   int exit_code = 0;
@@ -278,8 +283,10 @@ int RunWorkstation(const WorkstationOptions& options) {
 
       AdvancePlayback(app, dt);
       PumpDecoder(app);
+      input.DeliverFrame();
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
+      input.ApplyMouse();
       ImGui::NewFrame();
       HandleShortcuts(app);
       DrawMenuBar(app);
@@ -311,6 +318,7 @@ int RunWorkstation(const WorkstationOptions& options) {
     if (app.frame_texture) glDeleteTextures(1, &app.frame_texture);
     app.fetcher.reset();
   }
+  input.Uninstall();
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();
