@@ -6,19 +6,27 @@
 
 namespace twinlabel {
 
-std::vector<Eigen::Vector3d> RemoveSparsePoints(const std::vector<Eigen::Vector3d>& points, double radius_mm,
-                                                int min_neighbours) {
+std::vector<bool> DensePointFlags(const std::vector<Eigen::Vector3d>& points, double radius_mm, int min_neighbours) {
   if (!(radius_mm > 0)) throw std::invalid_argument("RemoveSparsePoints: radius must be positive");
-  if (min_neighbours <= 0 || points.empty()) return points;
+  std::vector<bool> keep(points.size(), true);
+  if (min_neighbours <= 0 || points.empty()) return keep;
   const Point3Tree tree(points);
   std::vector<std::pair<uint32_t, double>> found;
+  for (size_t i = 0; i < points.size(); ++i) {
+    found.clear();
+    tree.Radius(points[i].data(), radius_mm * radius_mm, &found);
+    keep[i] = static_cast<int>(found.size()) - 1 >= min_neighbours;  // the point finds itself
+  }
+  return keep;
+}
+
+std::vector<Eigen::Vector3d> RemoveSparsePoints(const std::vector<Eigen::Vector3d>& points, double radius_mm,
+                                                int min_neighbours) {
+  const std::vector<bool> keep = DensePointFlags(points, radius_mm, min_neighbours);
   std::vector<Eigen::Vector3d> kept;
   kept.reserve(points.size());
-  for (const auto& p : points) {
-    found.clear();
-    tree.Radius(p.data(), radius_mm * radius_mm, &found);
-    if (static_cast<int>(found.size()) - 1 >= min_neighbours) kept.push_back(p);  // the point finds itself
-  }
+  for (size_t i = 0; i < points.size(); ++i)
+    if (keep[i]) kept.push_back(points[i]);
   return kept;
 }
 

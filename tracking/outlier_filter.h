@@ -11,4 +11,8 @@ namespace twinlabel {
 std::vector<Eigen::Vector3d> RemoveSparsePoints(const std::vector<Eigen::Vector3d>& points, double radius_mm,
                                                 int min_neighbours);
 
+// The same test as RemoveSparsePoints, as one flag per input point (true = kept), for callers that carry
+// per-point attributes (colours, pixels) alongside the positions.
+std::vector<bool> DensePointFlags(const std::vector<Eigen::Vector3d>& points, double radius_mm, int min_neighbours);
+
 }  // namespace twinlabel

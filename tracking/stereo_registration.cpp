@@ -1,0 +1,140 @@
+#include "tracking/stereo_registration.h"
+
+#include <chrono>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "tracking/point_kdtree.h"
+#include "tracking/twin_view.h"
+#include "tracking/voxel_downsample.h"
+
+namespace twinlabel {
+namespace {
+
+std::vector<int> RegisteredStructures(const PatientTwin& twin, const std::vector<int>& requested) {
+  if (!requested.empty()) return requested;
+  std::vector<int> all;
+  for (size_t i = 0; i < twin.structures.size(); ++i)
+    if (twin.structures[i].visible) all.push_back(static_cast<int>(i));
+  return all;
+}
+
+// RMS distance and fraction of the cloud points within max_mm of the target at a pose (twin_from_cam).
+void InlierFigures(const std::vector<Eigen::Vector3d>& cloud, const Point3Tree& tree, const Rigid3& twin_from_cam,
+                   double max_mm, double* rmse, double* fitness) {
+  double sum = 0;
+  size_t n = 0;
+  for (const auto& p : cloud) {
+    const Eigen::Vector3d q = twin_from_cam * p;
+    uint32_t index = 0;
+    double d2 = 0;
+    if (tree.Nearest(q.data(), &index, &d2) && d2 <= max_mm * max_mm) {
+      sum += d2;
+      ++n;
+    }
+  }
+  *rmse = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+  *fitness = cloud.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(cloud.size());
+}
+
+}  // namespace
+
+cv::Mat TwinRegionMask(const CameraModel& camera, const PatientTwin& twin, const Rigid3& cam_from_twin, int dilate_px,
+                       const std::vector<int>& structures) {
+  TwinViewOptions o;
+  o.erode_px = 0;
+  o.structures = structures;
+  TwinView view(camera, twin, o);
+  view.Render(cam_from_twin);
+  cv::Mat mask = view.FeatureMask();
+  if (dilate_px > 0)
+    cv::dilate(mask, mask,
+               cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * dilate_px + 1, 2 * dilate_px + 1)));
+  return mask;
+}
+
+Status SampleTwinSurface(const PatientTwin& twin, const std::vector<int>& structures, int count,
+                         std::vector<Eigen::Vector3d>* points, std::vector<Eigen::Vector3d>* normals) {
+  const std::vector<int> chosen = RegisteredStructures(twin, structures);
+  TriangleMesh surface;
+  for (int i : chosen) {
+    if (i < 0 || i >= static_cast<int>(twin.structures.size()))
+      return Status::Error("structure index " + std::to_string(i) + " is not in the twin (" +
+                           std::to_string(twin.structures.size()) + " structures)");
+    surface.Append(twin.structures[static_cast<size_t>(i)].mesh);
+  }
+  if (surface.faces.empty()) return Status::Error("the twin has no surface to register to (no faces)");
+  *points = surface.SamplePoints(static_cast<size_t>(count), 1, normals);
+  return Status::Ok();
+}
+
+StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv::Mat& right,
+                                                  const Calibration& calibration, const PatientTwin& twin,
+                                                  const Rigid3& init_cam_from_twin, const cv::Mat& roi,
+                                                  const StereoRegistrationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!options.Check()) return Status::Error("invalid stereo registration options");
+  if (twin.structures.empty()) return Status::Error("the twin has no structures");
+  std::vector<Eigen::Vector3d> target, target_normals;
+  if (Status s = SampleTwinSurface(twin, options.structures, options.twin_samples, &target, &target_normals); !s.ok())
+    return s;
+
+  StereoRegistrationResult result;
+  if (!roi.empty()) {
+    result.mask = roi;
+  } else {
+    if (Status s = calibration.left.Validate(); !s.ok()) return s.WithContext("left camera");
+    result.mask = TwinRegionMask(calibration.left, twin, init_cam_from_twin, options.mask_dilate_px,
+                                 RegisteredStructures(twin, options.structures));
+  }
+  if (result.mask.type() == CV_8UC1) result.mask_pixels = cv::countNonZero(result.mask);
+  if (result.mask.type() == CV_8UC1 && result.mask_pixels == 0)
+    return Status::Error(roi.empty() ? "the twin is not in view at the initial pose (empty projected region)"
+                                     : "the region of interest is empty");
+
+  StereoCloudOptions cloud_options = options.cloud;
+  if (cloud_options.match.num_disparities == 0) {
+    double z_near = 1e300, z_far = 0;
+    for (size_t i = 0; i < target.size(); i += 16) {
+      const double z = (init_cam_from_twin * target[i]).z();
+      z_near = std::min(z_near, z);
+      z_far = std::max(z_far, z);
+    }
+    if (!(z_far > 0)) return Status::Error("the twin is behind the camera at the initial pose");
+    auto rectification = StereoRectify(calibration, cloud_options.rectify);
+    if (!rectification.ok()) return rectification.status();
+    z_near = std::max(cloud_options.min_depth_mm, z_near / options.depth_margin);
+    z_far = std::min(cloud_options.max_depth_mm, z_far * options.depth_margin);
+    const double d_high = DisparityAtDepth(**rectification, z_near);
+    const double d_low = DisparityAtDepth(**rectification, z_far);
+    cloud_options.match.min_disparity = std::max(0, static_cast<int>(std::floor(d_low)) - 1);
+    cloud_options.match.num_disparities =
+        std::max(16, static_cast<int>(std::ceil((d_high + 2 - cloud_options.match.min_disparity) / 16.0)) * 16);
+  }
+  auto cloud = ComputeStereoCloud(left, right, calibration, result.mask, cloud_options);
+  if (!cloud.ok()) return cloud.status();
+  result.cloud = std::move(*cloud);
+  if (static_cast<int>(result.cloud.points.size()) < options.min_points)
+    return Status::Error("only " + std::to_string(result.cloud.points.size()) +
+                         " points were reconstructed in the region (at least " + std::to_string(options.min_points) +
+                         " needed): too little texture, a wrong calibration or the twin out of view");
+
+  const Rigid3 init_twin_from_cam = init_cam_from_twin.Inverse();
+  const std::vector<Eigen::Vector3d> source = options.icp_voxel_mm > 0
+                                                  ? VoxelDownsample(result.cloud.points, options.icp_voxel_mm).points
+                                                  : result.cloud.points;
+  result.icp_points = static_cast<int>(source.size());
+  {
+    const Point3Tree tree(target);
+    InlierFigures(source, tree, init_twin_from_cam, options.icp.max_correspondence_mm,
+                  &result.rmse_before, &result.fitness_before);
+  }
+  auto icp = RegisterIcp(source, target, init_twin_from_cam, options.icp, target_normals);
+  if (!icp.ok()) return icp.status();
+  result.icp = *icp;
+  result.cam_from_twin = icp->target_from_source.Inverse();
+  result.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace twinlabel
