@@ -90,6 +90,7 @@ const char* CalibrationFormatName(CalibrationFormat format) {
     case CalibrationFormat::kRosCameraInfo: return "ros-camera-info";
     case CalibrationFormat::kScikitSurgery: return "scikit-surgery";
     case CalibrationFormat::kReprojectionQ: return "q-matrix";
+    case CalibrationFormat::kOpenCas: return "opencas";
     case CalibrationFormat::kUnknown: return "unknown";
   }
   return "unknown";
@@ -204,6 +205,7 @@ StatusOr<CalibrationFormat> DetectCalibrationFormat(const std::string& path) {
   if (!fs::is_regular_file(path, ec)) return Status::Error("no such file: " + path);
   if (IsScikitSurgeryFileName(fs::path(path).filename().string())) return CalibrationFormat::kScikitSurgery;
   const std::string head = ReadHead(path);
+  if (LooksLikeOpenCasCalibration(head)) return CalibrationFormat::kOpenCas;
   if (LooksLikeFileStorage(head)) {
     const CalibrationFormat f = ClassifyFileStorage(path);
     if (f == CalibrationFormat::kUnknown) {
@@ -247,6 +249,9 @@ StatusOr<Calibration> ReadCalibration(const std::string& path, const Calibration
       calibration = CalibrationFromQWithOptions(Eigen::Matrix4d(*m), options);
       break;
     }
+    case CalibrationFormat::kOpenCas:
+      calibration = ReadOpenCasCalibration(path, options);
+      break;
     case CalibrationFormat::kUnknown: break;
   }
   if (!calibration.ok()) return calibration.status();

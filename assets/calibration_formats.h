@@ -17,10 +17,11 @@ enum class CalibrationFormat {
   kRosCameraInfo,      // camera_info YAML: camera_matrix.data, distortion_model, distortion_coefficients.data
   kScikitSurgery,      // calib.left.intrinsic(s).txt/.xml, calib.*.distortion, calib.l2r.4x4, calib.r2l.* ...
   kReprojectionQ,      // a 4x4 disparity-to-depth matrix alone: a rectified stereo pair
+  kOpenCas,            // Open-CAS *_Calibration.txt: "RAT", 2 cameras, size, K, 8 distortion terms, R, T
   kUnknown,
 };
 
-// "opencv", "opencv-stereo-calib", "ros-camera-info", "scikit-surgery", "q-matrix" or "unknown".
+// "opencv", "opencv-stereo-calib", "ros-camera-info", "scikit-surgery", "q-matrix", "opencas" or "unknown".
 const char* CalibrationFormatName(CalibrationFormat format);
 
 // Largest image width or height a calibration may state (16K video is 15360 wide).
@@ -73,6 +74,9 @@ StatusOr<Calibration> ReadScikitSurgeryCalibration(const std::string& directory,
                                                    const CalibrationReadOptions& options);
 // True when the directory holds a scikit-surgery left/mono intrinsics file.
 bool HasScikitSurgeryFiles(const std::string& directory);
+// True when a file's first bytes are an Open-CAS calibration ("RAT" and a camera count).
+bool LooksLikeOpenCasCalibration(const std::string& head);
+StatusOr<Calibration> ReadOpenCasCalibration(const std::string& path, const CalibrationReadOptions& options);
 // True for file names of the scikit-surgery set (calib.left.intrinsic.txt, calib.l2r.4x4, ...).
 bool IsScikitSurgeryFileName(const std::string& filename);
 
