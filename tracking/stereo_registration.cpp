@@ -120,9 +120,10 @@ StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv:
                          " needed): too little texture, a wrong calibration or the twin out of view");
 
   const Rigid3 init_twin_from_cam = init_cam_from_twin.Inverse();
-  const std::vector<Eigen::Vector3d> source = options.icp_voxel_mm > 0
-                                                  ? VoxelDownsample(result.cloud.points, options.icp_voxel_mm).points
-                                                  : result.cloud.points;
+  BoundingBox bounds;
+  for (const auto& p : target) bounds.Extend(p);
+  result.icp_voxel_mm = options.icp_voxel_mm > 0 ? options.icp_voxel_mm : std::max(1e-3, bounds.Diagonal() / 60.0);
+  const std::vector<Eigen::Vector3d> source = VoxelDownsample(result.cloud.points, result.icp_voxel_mm).points;
   result.icp_points = static_cast<int>(source.size());
   {
     const Point3Tree tree(target);

@@ -28,8 +28,9 @@ struct StereoRegistrationOptions {
   // The disparity search covers the twin's depth span at the initial pose times [1 / depth_margin, depth_margin]
   // when cloud.match.num_disparities is 0 (fewer lost columns and mismatches than the whole depth range).
   double depth_margin = 1.5;
-  // ICP runs on the cloud downsampled to voxels of this edge (mm); 0 = every point.
-  double icp_voxel_mm = 2.5;
+  // ICP runs on the cloud downsampled to voxels of this edge (mm); 0 = the registered surface's bounding-box
+  // diagonal / 60 (about 2 mm for a kidney, 0.6 mm for a 35 mm CT patch).
+  double icp_voxel_mm = 0;
   // Fewer cloud points than this fail (too little surface seen to register).
   int min_points = 200;
   bool Check() const {
@@ -52,6 +53,7 @@ struct StereoRegistrationResult {
   IcpResult icp;                 // twin_from_cam as target_from_source, with rmse / fitness / iterations
   StereoCloud cloud;             // the cloud reconstructed (left camera frame, mm), before downsampling
   int icp_points = 0;            // cloud points after the ICP voxel downsampling
+  double icp_voxel_mm = 0;       // the voxel used
   cv::Mat mask;                  // CV_8U raw-left mask the cloud was taken from
   int mask_pixels = 0;
   double rmse_before = 0;        // inlier RMS distance cloud -> twin at the initial pose (mm), same distance
