@@ -5,6 +5,7 @@
 #include "app/command.h"
 #include "app/register_io.h"
 #include "app/register_learned.h"
+#include "app/register_stereo.h"
 #include "tracking/global_registration.h"
 #include "tracking/icp.h"
 #include "tracking/registration_metrics.h"
@@ -336,21 +337,17 @@ void SetupRegister(CLI::App& command, Runner& run) {
       ->capture_default_str();
   align->add_flag("--json", al->json, "print one JSON document");
 
-  std::vector<CLI::App*> later;
-  for (const char* name : {"stereo"}) {
-    CLI::App* sub = command.add_subcommand(name, std::string(name) + " registration (not implemented yet)");
-    sub->allow_extras();
-    later.push_back(sub);
-  }
-  run = [a, g, l, c, al, icp, global, landmarks, canonical, align, learned, learned_run, later]() {
+  auto stereo_run = std::make_shared<std::function<int()>>();
+  CLI::App* stereo = SetupRegisterStereo(command, stereo_run.get());
+
+  run = [a, g, l, c, al, icp, global, landmarks, canonical, align, learned, learned_run, stereo, stereo_run]() {
     if (icp->parsed()) return RunIcp(*a);
     if (canonical->parsed()) return RunCanonical(*c);
     if (align->parsed()) return RunAlign(*al);
     if (learned->parsed()) return (*learned_run)();
     if (global->parsed()) return RunGlobal(*g);
     if (landmarks->parsed()) return RunLandmarks(*l);
-    for (CLI::App* sub : later)
-      if (sub->parsed()) return NotImplemented("register " + sub->get_name());
+    if (stereo->parsed()) return (*stereo_run)();
     return Fail("choose a registration: icp, global, canonical, align, stereo, landmarks, learned");
   };
 }

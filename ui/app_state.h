@@ -28,6 +28,9 @@ struct ViewState {
   float overlay_opacity = 0.65f;
   RenderMode mode = RenderMode::kTransparent;
   int contour_px = 2;
+  bool show_labels = false;   // structure names at their projected centroids
+  bool crop_to_twin = false;  // keep the view on the twin's projected region (refitted when the frame changes)
+  int64_t cropped_frame = -1;  // the frame the crop was last fitted for
   // Canvas geometry of the last draw (screen pixels), for shortcuts that act on the view.
   float canvas_x = 0, canvas_y = 0, canvas_w = 0, canvas_h = 0;
 };
@@ -115,16 +118,19 @@ struct AppState {
   std::vector<BackgroundJob> jobs;
   std::string author;
   bool quit_requested = false;
+  bool history_scroll_pending = true;  // the History tab scrolls to the current step after a jump
 
   void Flash(const std::string& text, double seconds = 2.5) {
     flash = text;
     flash_until_s = now_s + seconds;
   }
-  void Report(const Status& status) {
-    if (status.ok()) return;
+  // Shows a failure (flash line and log); returns whether the status was ok.
+  bool Report(const Status& status) {
+    if (status.ok()) return true;
     Flash(status.message(), 5.0);
     log.push_back(status.message());
     while (log.size() > 200) log.pop_front();
+    return false;
   }
 };
 

@@ -111,6 +111,7 @@ void DrawLayout(AppState& app) {
     if (ImGui::BeginTabItem("Review")) { DrawReviewPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Project")) { DrawProjectPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Jobs")) { DrawJobsPanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("History")) { DrawHistoryPanel(app); ImGui::EndTabItem(); }
     ImGui::EndTabBar();
   }
   ImGui::EndChild();
