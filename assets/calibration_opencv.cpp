@@ -11,6 +11,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "assets/calibration_formats.h"
+#include "assets/yaml_guard.h"
 
 namespace twinlabel::calibration_internal {
 namespace {
@@ -26,8 +27,9 @@ std::string ReadText(const std::string& path) {
 
 // Opens a FileStorage file; YAML without the "%YAML" directive (ROS writes none) is read from memory with one.
 Status OpenStorage(const std::string& path, cv::FileStorage* storage) {
-  const std::string text = ReadText(path);
+  std::string text = ReadText(path);
   if (text.empty()) return Status::Error("the file is empty or cannot be read");
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // a UTF-8 byte-order mark: OpenCV refuses it
   const size_t first = text.find_first_not_of(" \t\r\n\xEF\xBB\xBF");
   if (first == std::string::npos) return Status::Error("the file is empty");
   // OpenCV 4.6's parsers read past the end of the buffer on some binary inputs (found by fuzzing: an XML header
@@ -40,6 +42,10 @@ Status OpenStorage(const std::string& path, cv::FileStorage* storage) {
   }
   const bool xml_or_json = text[first] == '<' || text[first] == '{';
   const bool has_directive = text.compare(first, 5, "%YAML") == 0;
+  // OpenCV 4.6's YAML parser never returns on some malformed layouts (found by fuzzing): refuse those first.
+  if (!xml_or_json) {
+    if (Status s = CheckYamlLayoutForOpenCv(text); !s.ok()) return s;
+  }
   try {
     if (xml_or_json || has_directive) {
       storage->open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
