@@ -114,6 +114,20 @@ int DisparityRangeForDepth(const StereoRectification& rectification, double min_
   return std::min(1024, static_cast<int>(std::ceil(range / 16.0)) * 16);
 }
 
+Status LimitToDepthSpan(const Calibration& calibration, double z_near_mm, double z_far_mm, StereoCloudOptions* options) {
+  if (!(z_near_mm > 0) || !(z_far_mm > z_near_mm)) return Status::Error("the depth span must be 0 < near < far");
+  auto rectification = StereoRectify(calibration, options->rectify);
+  if (!rectification.ok()) return rectification.status();
+  options->min_depth_mm = z_near_mm;
+  options->max_depth_mm = z_far_mm;
+  const double d_high = DisparityAtDepth(**rectification, z_near_mm);
+  const double d_low = DisparityAtDepth(**rectification, z_far_mm);
+  options->match.min_disparity = std::max(0, static_cast<int>(std::floor(d_low)) - 1);
+  options->match.num_disparities =
+      std::max(16, static_cast<int>(std::ceil((d_high + 2 - options->match.min_disparity) / 16.0)) * 16);
+  return Status::Ok();
+}
+
 StatusOr<StereoCloud> ComputeStereoCloud(const cv::Mat& left, const cv::Mat& right, const Calibration& calibration,
                                          const cv::Mat& mask_left, const StereoCloudOptions& options) {
   const auto start = std::chrono::steady_clock::now();

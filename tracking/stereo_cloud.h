@@ -83,6 +83,10 @@ int RefineDisparities(const cv::Mat& left_grey, const cv::Mat& right_grey, const
 // The rectified disparity (px) of a point at depth z_mm (rectified left frame), from Q.
 double DisparityAtDepth(const StereoRectification& rectification, double z_mm);
 
+// Restricts options to depths [z_near_mm, z_far_mm]: sets min/max_depth_mm and the disparity search range for
+// them (fewer lost columns, and no second match on a repetitive pattern such as a calibration grid).
+Status LimitToDepthSpan(const Calibration& calibration, double z_near_mm, double z_far_mm, StereoCloudOptions* options);
+
 // The disparity-search range (a multiple of 16, at least 16) for points no nearer than min_depth_mm.
 int DisparityRangeForDepth(const StereoRectification& rectification, double min_depth_mm, int min_disparity);
 

@@ -101,15 +101,10 @@ StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv:
       z_far = std::max(z_far, z);
     }
     if (!(z_far > 0)) return Status::Error("the twin is behind the camera at the initial pose");
-    auto rectification = StereoRectify(calibration, cloud_options.rectify);
-    if (!rectification.ok()) return rectification.status();
     z_near = std::max(cloud_options.min_depth_mm, z_near / options.depth_margin);
     z_far = std::min(cloud_options.max_depth_mm, z_far * options.depth_margin);
-    const double d_high = DisparityAtDepth(**rectification, z_near);
-    const double d_low = DisparityAtDepth(**rectification, z_far);
-    cloud_options.match.min_disparity = std::max(0, static_cast<int>(std::floor(d_low)) - 1);
-    cloud_options.match.num_disparities =
-        std::max(16, static_cast<int>(std::ceil((d_high + 2 - cloud_options.match.min_disparity) / 16.0)) * 16);
+    if (!(z_far > z_near)) return Status::Error("the twin is outside the depth range at the initial pose");
+    if (Status s = LimitToDepthSpan(calibration, z_near, z_far, &cloud_options); !s.ok()) return s;
   }
   auto cloud = ComputeStereoCloud(left, right, calibration, result.mask, cloud_options);
   if (!cloud.ok()) return cloud.status();

@@ -174,13 +174,8 @@ TEST(StereoRealData, VikingDotPlateIsAPlaneAtItsPnpDepth) {
     z_far = std::max(z_far, depth);
   }
   StereoCloudOptions o;
-  o.min_depth_mm = 0.8 * z_near;
-  o.max_depth_mm = 1.25 * z_far;
   o.stride = 2;
-  auto rectification = StereoRectify(*calibration, o.rectify);
-  ASSERT_TRUE(rectification.ok()) << rectification.status().message();
-  o.match.min_disparity = static_cast<int>(DisparityAtDepth(**rectification, o.max_depth_mm));
-  o.match.num_disparities = static_cast<int>(DisparityAtDepth(**rectification, o.min_depth_mm)) - o.match.min_disparity;
+  ASSERT_TRUE(LimitToDepthSpan(*calibration, 0.8 * z_near, 1.25 * z_far, &o).ok());
   auto cloud = ComputeStereoCloud(left, right, *calibration, mask, o);
   ASSERT_TRUE(cloud.ok()) << cloud.status().message();
   ASSERT_GT(cloud->points.size(), 1000u);

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "assets/synth_render.h"
+#include "assets/stereo_frames.h"
 #include "assets/synth_scene.h"
 #include "tracking/registration_metrics.h"
 
@@ -80,6 +81,46 @@ TEST(StereoCloud, SyntheticPairGivesDepthsOfTheRenderedSurface) {
   EXPECT_LT(std::abs(at(refined, 0.5)), 0.6);
   EXPECT_LT(at(refined, 0.9) - at(refined, 0.1), 9.0);
   EXPECT_LT(std::abs(at(refined, 0.5)), std::abs(at(sgbm, 0.5)));
+}
+
+TEST(StereoCloud, RowInterlacedFrameDeinterlacedAndRectifiedAtFullHeight) {
+  const SynthScene scene = MakeSynthScene(StereoScene());
+  SynthRenderer renderer(scene);
+  const int frame = 15;
+  const SynthFrame left = renderer.Render(frame, SynthView::kLeft);
+  const SynthFrame right = renderer.Render(frame, SynthView::kRight);
+  // One packed frame as an interlaced scope records it: even rows from the left view, odd rows from the right.
+  cv::Mat packed(left.bgr.size(), CV_8UC3);
+  for (int y = 0; y < packed.rows; ++y) (y % 2 == 0 ? left.bgr : right.bgr).row(y).copyTo(packed.row(y));
+  auto fields = SplitStereoFrame(packed, StereoLayout::kRowInterlaced);
+  ASSERT_TRUE(fields.ok()) << fields.status().message();
+  ASSERT_EQ(fields->left.rows, packed.rows / 2);
+  // Field cameras: field row j is full row 2j (left) or 2j + 1 (right), so fy / 2 and cy / 2 or (cy - 1) / 2.
+  Calibration field = scene.MakeCalibration();
+  field.Q.reset();
+  auto halve = [](CameraModel c, double row_offset) {
+    c.height /= 2;
+    c.fy /= 2;
+    c.cy = (c.cy - row_offset) / 2;
+    return c;
+  };
+  field.left = halve(field.left, 0);
+  field.right = halve(*field.right, 1);
+  StereoCloudOptions o;
+  o.min_depth_mm = 100;
+  o.rectify.output_height = packed.rows;
+  cv::Mat mask = TwinRegionMask(field.left, scene.kidney.twin, scene.frames[frame].cam_from_twin, 0);
+  auto cloud = ComputeStereoCloud(fields->left, fields->right, field, mask, o);
+  ASSERT_TRUE(cloud.ok()) << cloud.status().message();
+  EXPECT_EQ(cloud->rectified_left.rows, packed.rows);
+  ASSERT_GT(cloud->points.size(), 10000u);
+  const std::vector<double> e = DepthErrors(*cloud, scene, left);
+  ASSERT_GT(e.size(), 10000u);
+  auto at = [&e](double q) { return e[static_cast<size_t>(q * (e.size() - 1))]; };
+  std::printf("[ stereo interlaced ] %zu points; depth error (mm) median %.2f, 10-90%% [%.2f, %.2f]\n",
+              cloud->points.size(), at(0.5), at(0.1), at(0.9));
+  EXPECT_LT(std::abs(at(0.5)), 1.0);
+  EXPECT_LT(at(0.9) - at(0.1), 16.0);  // measured 12.3: half the rows of the full-frame pair
 }
 
 TEST(StereoRegistration, SyntheticSceneFromAnOffsetPoseWithin2mm) {
