@@ -84,6 +84,16 @@ Status UndoStack::Redo() {
 
 std::string UndoStack::UndoLabel() const { return undo_.empty() ? "" : undo_.back().label; }
 std::string UndoStack::RedoLabel() const { return redo_.empty() ? "" : redo_.back().label; }
+std::vector<std::string> UndoStack::UndoLabels() const {
+  std::vector<std::string> labels;
+  for (const Step& step : undo_) labels.push_back(step.label);
+  return labels;
+}
+std::vector<std::string> UndoStack::RedoLabels() const {
+  std::vector<std::string> labels;
+  for (auto it = redo_.rbegin(); it != redo_.rend(); ++it) labels.push_back(it->label);
+  return labels;
+}
 size_t UndoStack::NumCommandsInLastStep() const { return undo_.empty() ? 0 : undo_.back().commands.size(); }
 
 void UndoStack::Clear() {

@@ -39,6 +39,10 @@ class UndoStack {
   // Labels of the next undo/redo step ("" when none).
   std::string UndoLabel() const;
   std::string RedoLabel() const;
+  // Labels of every step: undoable ones oldest first (the last is the next undo), redoable ones in the order they
+  // would be redone (the first is the next redo). For a history list.
+  std::vector<std::string> UndoLabels() const;
+  std::vector<std::string> RedoLabels() const;
   size_t NumUndoSteps() const { return undo_.size(); }
   size_t NumRedoSteps() const { return redo_.size(); }
   // Number of commands in the last undo step (after merging).

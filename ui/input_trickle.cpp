@@ -26,8 +26,10 @@ std::vector<InputEvent> TakeFrameEvents(std::deque<InputEvent>& pending) {
         defer = !buttons_changed.empty();
         break;
       case InputEvent::Kind::kMouseButton:
-        // A release after motion in the same frame would end the drag before it saw that motion.
-        defer = buttons_changed.count(e.code) > 0 || (e.action == 0 && moved);
+        // A press or release after motion waits a frame: widgets see the cursor over them before the press (1.86
+        // tabs select on a press only when hovered in an earlier frame), and a drag sees its last motion before
+        // the release ends it.
+        defer = buttons_changed.count(e.code) > 0 || moved;
         break;
       case InputEvent::Kind::kMousePos:
         // Motion after a press or release would move the click (ImGui sees one position per frame).

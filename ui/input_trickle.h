@@ -5,7 +5,7 @@
 // its release (or a click and the motion after it) land in the same frame and the press is never seen. The window's
 // events are therefore queued as they arrive, and each frame takes events from the front of the queue only until
 // one would undo or blur a change already made in that frame: the second change of a key or button, a key or motion
-// after a button change, a release after motion or after a key press. The rest waits for the next frame. Ordinary motion and typing still arrive together.
+// after a button change, a button change after motion, a key release after a key press. The rest waits for the next frame. Ordinary motion and typing still arrive together.
 #include <deque>
 #include <vector>
 

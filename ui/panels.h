@@ -29,6 +29,8 @@ void DrawReviewPanel(AppState& app);
 // The open flags of the session's sequence in review order (review_panel.cpp; used by the N shortcut and the
 // timeline's flag marks).
 std::vector<AnomalyRecord> OpenReviewQueue(const AppState& app);
+// The undo history as a list; clicking a step undoes or redoes up to it (history_panel.cpp).
+void DrawHistoryPanel(AppState& app);
 // Background jobs with progress and cancel (jobs_panel.cpp).
 void DrawJobsPanel(AppState& app);
 // Project: open/create, recent projects, add sequence, relink missing files (project_panel.cpp).

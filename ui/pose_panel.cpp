@@ -85,6 +85,17 @@ void DrawPosePanel(AppState& app) {
   if (ImGui::Button("Copy next keyframe") && next)
     app.Report(s.SetPose(s.keyframes().at(*next).cam_from_twin, "copy pose of keyframe " + std::to_string(*next)));
   ImGui::EndDisabled();
+  const auto tracked = s.frame_poses().find(s.frame());
+  const bool has_tracked = tracked != s.frame_poses().end();
+  ImGui::BeginDisabled(!has_tracked);
+  if (ImGui::Button("Copy stored pose of this frame") && has_tracked)
+    app.Report(s.SetPose(tracked->second.cam_from_twin,
+                         "copy " + std::string(PoseSourceName(tracked->second.source)) + " pose of frame " +
+                             std::to_string(s.frame())));
+  ImGui::EndDisabled();
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+    ImGui::SetTooltip(has_tracked ? "the tracked / interpolated / registered pose stored for this frame"
+                                  : "no tracked or registered pose is stored for this frame");
 
   ImGui::Separator();
   auto kf = s.keyframes().find(s.frame());

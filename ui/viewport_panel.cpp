@@ -8,6 +8,7 @@
 
 #include "ui/manipulation.h"
 #include "ui/panels.h"
+#include "ui/view_crop.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -47,7 +48,15 @@ void Toolbar(AppState& app, int img_w, int img_h) {
     app.overlay_dirty = true;
   }
   ImGui::SameLine();
-  if (ImGui::Button("Fit")) v.fit_pending = true;
+  ImGui::Checkbox("Labels", &v.show_labels);
+  ImGui::SameLine();
+  if (ImGui::Checkbox("Crop", &v.crop_to_twin)) v.cropped_frame = -1;
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("keep the view on the twin's region (refitted at each frame)");
+  ImGui::SameLine();
+  if (ImGui::Button("Fit")) {
+    v.fit_pending = true;
+    v.crop_to_twin = false;
+  }
   ImGui::SameLine();
   if (ImGui::Button("100%")) {
     const float cx = v.canvas_w * 0.5f, cy = v.canvas_h * 0.5f;
@@ -86,6 +95,52 @@ void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
   last_styles = app.styles;
   last_mode = app.view.mode;
   app.overlay_dirty = false;
+}
+
+// Crop to the twin: refit the view when the frame changed (not while the twin is being dragged, so the grabbed
+// point stays under the cursor).
+void ApplyCrop(AppState& app, const CameraModel& pinhole) {
+  ViewState& v = app.view;
+  Session& s = *app.session;
+  if (!v.crop_to_twin || v.cropped_frame == s.frame() || s.editing() || !s.twin() || !s.has_pose()) return;
+  v.cropped_frame = s.frame();
+  if (auto box = ProjectedTwinBox(*s.twin(), s.pose(), pinhole)) {
+    const ViewFit fit = FitBoxInCanvas(*box, v.canvas_w, v.canvas_h);
+    v.zoom = fit.zoom;
+    v.pan_x = fit.pan_x;
+    v.pan_y = fit.pan_y;
+    v.fit_pending = false;
+  }
+}
+
+// Structure names at their projected centroids (visible structures in front of the camera).
+void DrawStructureLabels(AppState& app, ImDrawList* dl, const ImVec2& origin, const CameraModel& pinhole) {
+  const PatientTwin* twin = app.session->twin();
+  if (!twin || !app.session->has_pose()) return;
+  // Centroids are computed once per twin (a relinked twin differs in address or vertex counts).
+  static const PatientTwin* cached_twin = nullptr;
+  static size_t cached_vertices = 0;
+  static std::vector<Eigen::Vector3d> centroids;
+  size_t vertices = 0;
+  for (const TwinStructure& st : twin->structures) vertices += st.mesh.positions.size();
+  if (cached_twin != twin || cached_vertices != vertices || centroids.size() != twin->structures.size()) {
+    centroids.clear();
+    for (const TwinStructure& st : twin->structures) centroids.push_back(st.mesh.Centroid());
+    cached_twin = twin;
+    cached_vertices = vertices;
+  }
+  for (size_t i = 0; i < twin->structures.size(); ++i) {
+    const TwinStructure& st = twin->structures[i];
+    if (!st.visible || (i < app.styles.size() && !app.styles[i].visible)) continue;
+    const Eigen::Vector3d c = app.session->pose() * centroids[i];
+    if (c.z() <= 1e-6) continue;
+    const Eigen::Vector2d px = pinhole.ProjectPinhole(c);
+    const ImVec2 at = ScreenFromPixel(app.view, origin, px.x(), px.y());
+    const ImVec2 text = ImGui::CalcTextSize(st.name.c_str());
+    const ImVec2 a(at.x - text.x * 0.5f - 3, at.y - text.y * 0.5f - 1);
+    dl->AddRectFilled(a, ImVec2(a.x + text.x + 6, a.y + text.y + 2), IM_COL32(0, 0, 0, 160), 3);
+    dl->AddText(ImVec2(a.x + 3, a.y + 1), IM_COL32(255, 255, 255, 255), st.name.c_str());
+  }
 }
 
 void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pinhole) {
@@ -221,6 +276,7 @@ void DrawViewportPanel(AppState& app) {
     v.pan_y = std::floor((size.y - img_h * v.zoom) * 0.5f);
     v.fit_pending = false;
   }
+  ApplyCrop(app, pinhole);
   ImGui::InvisibleButton("##canvas", size,
                          ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
                              ImGuiButtonFlags_MouseButtonMiddle);
@@ -245,6 +301,7 @@ void DrawViewportPanel(AppState& app) {
                    ImVec2(0, 0), ImVec2(1, 1), IM_COL32(255, 255, 255, alpha));
     }
   }
+  if (v.show_labels) DrawStructureLabels(app, dl, origin, pinhole);
   // Landmarks: twin points (projected at the working pose) and their image positions.
   if (session.twin() && session.has_pose()) {
     for (size_t i = 0; i < app.landmarks.pairs.size(); ++i) {

@@ -61,6 +61,19 @@ TEST_F(UndoStackTest, SetUndoRedoIsWrittenToTheStoreImmediately) {
   EXPECT_FALSE(stack_->Redo().ok());  // nothing left to redo
 }
 
+TEST_F(UndoStackTest, HistoryListsStepsInOrder) {
+  for (int64_t f : {10, 20, 30}) ASSERT_TRUE(stack_->Apply(MakeSetKeyframe(seq_, f, RandomPose(rng_))).ok());
+  EXPECT_EQ(stack_->UndoLabels(),
+            (std::vector<std::string>{"Set keyframe 10", "Set keyframe 20", "Set keyframe 30"}));
+  EXPECT_TRUE(stack_->RedoLabels().empty());
+  ASSERT_TRUE(stack_->Undo().ok());
+  ASSERT_TRUE(stack_->Undo().ok());
+  EXPECT_EQ(stack_->UndoLabels(), (std::vector<std::string>{"Set keyframe 10"}));
+  // Next redo first.
+  EXPECT_EQ(stack_->RedoLabels(), (std::vector<std::string>{"Set keyframe 20", "Set keyframe 30"}));
+  EXPECT_EQ(stack_->RedoLabel(), stack_->RedoLabels().front());
+}
+
 TEST_F(UndoStackTest, AWholeDragIsOneUndoStep) {
   const Rigid3 original = RandomPose(rng_);
   ASSERT_TRUE(stack_->Apply(MakeSetKeyframe(seq_, 200, original)).ok());

@@ -85,19 +85,22 @@ TEST(InputTrickle, MotionArrivesInOneFrame) {
   EXPECT_EQ(Frames(q), (std::vector<size_t>{20}));
 }
 
-TEST(InputTrickle, ClickKeepsItsPositionAndDragIsPressMoveRelease) {
+TEST(InputTrickle, ClickKeepsItsPositionAndDragIsMovePressMoveRelease) {
   // Move to the target, press, drag, release, all within one slow frame.
   std::deque<InputEvent> q = {Move(10, 10), Button(0, kPress), Move(20, 10), Move(30, 10), Button(0, kRelease)};
-  const auto a = TakeFrameEvents(q);
-  ASSERT_EQ(a.size(), 2u);  // the press lands where the cursor was
+  const auto a = TakeFrameEvents(q);  // the cursor arrives over the widget first
+  ASSERT_EQ(a.size(), 1u);
   EXPECT_EQ(a[0].x, 10);
-  EXPECT_EQ(a[1].kind, Kind::kMouseButton);
-  const auto b = TakeFrameEvents(q);  // then the motion, with the button held
-  ASSERT_EQ(b.size(), 2u);
-  EXPECT_EQ(b[1].x, 30);
-  const auto c = TakeFrameEvents(q);  // then the release
-  ASSERT_EQ(c.size(), 1u);
-  EXPECT_EQ(c[0].action, kRelease);
+  const auto b = TakeFrameEvents(q);  // then the press, where the cursor is
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(b[0].kind, Kind::kMouseButton);
+  EXPECT_EQ(b[0].action, kPress);
+  const auto c = TakeFrameEvents(q);  // then the motion, with the button held
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[1].x, 30);
+  const auto d = TakeFrameEvents(q);  // then the release
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].action, kRelease);
 }
 
 TEST(InputTrickle, DoubleClickIsFourFrames) {
