@@ -1,0 +1,113 @@
+#include "tracking/contour_snap.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstdio>
+
+#include "assets/synth_render.h"
+#include "assets/synth_scene.h"
+#include "tests/tracking/tracking_scene.h"
+#include "tracking/registration_metrics.h"
+#include "tracking/twin_view.h"
+
+namespace twinlabel {
+namespace {
+
+using testing::MakeTrackingScene;
+using testing::TrackingSceneOptions;
+
+// Intersection over union of the twin's silhouettes at two poses.
+double SilhouetteIou(const CameraModel& camera, const PatientTwin& twin, const Rigid3& a, const Rigid3& b) {
+  TwinViewOptions o;
+  o.erode_px = 0;
+  TwinView view(camera, twin, o);
+  view.Render(a);
+  const cv::Mat ma = view.FeatureMask();
+  view.Render(b);
+  const cv::Mat mb = view.FeatureMask();
+  const double inter = cv::countNonZero(ma & mb), uni = cv::countNonZero(ma | mb);
+  return uni > 0 ? inter / uni : 0.0;
+}
+
+struct Offset {
+  double deg;
+  Eigen::Vector3d axis;
+  Eigen::Vector3d t_mm;
+};
+
+Rigid3 Apply(const Rigid3& truth, const Offset& o) {
+  // The offset about the twin's own centre (as a rough manual pose would be), with a fixed 5 mm / 5 deg size.
+  const Rigid3 delta(Eigen::Quaterniond(Eigen::AngleAxisd(o.deg * M_PI / 180, o.axis.normalized())), o.t_mm);
+  return truth * delta;
+}
+
+// Snaps from 5 mm / 5 deg offsets on rendered frames of the synthetic kidney scene (textured kidney, vessels and
+// cavity, sensor noise, exact poses).
+void RunSnaps(bool distortion) {
+  SynthSceneOptions so;
+  so.num_frames = 40;
+  so.seed = 5;
+  so.distortion = distortion;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const PatientTwin& twin = scene.kidney.twin;
+  const TriangleMesh& kidney = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
+  const Offset offsets[] = {{5, {1, 0, 0}, Eigen::Vector3d(5, 0, 0)},
+                            {5, {0, 1, 1}, Eigen::Vector3d(0, -3, 4)},
+                            {5, {1, -1, 0}, Eigen::Vector3d(3, 4, 0)},
+                            {5, {0, 0, 1}, Eigen::Vector3d(-4, 0, -3)}};
+  double sum_before = 0, sum_after = 0;
+  int n = 0;
+  for (int frame : {5, 20, 35}) {
+    const SynthFrame image = renderer.Render(frame);
+    const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+    for (const Offset& o : offsets) {
+      const Rigid3 init = Apply(truth, o);
+      auto r = SnapContour(image.bgr, scene.camera, twin, init);
+      ASSERT_TRUE(r.ok()) << r.status().message();
+      const double before = MeanVertexError(kidney, init, truth);
+      const double after = MeanVertexError(kidney, r->cam_from_twin, truth);
+      const double iou_before = SilhouetteIou(scene.camera, twin, init, truth);
+      const double iou_after = SilhouetteIou(scene.camera, twin, r->cam_from_twin, truth);
+      std::printf("[ contour snap%s ] frame %d: mean vertex error %.2f -> %.2f mm, silhouette IoU %.3f -> %.3f, edge "
+                  "RMS %.2f -> %.2f px, %d/%d matched, %d rounds\n",
+                  distortion ? " distorted" : "", frame, before, after, iou_before, iou_after, r->rms_before_px,
+                  r->rms_px, r->matched, r->sampled, r->rounds);
+      sum_before += before;
+      sum_after += after;
+      ++n;
+      // Measured without distortion: 5.2-5.7 mm -> 1.1-1.7 mm (the depth is the weakest direction of a silhouette).
+      EXPECT_GT(before, 5.0);
+      EXPECT_LT(after, 0.45 * before);
+      EXPECT_GT(iou_after, iou_before);
+      EXPECT_GT(iou_after, 0.97);  // measured 0.980-0.989
+      EXPECT_LT(r->rms_px, 2.0);
+    }
+  }
+  std::printf("[ contour snap%s ] mean over %d starts: %.2f -> %.2f mm\n", distortion ? " distorted" : "", n,
+              sum_before / n, sum_after / n);
+  EXPECT_LT(sum_after / n, 2.0);
+}
+
+TEST(ContourSnap, ConvergesFrom5mm5degOffsets) { RunSnaps(false); }
+
+TEST(ContourSnap, ConvergesThroughLensDistortion) { RunSnaps(true); }
+
+TEST(ContourSnap, RefusesBadInputAndAnOutOfViewTwin) {
+  TrackingSceneOptions so;
+  so.frames = 1;
+  const auto scene = MakeTrackingScene(so);
+  EXPECT_FALSE(SnapContour(cv::Mat(), scene.camera, scene.twin, scene.gt[0]).ok());
+  EXPECT_FALSE(SnapContour(scene.frames[0](cv::Rect(0, 0, 100, 100)).clone(), scene.camera, scene.twin, scene.gt[0]).ok());
+  const Rigid3 away(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -200));
+  auto r = SnapContour(scene.frames[0], scene.camera, scene.twin, away);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("not in the image"), std::string::npos) << r.status().message();
+  // A flat image has no edges to snap to.
+  const cv::Mat flat(scene.frames[0].size(), CV_8U, cv::Scalar(90));
+  EXPECT_FALSE(SnapContour(flat, scene.camera, scene.twin, scene.gt[0]).ok());
+}
+
+}  // namespace
+}  // namespace twinlabel

@@ -1,0 +1,55 @@
+#pragma once
+// Contour snap: refines cam_from_twin so that the twin's projected silhouette lies on image edges. Each round
+// renders the silhouette at the current pose, samples its outer contour (lifted to twin points), searches along the
+// contour normals for the strongest step edge (of the rim's dominant polarity) where the image gradient's direction
+// matches the normal, then runs damped
+// Gauss-Newton (Levenberg-Marquardt) on the 6-DoF pose over the point-to-edge distances along the normals.
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "core/camera_model.h"
+#include "core/rigid3.h"
+#include "core/status.h"
+#include "core/twin.h"
+
+namespace twinlabel {
+
+struct ContourSnapOptions {
+  int samples = 200;                 // contour points per round
+  // Search half-lengths along the normals (px), one round each (coarse to fine); more rounds repeat the last.
+  std::vector<double> search_px = {24, 16, 10, 6, 4, 4};
+  double gradient_sigma_px = 0.8;    // Gaussian smoothing of the image before the edge search
+  // Edges are scored by their step contrast: mean grey inside minus outside over this many px each side.
+  int contrast_window_px = 2;
+  double min_gradient = 6.0;         // minimum step contrast (grey levels); weaker edges are not matched
+  double min_direction_cos = 0.7;    // |cos| between the image gradient and the contour normal
+  double huber_px = 2.0;             // robust loss scale
+  int gauss_newton_iterations = 8;   // per round, with the matches of that round
+  double damping = 1e-3;             // Levenberg-Marquardt lambda relative to the diagonal
+  // Stop when a round moves the pose less than both (mm, rad).
+  double min_translation_step = 0.01;
+  double min_rotation_step = 1e-4;
+  std::vector<int> structures;       // structures whose silhouette is used; empty = all visible
+  bool Check() const {
+    return samples >= 12 && contrast_window_px >= 1 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
+           min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && gauss_newton_iterations >= 1 &&
+           damping >= 0;
+  }
+};
+
+struct ContourSnapResult {
+  Rigid3 cam_from_twin;
+  int rounds = 0;
+  int matched = 0;         // contour samples matched to an edge in the last round
+  int sampled = 0;         // contour samples in the last round
+  double rms_before_px = 0;  // RMS distance along the normals to the matched edges, first round, before moving
+  double rms_px = 0;       // the same after the last round
+  bool converged = false;
+};
+
+// Snaps the twin to the edges of `image` (8-bit grey or BGR, the camera's size, raw geometry) from init.
+// Fails on bad input, when the twin is not in view, or when too few contour points find an edge.
+StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
+                                        const Rigid3& init_cam_from_twin, const ContourSnapOptions& options = {});
+
+}  // namespace twinlabel
