@@ -4,6 +4,7 @@ foreach(src ${bench_srcs})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE twinlabel_labelling)
+  target_compile_definitions(${name} PRIVATE TWINLABEL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")  # helper scripts
   if(name STREQUAL "bench_video")
     target_link_libraries(${name} PRIVATE opencv_videoio)  # OpenCV seeking is the reference, in this bench only
   endif()

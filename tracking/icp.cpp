@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <limits>
 #include <memory>
 #include <nanoflann.hpp>
 
@@ -125,16 +126,33 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
   result.target_from_source = init;
   std::vector<Eigen::Vector3d> moved(source.size()), moved_normals;
   std::vector<Pair> pairs;
+  // Each point's nearest target from the previous iteration bounds this iteration's search (the result stays the
+  // exact nearest neighbour; the tree only visits cells closer than the bound).
+  constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> last_nearest(source.size(), kNone);
   auto correspond = [&](double max_d) {
     const Eigen::Matrix3d R = result.target_from_source.RotationMatrix();
     const Eigen::Vector3d t = result.target_from_source.translation;
+    const double max_d2 = max_d * max_d;
     pairs.clear();
     for (size_t i = 0; i < source.size(); ++i) {
       moved[i] = R * source[i] + t;
+      double bound = max_d2;
+      uint32_t best = kNone;
+      if (last_nearest[i] != kNone) {
+        const double d2_last = (moved[i] - target[last_nearest[i]]).squaredNorm();
+        if (d2_last <= bound) bound = d2_last, best = last_nearest[i];
+      }
       uint32_t j = 0;
       double d2 = 0;
-      tree.knnSearch(moved[i].data(), 1, &j, &d2);
-      if (d2 <= max_d * max_d) pairs.push_back({i, j, d2});
+      nanoflann::KNNResultSet<double, uint32_t> found(1);
+      found.init(&j, &d2);
+      d2 = bound;  // the search only accepts points closer than this
+      tree.findNeighbors(found, moved[i].data(), nanoflann::SearchParams());
+      if (found.size() == 1) best = j, bound = d2;
+      if (best == kNone) continue;
+      last_nearest[i] = best;
+      pairs.push_back({i, best, bound});
     }
     if (options.trim_fraction < 1.0 && pairs.size() > 10) {
       const size_t keep = std::max<size_t>(3, static_cast<size_t>(pairs.size() * options.trim_fraction));
