@@ -24,6 +24,8 @@ void DrawStructuresPanel(AppState& app);
 void DrawPosePanel(AppState& app);
 // Landmark pairs, PnP solve and residuals (landmark_panel.cpp).
 void DrawLandmarkPanel(AppState& app);
+// Contour snap of the working pose to the frame's edges, previewed and accepted as pose or keyframe (registration_panel.cpp).
+void DrawRegistrationPanel(AppState& app);
 // Anomaly flags as a review queue: go to, accept / fixed / exclude, run the check (review_panel.cpp).
 void DrawReviewPanel(AppState& app);
 // The open flags of the session's sequence in review order (review_panel.cpp; used by the N shortcut and the

@@ -108,6 +108,7 @@ void DrawLayout(AppState& app) {
     if (ImGui::BeginTabItem("Pose")) { DrawPosePanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Twin")) { DrawStructuresPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Landmarks")) { DrawLandmarkPanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("Register")) { DrawRegistrationPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Review")) { DrawReviewPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Project")) { DrawProjectPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Jobs")) { DrawJobsPanel(app); ImGui::EndTabItem(); }
