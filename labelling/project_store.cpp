@@ -226,10 +226,24 @@ StatusOr<std::unique_ptr<ProjectStore>> ProjectStore::Connect(const std::string&
     }
     sqlite::Statement author(store->db_, "SELECT value FROM settings WHERE key = 'author'");
     store->author_ = author.Step() && !author.Text(0).empty() ? author.Text(0) : DefaultAuthor();
+    store->seen_data_version_ = PragmaInt(store->db_, "data_version");
   } catch (const sqlite::SqliteError& e) {
     return Status::Error("cannot open project " + path + ": " + e.what());
   }
   return store;
+}
+
+StatusOr<bool> ProjectStore::ChangedElsewhere() {
+  std::lock_guard<std::recursive_mutex> lock(mutex_);
+  try {
+    // data_version moves when another connection commits, never for this connection's own commits.
+    const int64_t version = PragmaInt(db_, "data_version");
+    const bool changed = version != seen_data_version_;
+    seen_data_version_ = version;
+    return changed;
+  } catch (const sqlite::SqliteError& e) {
+    return Status::Error(std::string("cannot read project ") + path_ + ": " + e.what());
+  }
 }
 
 Status ProjectStore::CheckWritable(const std::string& what) const {

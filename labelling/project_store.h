@@ -60,6 +60,10 @@ class ProjectStore {
   // exception from `body` rolls everything back. Used for whole undo groups and batch imports.
   Status RunInTransaction(const std::function<Status()>& body);
 
+  // True when another connection (another process, e.g. `twinlabel track` beside the GUI) has committed a change
+  // to the project since the previous call or since open; the caller then re-reads what it shows. One PRAGMA.
+  StatusOr<bool> ChangedElsewhere();
+
   // Project settings (author, thresholds ...): audited.
   Status SetSetting(const std::string& key, const std::string& value);
   // UI state (last frame, zoom ...): stored as setting "ui.<key>", not audited.
@@ -146,6 +150,7 @@ class ProjectStore {
   std::string read_only_reason_;
   std::string author_;
   int depth_ = 0;  // transaction nesting
+  int64_t seen_data_version_ = 0;  // PRAGMA data_version when ChangedElsewhere last looked
   mutable std::recursive_mutex mutex_;
 };
 

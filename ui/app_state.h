@@ -111,6 +111,7 @@ struct AppState {
   double flash_until_s = 0;
   std::deque<std::string> log;
   double now_s = 0;
+  double last_outside_check_s = 0;  // when the project was last checked for another process's commits
   double ui_fps = 0;
   double frame_ms = 0;
 

@@ -177,6 +177,15 @@ Status Session::Reload() {
   return ReloadAnomalies();
 }
 
+StatusOr<bool> Session::ReloadIfChangedElsewhere() {
+  if (editing_) return false;
+  auto changed = store_->ChangedElsewhere();
+  if (!changed.ok()) return changed.status();
+  if (!*changed) return false;
+  if (Status s = Reload(); !s.ok()) return s;
+  return true;
+}
+
 Status Session::ReloadAnomalies() {
   if (sequence_.id == 0) return Status::Ok();
   auto flags = store_->ListAnomalies(sequence_.id);

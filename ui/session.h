@@ -56,6 +56,9 @@ class Session {
 
   // Re-reads keyframes and frame poses from the store (after a job wrote to it).
   Status Reload();
+  // Reloads when another process (e.g. `twinlabel track` on the same project) has committed since the last look;
+  // true when it did. Not during a pose edit (the next call after it sees the change).
+  StatusOr<bool> ReloadIfChangedElsewhere();
   const std::map<int64_t, KeyframeRecord>& keyframes() const { return keyframes_; }
   const std::map<int64_t, FramePose>& frame_poses() const { return frame_poses_; }
   // Keyframe pose, else stored frame pose of a frame.

@@ -158,6 +158,15 @@ void PumpDecoder(AppState& app) {
   }
 }
 
+// Twice a second: poses that another process (`twinlabel track` beside the GUI) committed are shown.
+void PollOutsideChanges(AppState& app) {
+  if (!app.session || app.now_s - app.last_outside_check_s < 0.5) return;
+  app.last_outside_check_s = app.now_s;
+  StatusOr<bool> reloaded = app.session->ReloadIfChangedElsewhere();
+  if (!reloaded.ok()) app.Report(reloaded.status());
+  else if (*reloaded) app.Flash("the project was changed by another program: poses and keyframes re-read");
+}
+
 void AdvancePlayback(AppState& app, double dt) {
   if (!app.session || !app.timeline.playing) return;
   const double fps = app.session->fps();
@@ -283,6 +292,7 @@ int RunWorkstation(const WorkstationOptions& options) {
       app.ui_fps = app.ui_fps == 0 ? 1.0 / std::max(dt, 1e-6) : 0.9 * app.ui_fps + 0.1 / std::max(dt, 1e-6);
       if (frame_times.is_open() && frame_number > 0) frame_times << dt * 1000.0 << "\n";
 
+      PollOutsideChanges(app);
       AdvancePlayback(app, dt);
       PumpDecoder(app);
       input.DeliverFrame();
