@@ -11,12 +11,9 @@ std::vector<bool> DensePointFlags(const std::vector<Eigen::Vector3d>& points, do
   std::vector<bool> keep(points.size(), true);
   if (min_neighbours <= 0 || points.empty()) return keep;
   const Point3Tree tree(points);
-  std::vector<std::pair<uint32_t, double>> found;
-  for (size_t i = 0; i < points.size(); ++i) {
-    found.clear();
-    tree.Radius(points[i].data(), radius_mm * radius_mm, &found);
-    keep[i] = static_cast<int>(found.size()) - 1 >= min_neighbours;  // the point finds itself
-  }
+  const size_t wanted = static_cast<size_t>(min_neighbours) + 1;  // the point finds itself
+  for (size_t i = 0; i < points.size(); ++i)
+    keep[i] = tree.CountWithin(points[i].data(), radius_mm * radius_mm, wanted) >= wanted;
   return keep;
 }
 

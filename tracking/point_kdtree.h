@@ -35,8 +35,29 @@ class PointKdTree {
   void Radius(const Scalar* query, Scalar radius2, std::vector<std::pair<uint32_t, Scalar>>* out) const {
     tree_.radiusSearch(query, radius2, *out, nanoflann::SearchParams(32, 0.f, false));
   }
+  // How many points lie within sqrt(radius2) of query, counting no further than max_count (the search stops there).
+  size_t CountWithin(const Scalar* query, Scalar radius2, size_t max_count) const {
+    CountingResultSet counter{radius2, max_count};
+    tree_.findNeighbors(counter, query, nanoflann::SearchParams(32, 0.f, false));
+    return counter.count;
+  }
 
  private:
+  // A nanoflann result set that only counts, and ends the search once max_count points are found.
+  struct CountingResultSet {
+    Scalar radius2;
+    size_t max_count;
+    size_t count = 0;
+    void init() {}
+    void clear() { count = 0; }
+    size_t size() const { return count; }
+    bool full() const { return true; }
+    bool addPoint(Scalar dist, uint32_t) {
+      if (dist < radius2) ++count;
+      return count < max_count;
+    }
+    Scalar worstDist() const { return radius2; }
+  };
   using Adaptor = PointVectorAdaptor<Point, Scalar, Dim>;
   Adaptor adaptor_;
   nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<Scalar, Adaptor>, Adaptor, Dim, uint32_t> tree_;
