@@ -1,7 +1,10 @@
 // Project store throughput: write then read all poses of a 300,000-frame sequence, against two references run
-// in the same process: a bare SELECT loop over the same table (no records built) and a flat binary file.
+// in the same process: a bare SELECT loop over the same table (no records built) and a flat binary file. Also
+// the GUI's open (store, keyframes, every pose into ui::Session's maps), the timeline's per-draw reads
+// (ui/timeline_panel.cpp), whether reads stay linear (a tenth of the frames), and the peak memory.
 // Usage: bench_store [FRAMES] [REPEATS]
 #include <sqlite3.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,6 +12,7 @@
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -107,6 +111,56 @@ int main(int argc, char** argv) {
     checksum_rows += back->size();
   }
 
+  // Keyframes every 1000 frames, then the GUI's open: a new connection, the sequences, keyframes and every pose
+  // into the std::maps ui::Session keeps.
+  for (int64_t f = 0; f < frames; f += 1000) {
+    KeyframeRecord k;
+    k.sequence_id = seq_id;
+    k.frame = f;
+    k.cam_from_twin = poses[static_cast<size_t>(f)].cam_from_twin;
+    (*store)->PutKeyframe(k);
+  }
+  Samples open_gui, tenth, timeline;
+  std::map<int64_t, KeyframeRecord> key_map;
+  std::map<int64_t, FramePose> pose_map;
+  for (int r = 0; r < repeats; ++r) {
+    Timer t0;
+    auto gui = ProjectStore::Open(path);
+    auto sequences = (*gui)->ListSequences();
+    auto keys = (*gui)->ListKeyframes(seq_id);
+    auto all = (*gui)->ReadFramePoses(seq_id);
+    key_map.clear();
+    pose_map.clear();
+    for (KeyframeRecord& k : *keys) key_map[k.frame] = std::move(k);
+    for (FramePose& p : *all) pose_map[p.frame] = std::move(p);
+    open_gui.Add(t0);
+    if (!sequences.ok() || pose_map.size() != poses.size()) {
+      std::fprintf(stderr, "GUI open failed\n");
+      return 1;
+    }
+  }
+  for (int r = 0; r < repeats; ++r) {
+    Timer t0;
+    auto part = (*store)->ReadFramePoses(seq_id, frames / 2, frames / 2 + frames / 10 - 1);
+    tenth.Add(t0);
+    checksum_rows += part.ok() ? part->size() : 0;
+  }
+  // The timeline over the whole sequence at 1920 px: per column, the first keyframe and first pose in its range.
+  const int64_t width = 1920;
+  int64_t covered = 0;
+  for (int r = 0; r < repeats; ++r) {
+    Timer t0;
+    for (int draw = 0; draw < 100; ++draw) {
+      for (int64_t px = 0; px < width; ++px) {
+        const int64_t a = px * frames / width, b = std::max(a, (px + 1) * frames / width - 1);
+        auto k = key_map.lower_bound(a);
+        if (k != key_map.end() && k->first <= b) ++covered;
+        else if (auto p = pose_map.lower_bound(a); p != pose_map.end() && p->first <= b) ++covered;
+      }
+    }
+    timeline.Add(t0);
+  }
+
   // Reference 1: a bare SELECT loop over the same rows and columns, without building records.
   sqlite3* raw = nullptr;
   sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
@@ -185,6 +239,18 @@ int main(int argc, char** argv) {
   std::printf("  reference flat-file read      : %7.3f / %7.3f s\n", fr, cfr);
   std::printf("  target read < 0.5 s           : wall %s, cpu %s\n", rd < 0.5 ? "met" : "NOT met",
               cr < 0.5 ? "met" : "NOT met");
+  const double og = Median(open_gui.wall), cog = Median(open_gui.cpu), ct = Median(tenth.cpu);
+  const double draw_ms = 1e3 * Median(timeline.cpu) / 100;
+  std::printf("  GUI open (store, keyframes, poses into maps): %7.3f / %7.3f s  (cpu %.2f x bare SELECT loop); "
+              "target < 1 s: wall %s, cpu %s\n", og, cog, cog / cb, og < 1.0 ? "met" : "NOT met",
+              cog < 1.0 ? "met" : "NOT met");
+  std::printf("  read of a tenth of the frames : cpu %.2f x a tenth of the full read (1 = linear)\n", ct / (cr / 10));
+  std::printf("  timeline reads per draw (1920 px): %.3f ms cpu = %.3f of a 60 fps frame (covered %lld)\n", draw_ms,
+              draw_ms / (1e3 / 60.0), static_cast<long long>(covered / (100 * repeats)));
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  std::printf("  peak RSS                      : %.0f MiB (poses vector + maps + SQLite cache)\n",
+              usage.ru_maxrss / 1024.0);
   std::error_code ec;
   const double wal_bytes = fs::exists(path + "-wal", ec) ? static_cast<double>(fs::file_size(path + "-wal")) : 0.0;
   std::printf("  project file + WAL size       : %.1f MB\n",
