@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 
 #include "tracking/twin_view.h"
@@ -108,79 +109,104 @@ EdgeSearch SearchEdge(const cv::Mat& grey, const cv::Mat& gx, const cv::Mat& gy,
   return out;
 }
 
-}  // namespace
+// One camera of the snap: its edge images and its pose relative to the reference (left) camera.
+struct SnapView {
+  CameraModel camera;
+  Rigid3 view_from_ref;
+  cv::Mat grey, gx, gy;  // CV_32F, smoothed
+  std::unique_ptr<TwinView> twin_view;
+};
 
-StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
-                                        const Rigid3& init_cam_from_twin, const ContourSnapOptions& options) {
-  if (!options.Check()) return Status::Error("invalid contour snap options");
-  if (Status s = camera.Validate(); !s.ok()) return s;
+Status PrepareView(const cv::Mat& image, const CameraModel& camera, const Rigid3& view_from_ref,
+                   const PatientTwin& twin, const ContourSnapOptions& options, const char* which, SnapView* view) {
+  if (Status s = camera.Validate(); !s.ok()) return s.WithContext(which);
   if (image.empty() || image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
-    return Status::Error("contour snap needs an 8-bit grey or BGR image");
+    return Status::Error(std::string(which) + ": contour snap needs an 8-bit grey or BGR image");
   if (image.cols != camera.width || image.rows != camera.height)
-    return Status::Error("the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                         " but the camera is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
-  if (twin.structures.empty()) return Status::Error("the twin has no structures");
-  cv::Mat grey;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else grey = image;
-  grey.convertTo(grey, CV_32F);
-  if (options.gradient_sigma_px > 0) cv::GaussianBlur(grey, grey, cv::Size(0, 0), options.gradient_sigma_px);
-  cv::Mat gx, gy;
-  cv::Sobel(grey, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
-  cv::Sobel(grey, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
-
+    return Status::Error(std::string(which) + ": the image is " + std::to_string(image.cols) + "x" +
+                         std::to_string(image.rows) + " but the camera is " + std::to_string(camera.width) + "x" +
+                         std::to_string(camera.height));
+  view->camera = camera;
+  view->view_from_ref = view_from_ref;
+  if (image.channels() == 3) cv::cvtColor(image, view->grey, cv::COLOR_BGR2GRAY);
+  else view->grey = image;
+  view->grey.convertTo(view->grey, CV_32F);
+  if (options.gradient_sigma_px > 0)
+    cv::GaussianBlur(view->grey, view->grey, cv::Size(0, 0), options.gradient_sigma_px);
+  cv::Sobel(view->grey, view->gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(view->grey, view->gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
   TwinViewOptions view_options;
   view_options.raster_scale = 1.0;
   view_options.erode_px = 0;
   view_options.structures = options.structures;
-  TwinView view(camera, twin, view_options);
+  view->twin_view = std::make_unique<TwinView>(camera, twin, view_options);
+  return Status::Ok();
+}
 
+// A match: a twin point, the view it was seen in, the edge pixel it should project onto and the normal there.
+struct Match {
+  size_t view;
+  Eigen::Vector3d p_in_twin;
+  Eigen::Vector2d normal, target;
+};
+
+double Huber(double e, double k) {
+  const double a = std::abs(e);
+  return a <= k ? 0.5 * e * e : k * (a - 0.5 * k);
+}
+
+StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3& init_ref_from_twin,
+                                      const ContourSnapOptions& options) {
   ContourSnapResult result;
-  Rigid3 pose = init_cam_from_twin;
+  Rigid3 pose = init_ref_from_twin;  // reference (left) camera from twin
   const int rounds = static_cast<int>(std::max<size_t>(options.search_px.size(), 1));
   for (int round = 0; round < rounds; ++round) {
     const double range = options.search_px[static_cast<size_t>(std::min<int>(round, options.search_px.size() - 1))];
-    view.Render(pose);
-    const std::vector<ContourPoint> contour = SampleContour(view, options.samples);
-    if (contour.size() < 12)
+    std::vector<Match> matches;
+    int sampled = 0;
+    for (size_t v = 0; v < views.size(); ++v) {
+      SnapView& view = views[v];
+      const Rigid3 view_from_twin = view.view_from_ref * pose;
+      view.twin_view->Render(view_from_twin);
+      const std::vector<ContourPoint> contour = SampleContour(*view.twin_view, options.samples);
+      sampled += static_cast<int>(contour.size());
+      // The twin is brighter or darker than its surround along most of its rim: the polarity with the larger
+      // total contrast is kept for the view and round, so texture edges of the other sign are not taken.
+      std::vector<EdgeSearch> found(contour.size());
+      std::vector<Eigen::Vector2d> pixels(contour.size());
+      double positive = 0, negative = 0;
+      for (size_t i = 0; i < contour.size(); ++i) {
+        pixels[i] = view.camera.Project(view_from_twin * contour[i].p_in_twin);
+        if (!pixels[i].allFinite()) continue;
+        found[i] = SearchEdge(view.grey, view.gx, view.gy, pixels[i], contour[i].normal, range,
+                              options.contrast_window_px, options);
+        positive += found[i].positive_score;
+        negative += found[i].negative_score;
+      }
+      for (size_t i = 0; i < contour.size(); ++i) {
+        const double offset = positive >= negative ? found[i].best_positive : found[i].best_negative;
+        if (!pixels[i].allFinite() || !std::isfinite(offset)) continue;
+        matches.push_back({v, contour[i].p_in_twin, contour[i].normal, pixels[i] + offset * contour[i].normal});
+      }
+    }
+    if (sampled < 12)
       return Status::Error(round == 0 ? "the twin's silhouette is not in the image at the initial pose"
                                       : "the twin left the image while snapping");
-    // Matches: the twin point and the edge pixel it should project onto, with the normal.
-    // The twin is brighter or darker than its surround along most of its rim: the polarity with the larger total
-    // contrast is kept for the round, so texture edges of the other sign are not taken.
-    std::vector<Eigen::Vector3d> points;
-    std::vector<Eigen::Vector2d> normals, targets;
-    std::vector<EdgeSearch> found(contour.size());
-    std::vector<Eigen::Vector2d> pixels(contour.size());
-    double positive = 0, negative = 0;
-    for (size_t i = 0; i < contour.size(); ++i) {
-      pixels[i] = camera.Project(pose * contour[i].p_in_twin);
-      if (!pixels[i].allFinite()) continue;
-      found[i] = SearchEdge(grey, gx, gy, pixels[i], contour[i].normal, range, options.contrast_window_px, options);
-      positive += found[i].positive_score;
-      negative += found[i].negative_score;
-    }
-    for (size_t i = 0; i < contour.size(); ++i) {
-      const double offset = positive >= negative ? found[i].best_positive : found[i].best_negative;
-      if (!pixels[i].allFinite() || !std::isfinite(offset)) continue;
-      points.push_back(contour[i].p_in_twin);
-      normals.push_back(contour[i].normal);
-      targets.push_back(pixels[i] + offset * contour[i].normal);
-    }
-    result.sampled = static_cast<int>(contour.size());
-    result.matched = static_cast<int>(points.size());
-    if (points.size() < 12) return Status::Error("too few contour points found a matching image edge");
+    result.sampled = sampled;
+    result.matched = static_cast<int>(matches.size());
+    if (matches.size() < 12) return Status::Error("too few contour points found a matching image edge");
     auto residuals = [&](const Rigid3& T, std::vector<double>* r) {
-      r->resize(points.size());
-      for (size_t i = 0; i < points.size(); ++i) {
-        const Eigen::Vector2d u = camera.Project(T * points[i]);
-        (*r)[i] = u.allFinite() ? normals[i].dot(u - targets[i]) : 0.0;
+      r->resize(matches.size());
+      for (size_t i = 0; i < matches.size(); ++i) {
+        const Match& m = matches[i];
+        const Eigen::Vector2d u = views[m.view].camera.Project(views[m.view].view_from_ref * (T * m.p_in_twin));
+        (*r)[i] = u.allFinite() ? m.normal.dot(u - m.target) : 0.0;
       }
     };
     auto rms = [](const std::vector<double>& r) {
-      double s = 0;
-      for (double x : r) s += x * x;
-      return r.empty() ? 0.0 : std::sqrt(s / static_cast<double>(r.size()));
+      double sum = 0;
+      for (double x : r) sum += x * x;
+      return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
     };
     std::vector<double> r;
     residuals(pose, &r);
@@ -190,24 +216,28 @@ StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel&
       Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
       Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
       double cost = 0;
-      for (size_t i = 0; i < points.size(); ++i) {
-        const Eigen::Vector3d p = pose * points[i];
+      for (size_t i = 0; i < matches.size(); ++i) {
+        const Match& m = matches[i];
+        const SnapView& view = views[m.view];
+        const Eigen::Vector3d q = pose * m.p_in_twin;       // reference camera
+        const Eigen::Vector3d p = view.view_from_ref * q;   // this view's camera
         if (!(p.z() > 1e-6)) continue;
-        // d(pixel)/d(p) for the pinhole part; d(p)/d(rho, omega) = [I, -[p]x] for a left perturbation.
+        // d(pixel)/d(p) for the pinhole part; d(q)/d(rho, omega) = [I, -[q]x] for a left perturbation of the
+        // reference pose, and d(p)/d(q) = R_view_from_ref.
         Eigen::Matrix<double, 2, 3> dpi;
-        dpi << camera.fx / p.z(), 0, -camera.fx * p.x() / (p.z() * p.z()), 0, camera.fy / p.z(),
-            -camera.fy * p.y() / (p.z() * p.z());
-        Eigen::Matrix<double, 3, 6> dp;
-        dp.leftCols<3>().setIdentity();
-        dp(0, 3) = 0, dp(0, 4) = p.z(), dp(0, 5) = -p.y();
-        dp(1, 3) = -p.z(), dp(1, 4) = 0, dp(1, 5) = p.x();
-        dp(2, 3) = p.y(), dp(2, 4) = -p.x(), dp(2, 5) = 0;
-        const Eigen::Matrix<double, 1, 6> J = normals[i].transpose() * dpi * dp;
+        dpi << view.camera.fx / p.z(), 0, -view.camera.fx * p.x() / (p.z() * p.z()), 0, view.camera.fy / p.z(),
+            -view.camera.fy * p.y() / (p.z() * p.z());
+        Eigen::Matrix<double, 3, 6> dq;
+        dq.leftCols<3>().setIdentity();
+        dq(0, 3) = 0, dq(0, 4) = q.z(), dq(0, 5) = -q.y();
+        dq(1, 3) = -q.z(), dq(1, 4) = 0, dq(1, 5) = q.x();
+        dq(2, 3) = q.y(), dq(2, 4) = -q.x(), dq(2, 5) = 0;
+        const Eigen::Matrix<double, 1, 6> J = m.normal.transpose() * dpi * view.view_from_ref.RotationMatrix() * dq;
         const double e = r[i], a = std::abs(e);
         const double w = a <= options.huber_px ? 1.0 : options.huber_px / a;
         H += w * J.transpose() * J;
         g += w * J.transpose() * e;
-        cost += a <= options.huber_px ? 0.5 * e * e : options.huber_px * (a - 0.5 * options.huber_px);
+        cost += Huber(e, options.huber_px);
       }
       Eigen::Matrix<double, 6, 6> A = H;
       for (int d = 0; d < 6; ++d) A(d, d) += options.damping * H(d, d) + 1e-9;
@@ -217,10 +247,7 @@ StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel&
       std::vector<double> rc;
       residuals(candidate, &rc);
       double new_cost = 0;
-      for (double e : rc) {
-        const double a = std::abs(e);
-        new_cost += a <= options.huber_px ? 0.5 * e * e : options.huber_px * (a - 0.5 * options.huber_px);
-      }
+      for (double e : rc) new_cost += Huber(e, options.huber_px);
       if (new_cost > cost) break;  // no further descent with these matches
       pose = candidate;
       r = rc;
@@ -236,6 +263,33 @@ StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel&
   }
   result.cam_from_twin = pose;
   return result;
+}
+
+}  // namespace
+
+StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
+                                        const Rigid3& init_cam_from_twin, const ContourSnapOptions& options) {
+  if (!options.Check()) return Status::Error("invalid contour snap options");
+  if (twin.structures.empty()) return Status::Error("the twin has no structures");
+  std::vector<SnapView> views(1);
+  if (Status s = PrepareView(image, camera, Rigid3::Identity(), twin, options, "image", &views[0]); !s.ok()) return s;
+  return SnapViews(views, init_cam_from_twin, options);
+}
+
+StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat& right,
+                                              const Calibration& calibration, const PatientTwin& twin,
+                                              const Rigid3& init_cam_from_twin, const ContourSnapOptions& options) {
+  if (!options.Check()) return Status::Error("invalid contour snap options");
+  if (!calibration.IsStereo()) return Status::Error("stereo contour snap needs a stereo calibration (R, T)");
+  if (twin.structures.empty()) return Status::Error("the twin has no structures");
+  std::vector<SnapView> views(2);
+  if (Status s = PrepareView(left, calibration.left, Rigid3::Identity(), twin, options, "left", &views[0]); !s.ok())
+    return s;
+  if (Status s = PrepareView(right, *calibration.right, *calibration.right_from_left, twin, options, "right",
+                             &views[1]);
+      !s.ok())
+    return s;
+  return SnapViews(views, init_cam_from_twin, options);
 }
 
 }  // namespace twinlabel

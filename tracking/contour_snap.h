@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "assets/calibration_io.h"
 #include "core/camera_model.h"
 #include "core/rigid3.h"
 #include "core/status.h"
@@ -40,8 +41,8 @@ struct ContourSnapOptions {
 struct ContourSnapResult {
   Rigid3 cam_from_twin;
   int rounds = 0;
-  int matched = 0;         // contour samples matched to an edge in the last round
-  int sampled = 0;         // contour samples in the last round
+  int matched = 0;         // contour samples matched to an edge in the last round (all views)
+  int sampled = 0;         // contour samples in the last round (all views)
   double rms_before_px = 0;  // RMS distance along the normals to the matched edges, first round, before moving
   double rms_px = 0;       // the same after the last round
   bool converged = false;
@@ -51,5 +52,11 @@ struct ContourSnapResult {
 // Fails on bad input, when the twin is not in view, or when too few contour points find an edge.
 StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
                                         const Rigid3& init_cam_from_twin, const ContourSnapOptions& options = {});
+
+// The same over both views of a stereo pair (raw images of the calibration's cameras): every contour point of each
+// view adds its edge distance, and the pose (left camera, cam_from_twin) is solved over all of them.
+StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat& right,
+                                              const Calibration& calibration, const PatientTwin& twin,
+                                              const Rigid3& init_cam_from_twin, const ContourSnapOptions& options = {});
 
 }  // namespace twinlabel

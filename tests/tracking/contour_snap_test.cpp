@@ -94,6 +94,52 @@ TEST(ContourSnap, ConvergesFrom5mm5degOffsets) { RunSnaps(false); }
 
 TEST(ContourSnap, ConvergesThroughLensDistortion) { RunSnaps(true); }
 
+TEST(ContourSnap, StereoPairUsesBothViews) {
+  SynthSceneOptions so;
+  so.preset = SynthPreset::kStereo;
+  so.num_frames = 40;
+  so.seed = 5;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const Calibration calibration = scene.MakeCalibration();
+  const PatientTwin& twin = scene.kidney.twin;
+  const TriangleMesh& kidney = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
+  const Offset offsets[] = {{5, {1, 0, 0}, Eigen::Vector3d(5, 0, 0)}, {5, {0, 1, 1}, Eigen::Vector3d(0, -3, 4)},
+                            {5, {0, 0, 1}, Eigen::Vector3d(-4, 0, -3)}};
+  double sum_before = 0, sum_mono = 0, sum_stereo = 0;
+  int n = 0;
+  for (int frame : {10, 30}) {
+    const SynthFrame left = renderer.Render(frame, SynthView::kLeft);
+    const SynthFrame right = renderer.Render(frame, SynthView::kRight);
+    const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+    for (const Offset& o : offsets) {
+      const Rigid3 init = Apply(truth, o);
+      auto stereo = SnapContourStereo(left.bgr, right.bgr, calibration, twin, init);
+      ASSERT_TRUE(stereo.ok()) << stereo.status().message();
+      auto mono = SnapContour(left.bgr, scene.camera, twin, init);
+      ASSERT_TRUE(mono.ok()) << mono.status().message();
+      const double before = MeanVertexError(kidney, init, truth);
+      const double after = MeanVertexError(kidney, stereo->cam_from_twin, truth);
+      const double after_mono = MeanVertexError(kidney, mono->cam_from_twin, truth);
+      std::printf("[ contour snap stereo ] frame %d: %.2f -> %.2f mm (left view alone %.2f mm), %d/%d matched in both "
+                  "views\n",
+                  frame, before, after, after_mono, stereo->matched, stereo->sampled);
+      EXPECT_GT(stereo->sampled, mono->sampled);  // contour points from both views
+      EXPECT_LT(after, 0.45 * before);
+      sum_before += before;
+      sum_mono += after_mono;
+      sum_stereo += after;
+      ++n;
+    }
+  }
+  std::printf("[ contour snap stereo ] mean over %d starts: %.2f -> %.2f mm (left view alone %.2f mm)\n", n,
+              sum_before / n, sum_stereo / n, sum_mono / n);
+  Calibration mono_calibration = calibration;
+  mono_calibration.right.reset();
+  const SynthFrame left = renderer.Render(10, SynthView::kLeft);
+  EXPECT_FALSE(SnapContourStereo(left.bgr, left.bgr, mono_calibration, twin, scene.frames[10].cam_from_twin).ok());
+}
+
 TEST(ContourSnap, RefusesBadInputAndAnOutOfViewTwin) {
   TrackingSceneOptions so;
   so.frames = 1;
