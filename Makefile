@@ -6,7 +6,7 @@ XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 LAUNCHER := $(shell command -v ccache >/dev/null 2>&1 && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 DEMO ?= demo
 
-.PHONY: deps configure build test demo bench clean
+.PHONY: deps configure build test demo bench clean sanitize-configure test-sanitize fuzz-smoke
 
 deps:
 	scripts/install-deps.sh
@@ -30,6 +30,27 @@ bench: deps
 	cmake -S . -B $(BUILD)-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DTWINLABEL_BUILD_BENCH=ON $(LAUNCHER)
 	cmake --build $(BUILD)-bench -j $(JOBS)
 	@echo "benchmarks built in $(BUILD)-bench/bench/ (run bench_ui under xvfb-run)"
+
+# One clang folder serves both the AddressSanitizer + UndefinedBehaviorSanitizer unit suite and the libFuzzer
+# targets (issue 12), so the libraries are compiled once. -O1 and line tables keep the instrumented build short
+# and its reports readable. No GUI: ui/ is covered by `make test`.
+SAN_BUILD ?= build-fuzz
+SAN_CTEST_ARGS ?=
+SAN_ENV := ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+sanitize-configure: deps
+	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
+	  -DTWINLABEL_SANITIZE=ON -DTWINLABEL_FUZZ=ON -DTWINLABEL_BUILD_TESTS=ON -DTWINLABEL_BUILD_GUI=OFF \
+	  -DTWINLABEL_BUILD_BENCH=OFF $(LAUNCHER)
+
+test-sanitize: sanitize-configure
+	$(SAN_ENV) cmake --build $(SAN_BUILD) -j $(JOBS)
+	cd $(SAN_BUILD) && $(SAN_ENV) TWINLABEL_SANITIZED=1 ctest --output-on-failure -j $(JOBS) $(SAN_CTEST_ARGS)
+
+# A short run of each fuzz target in the same folder (FUZZ_SECONDS each).
+FUZZ_SECONDS ?= 20
+fuzz-smoke: sanitize-configure
+	FUZZ_BUILD=$(SAN_BUILD) scripts/fuzz.sh $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(BUILD)

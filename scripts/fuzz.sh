@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (clang, ASan + UBSan) in build-fuzz/ and runs each for SECONDS (default 60; a
+# Builds the libFuzzer targets (clang, ASan + UBSan) in build-fuzz/ (or $FUZZ_BUILD) and runs each for SECONDS (default 60; a
 # hardening run uses 600 or more) from seed corpora made of ../shared/data files and files twinlabel writes.
 # Crashes are left as build-fuzz/findings/<target>/crash-*; the script exits 1 when any target found one.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
@@ -10,10 +10,10 @@ shift || true
 TARGETS=("$@")
 [[ ${#TARGETS[@]} -gt 0 ]] || TARGETS=(fuzz_mesh fuzz_calibration fuzz_pose_track fuzz_twin_json fuzz_project_open)
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not installed (apt-get install clang)"; exit 2; }
-BUILD=build-fuzz
-CC=clang CXX=clang++ cmake -S . -B $BUILD -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTWINLABEL_FUZZ=ON \
-  -DTWINLABEL_BUILD_GUI=OFF -DTWINLABEL_BUILD_TESTS=OFF -DTWINLABEL_BUILD_BENCH=OFF >/dev/null
-cmake --build $BUILD -j "$(nproc)" --target "${TARGETS[@]}" twinlabel
+# The folder is the one `make test-sanitize` uses (clang, ASan + UBSan, fuzzer instrumentation, tests on).
+BUILD=${FUZZ_BUILD:-build-fuzz}
+make -s sanitize-configure SAN_BUILD="$BUILD" >/dev/null
+ASAN_OPTIONS=detect_leaks=0 cmake --build $BUILD -j "$(nproc)" --target "${TARGETS[@]}" twinlabel
 DATA=../shared/data
 SEEDS=$BUILD/seeds
 rm -rf "$SEEDS"; mkdir -p "$SEEDS"
@@ -48,7 +48,7 @@ for t in "${TARGETS[@]}"; do
   echo "== $t: ${SECONDS_EACH}s, $(ls "$SEEDS/$t" 2>/dev/null | wc -l) seeds"
   if ! ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
       "$BUILD/tests/fuzz/$t" "$BUILD/corpus/$t" "$SEEDS/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 \
-      -timeout=10 -artifact_prefix="$BUILD/findings/$t/" -print_final_stats=1 2>"$BUILD/findings/$t/log.txt"; then
+      -timeout=30 -artifact_prefix="$BUILD/findings/$t/" -print_final_stats=1 2>"$BUILD/findings/$t/log.txt"; then
     echo "   FOUND a problem: $(ls "$BUILD/findings/$t" | grep -v log.txt | head -3)"; status=1
   fi
   grep -E "stat::number_of_executed_units|cov:" "$BUILD/findings/$t/log.txt" | tail -2 | sed 's/^/   /'

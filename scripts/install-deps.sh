@@ -10,6 +10,7 @@ PACKAGES=(
   libglfw3-dev libimgui-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev
   xvfb xauth xdotool x11-apps imagemagick sqlite3 python3-numpy
+  clang libclang-rt-14-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
