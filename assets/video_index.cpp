@@ -14,6 +14,7 @@ extern "C" {
 #include <numeric>
 #include <unistd.h>
 
+#include "assets/user_cache.h"
 #include "assets/video_ffmpeg_util.h"
 
 namespace twinlabel {
@@ -268,30 +269,7 @@ StatusOr<VideoIndex> LoadVideoIndex(const std::string& cache_path, const std::st
 }
 
 std::string DefaultVideoIndexCachePath(const std::string& video_path) {
-  namespace fs = std::filesystem;
-  fs::path root;
-  if (const char* dir = std::getenv("TWINLABEL_CACHE_DIR"); dir != nullptr && *dir != '\0') {
-    root = dir;
-  } else if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0') {
-    root = fs::path(xdg) / "twinlabel";
-  } else if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') {
-    root = fs::path(home) / ".cache" / "twinlabel";
-  } else {
-    std::error_code ignored;
-    root = fs::temp_directory_path(ignored) / "twinlabel-cache";
-  }
-  std::error_code error;
-  fs::path absolute = fs::absolute(video_path, error);
-  if (error) absolute = video_path;
-  const std::string key = absolute.lexically_normal().string();
-  uint64_t hash = 1469598103934665603ull;  // FNV-1a, 64 bit
-  for (unsigned char c : key) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
-  return (root / "video-index" / (absolute.filename().string() + "-" + hex + ".twinlabel-index")).string();
+  return UserCacheFile(video_path, "video-index", ".twinlabel-index");
 }
 
 Status SaveVideoIndex(const VideoIndex& index, const std::string& cache_path, const std::string& video_path) {

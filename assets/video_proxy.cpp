@@ -6,12 +6,23 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
+#include "assets/user_cache.h"
 #include "assets/video_source.h"
 #include "assets/video_writer.h"
 
 namespace twinlabel {
 
-std::string ScrubProxyPath(const std::string& video_path) { return video_path + ".proxy.mp4"; }
+std::string ScrubProxyPath(const std::string& video_path) {
+  return UserCacheFile(video_path, "scrub-proxy", ".proxy.mp4");
+}
+
+bool ScrubProxyIsCurrent(const std::string& video_path, const std::string& proxy_path) {
+  namespace fs = std::filesystem;
+  std::error_code e1, e2;
+  const auto video_time = fs::last_write_time(video_path, e1);
+  const auto proxy_time = fs::last_write_time(proxy_path, e2);
+  return !e1 && !e2 && proxy_time >= video_time && fs::file_size(proxy_path, e2) > 0 && !e2;
+}
 
 StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const std::string& proxy_path,
                                            const ScrubProxyOptions& options) {
@@ -32,8 +43,19 @@ StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const 
   writer_options.max_b_frames = 0;
   writer_options.crf = options.crf;
   writer_options.preset = "ultrafast";
-  auto writer = VideoWriter::Open(proxy_path, result.width, result.height, writer_options);
+  // Written under a temporary name and renamed when complete, so a crash or a cancel never leaves a proxy that
+  // looks finished.
+  namespace fs = std::filesystem;
+  std::error_code ignored;
+  if (const fs::path folder = fs::path(proxy_path).parent_path(); !folder.empty()) fs::create_directories(folder, ignored);
+  const std::string part_path = proxy_path + ".part.mp4";
+  auto writer = VideoWriter::Open(part_path, result.width, result.height, writer_options);
   if (!writer.ok()) return writer.status();
+  auto fail = [&](const Status& status) {
+    (*writer)->Close();
+    fs::remove(part_path, ignored);
+    return status;
+  };
   cv::Mat small;
   for (int64_t i = 0; i < info.frame_count; ++i) {
     if (options.cancel != nullptr && options.cancel->load()) {
@@ -41,24 +63,24 @@ StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const 
       break;
     }
     auto frame = (*source)->Frame(i);
-    if (!frame.ok()) {
-      (*writer)->Close();
-      std::error_code ignored;
-      std::filesystem::remove(proxy_path, ignored);
-      return frame.status().WithContext("scrub proxy of " + video_path);
-    }
+    if (!frame.ok()) return fail(frame.status().WithContext("scrub proxy of " + video_path));
     cv::resize(*frame, small, cv::Size(result.width, result.height), 0, 0, cv::INTER_AREA);
     Status status = (*writer)->Write(small);
-    if (!status.ok()) return status;
+    if (!status.ok()) return fail(status.WithContext("scrub proxy " + part_path));
     ++result.frames_written;
     if (options.progress != nullptr) options.progress->store(double(i + 1) / double(info.frame_count));
   }
   Status closed = (*writer)->Close();
-  if (result.cancelled) {
-    std::error_code ignored;
-    std::filesystem::remove(proxy_path, ignored);
-  } else if (!closed.ok()) {
-    return closed;
+  if (result.cancelled || !closed.ok()) {
+    fs::remove(part_path, ignored);
+    if (!closed.ok() && !result.cancelled) return closed;
+  } else {
+    std::error_code error;
+    fs::rename(part_path, proxy_path, error);
+    if (error) {
+      fs::remove(part_path, ignored);
+      return Status::Error("cannot move the scrub proxy to " + proxy_path + ": " + error.message());
+    }
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -33,7 +33,10 @@ struct ScrubProxyResult {
 StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const std::string& proxy_path,
                                            const ScrubProxyOptions& options = {});
 
-// Default proxy location for a video: "<video>.proxy.mp4".
+// Default proxy location for a video: in the user's cache folder (assets/user_cache.h), scrub-proxy/.
 std::string ScrubProxyPath(const std::string& video_path);
+// Whether a proxy file exists and was written after the video last changed (the caller still checks that its
+// frame count matches the video's).
+bool ScrubProxyIsCurrent(const std::string& video_path, const std::string& proxy_path);
 
 }  // namespace twinlabel

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "assets/video_proxy.h"
 #include "assets/video_source.h"
 
 namespace {
@@ -72,18 +73,37 @@ int main(int argc, char** argv) {
   const double open_s = Seconds(start);
   const int64_t n = (*source)->info().frame_count;
   const int gop = (*source)->info().max_gop;
-  std::vector<uint64_t> hashes(static_cast<size_t>(n));
+  // Timed: the decode loop alone (each frame checked for size, so it cannot be optimised away). The hashes that
+  // the seek test compares against come from a second sequential pass, outside the timing.
   start = Clock::now();
-  for (int64_t i = 0; i < n; ++i) hashes[i] = Hash(*(*source)->Frame(i));
+  int64_t decoded = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    auto frame = (*source)->Frame(i);
+    if (frame.ok() && frame->cols == 1280) ++decoded;
+  }
   const double ours_s = Seconds(start);
+  if (decoded != n) {
+    std::fprintf(stderr, "bench_video: only %lld of %lld frames decoded\n", static_cast<long long>(decoded),
+                 static_cast<long long>(n));
+    return 1;
+  }
+  std::vector<uint64_t> hashes(static_cast<size_t>(n));
+  {
+    auto reference = twinlabel::VideoSource::Open(path, uncached);
+    for (int64_t i = 0; i < n; ++i) hashes[i] = Hash(*(*reference)->Frame(i));
+  }
   const double cli_null_s = TimeShell("ffmpeg -nostdin -v error -i " + path + " -f null -");
   const double cli_bgr_s = TimeShell("ffmpeg -nostdin -v error -i " + path + " -pix_fmt bgr24 -f null -");
   const double per_frame = ours_s / double(n);
   std::printf("file: %s, %lld frames 1280x1024, GOP %d, index scan + open %.3f s\n", path.c_str(),
               static_cast<long long>(n), gop, open_s);
-  std::printf("sequential decode: ours %.3f s (%.1f fps, to BGR + hash), ffmpeg -f null %.3f s, ffmpeg bgr24 -f null "
-              "%.3f s; ratio ours/ffmpeg-null %.2f, ours/ffmpeg-bgr24 %.2f\n",
-              ours_s, double(n) / ours_s, cli_null_s, cli_bgr_s, ours_s / cli_null_s, ours_s / cli_bgr_s);
+  // Throughput ratios (frames/s ours over frames/s ffmpeg; goal >= 0.95 against -f null). The CLI's time includes
+  // its start and probe, so ours includes the open (index scan) too.
+  const double ours_total_s = open_s + ours_s;
+  std::printf("sequential decode: ours %.3f s + open %.3f s (%.1f fps, to BGR), ffmpeg -f null %.3f s, ffmpeg bgr24 "
+              "-f null %.3f s; throughput ours/ffmpeg-null %.2f, ours/ffmpeg-bgr24 %.2f\n",
+              ours_s, open_s, double(n) / ours_s, cli_null_s, cli_bgr_s, cli_null_s / ours_total_s,
+              cli_bgr_s / ours_total_s);
 
   // 2. Random exact seeks (no cache) vs the time to decode one GOP sequentially.
   std::mt19937 rng(42);
@@ -138,7 +158,7 @@ int main(int argc, char** argv) {
     const int64_t middle = std::min<int64_t>(n - 31, gop + gop / 2);
     (*stepper)->Frame(middle);
     const int64_t decoded_before = (*stepper)->stats().frames_decoded;
-    std::vector<double> back_ms, forward_ms;
+    std::vector<double> back_ms, forward_cached_ms, forward_new_ms;
     for (int64_t i = middle - 1; i >= middle - 30; --i) {
       start = Clock::now();
       (*stepper)->Frame(i);
@@ -147,13 +167,42 @@ int main(int argc, char** argv) {
     for (int64_t i = middle - 29; i <= middle + 30; ++i) {
       start = Clock::now();
       (*stepper)->Frame(i);
-      forward_ms.push_back(1e3 * Seconds(start));
+      (i <= middle ? forward_cached_ms : forward_new_ms).push_back(1e3 * Seconds(start));
     }
     const int64_t decoded = (*stepper)->stats().frames_decoded - decoded_before;
-    std::printf("neighbour steps (cache on): back p50 %.2f ms, forward p50 %.2f ms, %lld decodes for 90 steps; "
-                "ratio step/one-frame-decode %.2f\n",
-                Percentile(back_ms, 0.5), Percentile(forward_ms, 0.5), static_cast<long long>(decoded),
-                Percentile(back_ms, 0.5) / (1e3 * per_frame));
+    std::printf("neighbour steps (cache on): back p50 %.2f ms, forward over cached frames p50 %.2f ms, forward "
+                "to new frames p50 %.2f ms; %lld decodes for 90 steps; ratio back step/one-frame-decode %.2f "
+                "(goal: cached step <= 2 ms)\n",
+                Percentile(back_ms, 0.5), Percentile(forward_cached_ms, 0.5), Percentile(forward_new_ms, 0.5),
+                static_cast<long long>(decoded), Percentile(back_ms, 0.5) / (1e3 * per_frame));
+  }
+
+  // 5. Scrub proxy: build it, then 200 random exact accesses without a cache (goal <= 16 ms each).
+  {
+    const std::string proxy_path = (dir / "bench_1280x1024_gop120.proxy.mp4").string();
+    start = Clock::now();
+    auto built = twinlabel::BuildScrubProxy(path, proxy_path);
+    const double build_s = Seconds(start);
+    if (!built.ok()) {
+      std::fprintf(stderr, "%s\n", built.status().message().c_str());
+      return 1;
+    }
+    auto proxy = twinlabel::VideoSource::Open(proxy_path, uncached);
+    std::vector<double> proxy_ms;
+    for (int64_t t : targets) {
+      start = Clock::now();
+      auto frame = (*proxy)->Frame(t);
+      proxy_ms.push_back(1e3 * Seconds(start));
+      if (!frame.ok()) {
+        std::fprintf(stderr, "proxy frame %lld: %s\n", static_cast<long long>(t), frame.status().message().c_str());
+        return 1;
+      }
+    }
+    std::printf("scrub proxy %dx%d built in %.2f s (%.0f fps); random access (200, uncached): p50 %.2f ms, p95 %.2f ms; "
+                "ratio proxy p50 / full-resolution seek p50 %.3f\n",
+                built->width, built->height, build_s, double(built->frames_written) / build_s,
+                Percentile(proxy_ms, 0.5), Percentile(proxy_ms, 0.95),
+                Percentile(proxy_ms, 0.5) / Percentile(seek_ms, 0.5));
   }
   return 0;
 }

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -97,6 +98,10 @@ TEST(ScrubProxyTest, AllIntraProxyHasTheSameFramesAtLowResolution) {
   EXPECT_EQ(result->width, 160);
   EXPECT_EQ(result->height, 120);
   EXPECT_DOUBLE_EQ(progress.load(), 1.0);
+  // In the cache folder, not beside the video; complete, so no temporary file is left.
+  EXPECT_NE(std::filesystem::path(proxy_path).parent_path(), std::filesystem::path(video).parent_path());
+  EXPECT_FALSE(std::filesystem::exists(proxy_path + ".part.mp4"));
+  EXPECT_TRUE(ScrubProxyIsCurrent(video, proxy_path));
   VideoOpenOptions open_options;
   open_options.use_index_cache = false;
   auto proxy = VideoSource::Open(proxy_path, open_options);
@@ -114,6 +119,10 @@ TEST(ScrubProxyTest, AllIntraProxyHasTheSameFramesAtLowResolution) {
     cv::resize(*(*source)->Frame(f == 74 ? 70 : f + 4), other, cv::Size(160, 120), 0, 0, cv::INTER_AREA);
     EXPECT_LT(cv::norm(p, small, cv::NORM_L1), cv::norm(p, other, cv::NORM_L1)) << "frame " << f;
   }
+  // A video changed after its proxy was made makes the proxy stale.
+  std::filesystem::last_write_time(video, std::filesystem::last_write_time(proxy_path) + std::chrono::seconds(5));
+  EXPECT_FALSE(ScrubProxyIsCurrent(video, proxy_path));
+  EXPECT_FALSE(ScrubProxyIsCurrent(video, proxy_path + ".missing"));
 }
 
 TEST(ScrubProxyTest, CancelStopsAndRemovesThePartialFile) {
@@ -130,6 +139,7 @@ TEST(ScrubProxyTest, CancelStopsAndRemovesThePartialFile) {
   EXPECT_TRUE(result->cancelled);
   EXPECT_EQ(result->frames_written, 0);
   EXPECT_FALSE(std::filesystem::exists(dir.File("p.mp4")));
+  EXPECT_FALSE(std::filesystem::exists(dir.File("p.mp4.part.mp4")));
 }
 
 }  // namespace
