@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -68,9 +69,13 @@ struct LandmarkState {
   std::string message;
 };
 
+struct AppState;
 struct BackgroundJob {
   std::shared_ptr<Job> job;
   std::shared_ptr<std::thread> thread;
+  // Run once on the UI thread after the job finished (e.g. re-read the poses a track job wrote).
+  std::function<void(AppState&)> on_finished;
+  bool finish_handled = false;
 };
 
 struct AppState {
@@ -93,6 +98,12 @@ struct AppState {
   unsigned int frame_texture = 0;
   int frame_tex_w = 0, frame_tex_h = 0;
   double last_decode_ms = 0;
+  // Scrub proxy (assets/video_proxy.h): a small all-intra copy of the video, shown while the timeline is dragged.
+  std::shared_ptr<VideoSource> proxy;
+  std::unique_ptr<FrameFetcher> proxy_fetcher;
+  int64_t proxy_requested = -1;
+  bool scrubbing = false;      // the scrubber is held this frame
+  bool showing_proxy = false;  // the frame texture holds a proxy frame
 
   std::unique_ptr<TwinRenderer> renderer;
   bool overlay_dirty = true;

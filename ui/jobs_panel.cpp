@@ -1,27 +1,55 @@
 // Background jobs (core/job.h): progress, status text, cancel; finished jobs can be cleared.
 #include <imgui.h>
 
+#include "ui/background_jobs.h"
 #include "ui/panels.h"
 
 namespace twinlabel::ui {
 
+namespace {
+
+void StartButtons(AppState& app) {
+  if (!app.session) return;
+  const bool tracking = JobRunning(app, "track");
+  ImGui::BeginDisabled(tracking || app.session->keyframes().empty());
+  if (ImGui::Button("Track sequence")) StartTrackJob(app, /*force=*/false);
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+    ImGui::SetTooltip("propagate the keyframe poses to every frame (intervals whose keyframes changed)");
+  ImGui::SameLine();
+  if (ImGui::Button("Re-track all")) StartTrackJob(app, /*force=*/true);
+  ImGui::EndDisabled();
+  ImGui::BeginDisabled(JobRunning(app, "scrub proxy") || !app.session->video());
+  if (ImGui::Button(app.proxy ? "Rebuild scrub proxy" : "Build scrub proxy")) StartScrubProxyJob(app);
+  ImGui::EndDisabled();
+  if (app.proxy)
+    ImGui::TextDisabled("scrub proxy: %dx%d, shown while the timeline is dragged", app.proxy->info().width,
+                        app.proxy->info().height);
+  else
+    ImGui::TextDisabled("no scrub proxy: dragging the timeline decodes full frames");
+  ImGui::Separator();
+}
+
+}  // namespace
+
 void DrawJobsPanel(AppState& app) {
+  StartButtons(app);
   if (app.jobs.empty()) ImGui::TextDisabled("no background jobs");
   for (size_t i = 0; i < app.jobs.size(); ++i) {
     Job& job = *app.jobs[i].job;
     ImGui::PushID(static_cast<int>(i));
     ImGui::Text("%s [%s] %.1f s", job.name().c_str(), JobStateName(job.state()), job.WallSeconds());
-    ImGui::ProgressBar(static_cast<float>(job.progress()), ImVec2(-70, 0), job.status_text().c_str());
+    ImGui::ProgressBar(static_cast<float>(job.progress()), ImVec2(-70, 0));
     ImGui::SameLine();
     ImGui::BeginDisabled(job.IsFinished() || job.IsCancelRequested());
     if (ImGui::Button("Cancel")) job.RequestCancel();
     ImGui::EndDisabled();
+    if (const std::string text = job.status_text(); !text.empty()) ImGui::TextWrapped("%s", text.c_str());
     if (job.state() == JobState::kFailed) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", job.error().c_str());
     ImGui::PopID();
   }
   if (!app.jobs.empty() && ImGui::Button("Clear finished")) {
     for (auto it = app.jobs.begin(); it != app.jobs.end();) {
-      if (it->job->IsFinished()) {
+      if (it->job->IsFinished() && it->finish_handled) {
         if (it->thread && it->thread->joinable()) it->thread->join();
         it = app.jobs.erase(it);
       } else {

@@ -100,6 +100,7 @@ void Session::LoadAssets(Job* job) {
   auto video = VideoSource::Open(video_path, video_options);
   if (video.ok()) {
     video_ = std::shared_ptr<VideoSource>(std::move(video).value());
+    video_path_ = video_path;
     if (camera_.width == 0) {
       // No calibration: a guess (60 degree horizontal field of view) so that the twin can still be shown.
       const VideoInfo& info = video_->info();
@@ -145,6 +146,7 @@ Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
     auto video = VideoSource::Open(abs);
     if (!video.ok()) return video.status().WithContext(abs);
     video_ = std::shared_ptr<VideoSource>(std::move(video).value());
+    video_path_ = abs;
     if (Status s = SaveUiState("relink.video", abs); !s.ok()) return s;
   } else if (kind == LoadProblem::Kind::kTwin) {
     auto twin = LoadTwin(abs);

@@ -47,6 +47,8 @@ class Session {
   PatientTwin* mutable_twin() { return twin_ ? twin_.get() : nullptr; }
   // Shared with the decoder thread (VideoSource is thread-safe).
   std::shared_ptr<VideoSource> video() const { return video_; }
+  // The file the video was opened from (empty when it could not be opened).
+  const std::string& video_path() const { return video_path_; }
   const std::vector<LoadProblem>& problems() const { return problems_; }
   int64_t frame_count() const;
   double fps() const;
@@ -126,6 +128,7 @@ class Session {
   std::vector<LoadProblem> problems_;
   std::map<int64_t, KeyframeRecord> keyframes_;
   std::map<int64_t, FramePose> frame_poses_;
+  std::string video_path_;
   std::vector<AnomalyRecord> anomalies_;
   std::map<int64_t, Rigid3> drafts_;
   int64_t frame_ = 0;

@@ -33,7 +33,8 @@ void DrawStatusBar(AppState& app) {
       ImGui::TextDisabled("%s", PoseOriginName(s.pose_origin()));
     }
     ImGui::SameLine(0, 20);
-    ImGui::Text("| %.0f fps  %.1f ms  decode %.1f ms", app.ui_fps, app.frame_ms, app.last_decode_ms);
+    ImGui::Text("| %.0f fps  %.1f ms  decode %.1f ms%s", app.ui_fps, app.frame_ms, app.last_decode_ms,
+                app.showing_proxy ? "  (scrub proxy)" : "");
     if (s.store().read_only()) {
       ImGui::SameLine(0, 20);
       ImGui::TextColored(ImVec4(1, 0.5f, 0.3f, 1), "READ-ONLY: %s", s.store().read_only_reason().c_str());

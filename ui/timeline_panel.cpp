@@ -120,7 +120,9 @@ void DrawTimelinePanel(AppState& app) {
     dl->AddLine(ImVec2(sx, origin.y), ImVec2(sx, origin.y + height), IM_COL32(255, 80, 80, 90), 1.0f);
   }
   ImGuiIO& io = ImGui::GetIO();
-  if (active && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+  // Dragging the scrubber shows scrub-proxy frames (when there is a proxy); the exact frame follows the release.
+  app.scrubbing = active && ImGui::IsMouseDown(ImGuiMouseButton_Left);
+  if (app.scrubbing) {
     const int64_t f = std::clamp<int64_t>(frame_of(io.MousePos.x), 0, n - 1);
     if (f != s.frame()) GoToFrame(app, f);
   }

@@ -14,6 +14,7 @@
 
 #include "core/rasterizer.h"
 #include "ui/gl.h"
+#include "ui/background_jobs.h"
 #include "ui/gl_program.h"
 #include "ui/glfw_input.h"
 #include "ui/panels.h"
@@ -137,24 +138,43 @@ void DrawLayout(AppState& app) {
   ImGui::End();
 }
 
-// Takes the finished decode, if any, into the frame texture.
+// Takes the finished decode, if any, into the frame texture. While the scrubber is dragged and a scrub proxy is
+// open, proxy frames are shown instead (one cheap decode each); the exact frame is requested when the drag stops.
 void PumpDecoder(AppState& app) {
   if (!app.fetcher || !app.session) return;
-  if (app.requested_frame != app.session->frame()) {
-    app.requested_frame = app.session->frame();
-    app.fetcher->Request(app.requested_frame);
-  }
-  if (std::optional<FetchedFrame> done = app.fetcher->Poll()) {
-    app.last_decode_ms = done->decode_ms;
-    if (!done->error.empty()) {
-      app.frame_error = "frame " + std::to_string(done->index) + ": " + done->error;
+  auto upload = [&app](const FetchedFrame& done) {
+    app.last_decode_ms = done.decode_ms;
+    if (!done.error.empty()) {
+      app.frame_error = "frame " + std::to_string(done.index) + ": " + done.error;
     } else {
-      const cv::Mat& img = done->image;
+      const cv::Mat& img = done.image;
       UploadBgrTexture(app.frame_texture, app.frame_tex_w, app.frame_tex_h, img.data, img.cols, img.rows,
                        img.channels(), img.step);
       app.frame_error.clear();
     }
-    app.shown_frame = done->index;
+    app.shown_frame = done.index;
+  };
+  if (app.scrubbing && app.proxy_fetcher) {
+    if (app.proxy_requested != app.session->frame()) {
+      app.proxy_requested = app.session->frame();
+      app.proxy_fetcher->Request(app.proxy_requested);
+    }
+    if (std::optional<FetchedFrame> done = app.proxy_fetcher->Poll(); done && done->error.empty()) {
+      upload(*done);
+      app.showing_proxy = true;
+      app.requested_frame = -1;  // the exact frame replaces it after the drag
+    }
+    return;
+  }
+  app.proxy_requested = -1;
+  if (app.requested_frame != app.session->frame()) {
+    app.requested_frame = app.session->frame();
+    app.fetcher->Request(app.requested_frame);
+  }
+  // Only the frame asked for last is shown (a decode finished for an earlier request is dropped).
+  if (std::optional<FetchedFrame> done = app.fetcher->Poll(); done && done->index == app.requested_frame) {
+    upload(*done);
+    app.showing_proxy = false;
   }
 }
 
@@ -294,6 +314,7 @@ int RunWorkstation(const WorkstationOptions& options) {
 
       PollOutsideChanges(app);
       AdvancePlayback(app, dt);
+      HandleFinishedJobs(app);
       PumpDecoder(app);
       input.DeliverFrame();
       ImGui_ImplOpenGL3_NewFrame();

@@ -3,6 +3,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "ui/background_jobs.h"
 #include "ui/panels.h"
 #include "ui/recent_projects.h"
 
@@ -26,6 +27,9 @@ void GoToFrame(AppState& app, int64_t frame) {
 void OnSessionChanged(AppState& app) {
   app.styles.clear();
   app.fetcher.reset();
+  app.proxy_fetcher.reset();
+  app.proxy.reset();
+  app.showing_proxy = false;
   app.requested_frame = -1;
   app.shown_frame = -1;
   app.overlay_dirty = true;
@@ -58,6 +62,7 @@ void OnSessionChanged(AppState& app) {
     cv::remap(*frame, out, maps->first, maps->second, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
     return out;
   });
+  OpenScrubProxy(app);
 }
 
 void OpenProject(AppState& app, const std::string& path) {

@@ -1,0 +1,21 @@
+#pragma once
+// Work the workstation runs in the background, listed in the Jobs tab with progress and cancel: tracking the
+// sequence (labelling/track_job.h, through its own connection to the project file) and building the scrub proxy.
+// When a job finishes, its follow-up (re-reading poses, opening the proxy) runs on the UI thread.
+#include "ui/app_state.h"
+
+namespace twinlabel::ui {
+
+// Tracks every keyframe interval of the session's sequence that is out of date (all when force). Refused while
+// another track job of this window runs.
+void StartTrackJob(AppState& app, bool force);
+// Builds the scrub proxy of the session's video into the user's cache folder.
+void StartScrubProxyJob(AppState& app);
+// Opens the session video's proxy when one exists and matches it (called when the session or video changed).
+void OpenScrubProxy(AppState& app);
+// Runs the follow-up of jobs that finished since the last call (once per frame).
+void HandleFinishedJobs(AppState& app);
+// True while a job of this name is queued or running.
+bool JobRunning(const AppState& app, const std::string& name);
+
+}  // namespace twinlabel::ui
