@@ -1,6 +1,7 @@
 #pragma once
 // A small synthetic project for export, render and check tests: a 24-frame scene from the synthetic generator,
-// added as a sequence, with ground-truth keyframes every 6 frames and GT per-frame poses as "fused".
+// added as a sequence, with ground-truth keyframes every `keyframe_every` frames and (unless keyframes_only) GT
+// per-frame poses as "fused".
 #include <unistd.h>
 
 #include <filesystem>
@@ -21,7 +22,8 @@ struct SynthProject {
   PoseTrack gt;
 };
 
-inline SynthProject MakeSynthProject(const std::string& name, int frames = 24, int width = 160, int height = 128) {
+inline SynthProject MakeSynthProject(const std::string& name, int frames = 24, int width = 160, int height = 128,
+                                     int keyframe_every = 6, bool keyframes_only = false) {
   SynthProject p;
   p.dir = std::filesystem::temp_directory_path() / ("twinlabel_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p.dir);
@@ -46,9 +48,10 @@ inline SynthProject MakeSynthProject(const std::string& name, int frames = 24, i
   p.sequence = seq->sequence;
   p.gt = scene.GroundTruth();
   KeyframeImportOptions kio;
-  for (int f = 0; f < frames; f += 6) kio.frames.push_back(f);
+  for (int f = 0; f < frames; f += keyframe_every) kio.frames.push_back(f);
   auto imported = ImportKeyframesFromTrack(*p.store, p.sequence, p.gt, kio, "gt");
   if (!imported.ok()) throw std::runtime_error(imported.status().message());
+  if (keyframes_only) return p;
   std::vector<FramePose> poses;
   for (const PoseTrackFrame& f : p.gt.frames) {
     FramePose fp;
