@@ -48,7 +48,7 @@ void DrawPosePanel(AppState& app) {
 
   ImGuiIO& io = ImGui::GetIO();
   const double scale = ModifierScale(io.KeyShift, io.KeyCtrl);
-  const Eigen::Vector3d pivot = s.twin() ? s.twin()->Centroid() : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d pivot = s.twin_centroid();
   ImGui::TextDisabled("nudge (Shift fine, Ctrl coarse)");
   struct Nudge { const char* label; Eigen::Vector3d move; Eigen::Vector3d axis; };
   const Nudge nudges[] = {

@@ -128,6 +128,7 @@ void Session::LoadAssets(Job* job) {
       return;
     }
     twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
+    twin_centroid_ = twin_->Centroid();
     // Display state stored in the project wins over the description's defaults.
     for (size_t i = 0; i < twin_->structures.size() && i < record->structures.size(); ++i) {
       if (record->structures[i].name != twin_->structures[i].name) continue;
@@ -152,6 +153,7 @@ Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
     auto twin = LoadTwin(abs);
     if (!twin.ok()) return twin.status().WithContext(abs);
     twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
+    twin_centroid_ = twin_->Centroid();
     if (Status s = SaveUiState("relink.twin", abs); !s.ok()) return s;
   } else {
     auto calib = LoadCalibration(abs, camera_.width, camera_.height);

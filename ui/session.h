@@ -45,6 +45,9 @@ class Session {
   bool has_camera() const { return camera_.width > 0; }
   const PatientTwin* twin() const { return twin_ ? twin_.get() : nullptr; }
   PatientTwin* mutable_twin() { return twin_ ? twin_.get() : nullptr; }
+  // PatientTwin::Centroid() of the twin, computed once when it was loaded (it costs a sort of all edges; the
+  // panels need it every frame as the rotation pivot). Zero without a twin.
+  const Eigen::Vector3d& twin_centroid() const { return twin_centroid_; }
   // Shared with the decoder thread (VideoSource is thread-safe).
   std::shared_ptr<VideoSource> video() const { return video_; }
   // The file the video was opened from (empty when it could not be opened).
@@ -129,6 +132,7 @@ class Session {
   std::map<int64_t, KeyframeRecord> keyframes_;
   std::map<int64_t, FramePose> frame_poses_;
   std::string video_path_;
+  Eigen::Vector3d twin_centroid_ = Eigen::Vector3d::Zero();
   std::vector<AnomalyRecord> anomalies_;
   std::map<int64_t, Rigid3> drafts_;
   int64_t frame_ = 0;

@@ -16,7 +16,7 @@ void Nudges(AppState& app) {
   Session& s = *app.session;
   if (!io.KeyAlt || !s.has_pose()) return;
   const double scale = ModifierScale(io.KeyShift, io.KeyCtrl);
-  const Eigen::Vector3d pivot = s.twin() ? s.twin()->Centroid() : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d pivot = s.twin_centroid();
   struct Move { int key; Eigen::Vector3d delta; };
   const Move moves[] = {{GLFW_KEY_LEFT, {-1, 0, 0}}, {GLFW_KEY_RIGHT, {1, 0, 0}}, {GLFW_KEY_UP, {0, -1, 0}},
                         {GLFW_KEY_DOWN, {0, 1, 0}},  {GLFW_KEY_PAGE_UP, {0, 0, -1}}, {GLFW_KEY_PAGE_DOWN, {0, 0, 1}}};

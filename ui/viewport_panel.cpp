@@ -191,7 +191,7 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
     return;
   }
 
-  const Eigen::Vector3d centroid = twin->Centroid();
+  const Eigen::Vector3d centroid = session.twin_centroid();
   const Eigen::Vector3d centroid_cam = session.pose() * centroid;
   // Begin a gesture.
   if (hovered && drag.kind == DragState::Kind::kNone &&
