@@ -1,5 +1,6 @@
 #include "tracking/template_refiner.h"
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <vector>
 
@@ -102,23 +103,51 @@ std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const 
   const Eigen::Matrix2d H_inv = H.inverse();
 
   // Illumination model: I(x + d) = gain * T(d) + bias + slope . d, fitted every iteration, so that shading that
-  // changes across the patch with the viewpoint does not pull the point.
+  // changes across the patch with the viewpoint does not pull the point. Its normal matrix depends on the
+  // template only, so it is factored once; each iteration only samples the image and solves.
+  std::vector<double> tc(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) tc[k] = tv[k] - t_mean;
+  Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+  {
+    int k = 0;
+    for (int dv = -r; dv <= r; ++dv) {
+      for (int du = -r; du <= r; ++du, ++k) {
+        const Eigen::Vector4d a(tc[k], 1.0, du, dv);
+        A += a * a.transpose();
+      }
+    }
+  }
+  const Eigen::LDLT<Eigen::Matrix4d> A_ldlt(A);
   Eigen::Vector2d x = start;
   std::vector<double> iv(static_cast<size_t>(n));
   double ncc = -1;
   for (int it = 0; it < options.max_iterations; ++it) {
-    int k = 0;
-    Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+    // The patch is x + integer offsets: one set of bilinear weights serves every pixel. Any pixel outside the
+    // image (with a one-pixel border) ends the refinement, as a per-pixel check would.
+    if (!(x.x() - r >= 0.0 && x.y() - r >= 0.0 && x.x() + r < grey.cols - 1.0 && x.y() + r < grey.rows - 1.0))
+      return std::nullopt;
+    const int x0 = static_cast<int>(std::floor(x.x())), y0 = static_cast<int>(std::floor(x.y()));
+    const double ax = x.x() - x0, ay = x.y() - y0;
+    const double w00 = (1 - ay) * (1 - ax), w01 = (1 - ay) * ax, w10 = ay * (1 - ax), w11 = ay * ax;
     Eigen::Vector4d rhs = Eigen::Vector4d::Zero();
+    int k = 0;
     for (int dv = -r; dv <= r; ++dv) {
+      const uint8_t* r0 = grey.ptr<uint8_t>(y0 + dv) + x0;
+      const uint8_t* r1 = grey.ptr<uint8_t>(y0 + dv + 1) + x0;
+      double row_sum = 0, row_t = 0, row_u = 0;
       for (int du = -r; du <= r; ++du, ++k) {
-        if (!Sample(grey, x.x() + du, x.y() + dv, &iv[k])) return std::nullopt;
-        const Eigen::Vector4d a(tv[k] - t_mean, 1.0, du, dv);
-        A += a * a.transpose();
-        rhs += a * iv[k];
+        const double value = w00 * r0[du] + w01 * r0[du + 1] + w10 * r1[du] + w11 * r1[du + 1];
+        iv[k] = value;
+        row_t += tc[k] * value;
+        row_sum += value;
+        row_u += du * value;
       }
+      rhs[0] += row_t;
+      rhs[1] += row_sum;
+      rhs[2] += row_u;
+      rhs[3] += dv * row_sum;
     }
-    const Eigen::Vector4d m = A.ldlt().solve(rhs);
+    const Eigen::Vector4d m = A_ldlt.solve(rhs);
     const double gain = m[0];
     if (!(gain > 1e-3) || !m.allFinite()) return std::nullopt;
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
@@ -127,10 +156,10 @@ std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const 
     for (int dv = -r; dv <= r; ++dv) {
       for (int du = -r; du <= r; ++du, ++k) {
         const double corrected = iv[k] - m[1] - m[2] * du - m[3] * dv;  // image with the illumination removed
-        const double e = corrected / gain - (tv[k] - t_mean);
+        const double e = corrected / gain - tc[k];
         b.x() += gx[k] * e;
         b.y() += gy[k] * e;
-        cov += corrected * (tv[k] - t_mean);
+        cov += corrected * tc[k];
         i_var += corrected * corrected;
       }
     }
