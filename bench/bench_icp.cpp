@@ -23,6 +23,7 @@
 #include "tests/tracking/partial_surface.h"
 #include "tracking/icp.h"
 #include "tracking/point_kdtree.h"
+#include "tracking/registration_metrics.h"
 
 namespace tl = twinlabel;
 namespace fs = std::filesystem;
@@ -38,16 +39,8 @@ double Median(std::vector<double> v) {
 // Inlier RMSE and fitness of source under a pose, the same way for both results (nearest target within max_d).
 std::pair<double, double> Evaluate(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
                                    const tl::Rigid3& target_from_source, double max_d) {
-  const tl::Point3Tree tree(target);
-  double sum = 0;
-  size_t n = 0;
-  for (const auto& p : source) {
-    const Eigen::Vector3d q = target_from_source * p;
-    uint32_t i = 0;
-    double d2 = 0;
-    if (tree.Nearest(q.data(), &i, &d2) && d2 <= max_d * max_d) sum += d2, ++n;
-  }
-  return {n ? std::sqrt(sum / n) : 0.0, static_cast<double>(n) / source.size()};
+  const tl::SurfaceFit fit = tl::FitToSurface(source, tl::Point3Tree(target), target_from_source, max_d);
+  return {fit.rmse, fit.fitness};
 }
 
 // The clouds as PLY reads them back (float positions), so that both sides register identical points.

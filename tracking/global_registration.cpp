@@ -13,6 +13,7 @@
 #include "tracking/landmark_registration.h"
 #include "tracking/outlier_filter.h"
 #include "tracking/point_kdtree.h"
+#include "tracking/registration_metrics.h"
 #include "tracking/voxel_downsample.h"
 
 namespace twinlabel {
@@ -165,20 +166,10 @@ std::vector<Rigid3> PrincipalTurns(const std::vector<Eigen::Vector3d>& pts) {
   return turns;
 }
 
-// Inlier RMSE and fitness of source against target at a pose, as ICP defines them (pairs within max_d).
-void EvaluateFit(const Rigid3& pose, const std::vector<Eigen::Vector3d>& source,
-                 const std::vector<Eigen::Vector3d>& target, double max_d, double* rmse, double* fitness) {
-  const Point3Tree tree(target);
-  double sum = 0;
-  size_t n = 0;
-  for (const auto& p : source) {
-    const Eigen::Vector3d q = pose * p;
-    uint32_t j = 0;
-    double d2 = 0;
-    if (tree.Nearest(q.data(), &j, &d2) && d2 <= max_d * max_d) sum += d2, ++n;
-  }
-  *rmse = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
-  *fitness = source.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(source.size());
+
+void SetFit(GlobalRegistrationResult& result, const SurfaceFit& fit) {
+  result.rmse = fit.rmse;
+  result.fitness = fit.fitness;
 }
 
 struct Verified {
@@ -239,8 +230,7 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
     result.target_from_source = inverse->target_from_source.Inverse();
     result.coarse_target_from_source = inverse->coarse_target_from_source.Inverse();
     std::swap(result.source_samples, result.target_samples);
-    EvaluateFit(result.target_from_source, source, target, options.refine_voxels * voxel, &result.rmse,
-                &result.fitness);
+    SetFit(result, FitToSurface(source, Point3Tree(target), result.target_from_source, options.refine_voxels * voxel));
     result.timing.total_ms = MsSince(t_start);
     return result;
   }

@@ -47,4 +47,22 @@ double MeanVertexError(const TriangleMesh& mesh, const Rigid3& a, const Rigid3& 
   return SummariseErrors(std::move(d)).mean;
 }
 
+SurfaceFit FitToSurface(const std::vector<Eigen::Vector3d>& points, const Point3Tree& surface,
+                        const Rigid3& surface_from_points, double max_mm) {
+  SurfaceFit fit;
+  double sum = 0;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = surface_from_points * p;
+    uint32_t index = 0;
+    double d2 = 0;
+    if (surface.Nearest(q.data(), &index, &d2) && d2 <= max_mm * max_mm) {
+      sum += d2;
+      ++fit.inliers;
+    }
+  }
+  fit.rmse = fit.inliers ? std::sqrt(sum / static_cast<double>(fit.inliers)) : 0.0;
+  fit.fitness = points.empty() ? 0.0 : static_cast<double>(fit.inliers) / static_cast<double>(points.size());
+  return fit;
+}
+
 }  // namespace twinlabel

@@ -6,6 +6,7 @@
 
 #include "core/mesh.h"
 #include "core/rigid3.h"
+#include "tracking/point_kdtree.h"
 
 namespace twinlabel {
 
@@ -28,6 +29,16 @@ double FiducialRegistrationError(const std::vector<Eigen::Vector3d>& source, con
 // (ground truth) put it in the target frame (mm).
 PointErrors TargetRegistrationError(const std::vector<Eigen::Vector3d>& points_in_source,
                                     const Rigid3& estimate_target_from_source, const Rigid3& reference_target_from_source);
+
+// How well a point set fits a surface at a pose, as ICP defines it: the pairs whose nearest surface point is within
+// max_mm are inliers; rmse is over them (mm), fitness is their fraction of all points (0 for no points).
+struct SurfaceFit {
+  double rmse = 0;
+  double fitness = 0;
+  size_t inliers = 0;
+};
+SurfaceFit FitToSurface(const std::vector<Eigen::Vector3d>& points, const Point3Tree& surface,
+                        const Rigid3& surface_from_points, double max_mm);
 
 // Mean distance (mm) between the mesh's vertices placed by pose a and by pose b (the mean-vertex / ADD error).
 double MeanVertexError(const TriangleMesh& mesh, const Rigid3& a, const Rigid3& b);

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tracking/point_kdtree.h"
+#include "tracking/registration_metrics.h"
 #include "tracking/twin_view.h"
 #include "tracking/voxel_downsample.h"
 
@@ -17,24 +18,6 @@ std::vector<int> RegisteredStructures(const PatientTwin& twin, const std::vector
   for (size_t i = 0; i < twin.structures.size(); ++i)
     if (twin.structures[i].visible) all.push_back(static_cast<int>(i));
   return all;
-}
-
-// RMS distance and fraction of the cloud points within max_mm of the target at a pose (twin_from_cam).
-void InlierFigures(const std::vector<Eigen::Vector3d>& cloud, const Point3Tree& tree, const Rigid3& twin_from_cam,
-                   double max_mm, double* rmse, double* fitness) {
-  double sum = 0;
-  size_t n = 0;
-  for (const auto& p : cloud) {
-    const Eigen::Vector3d q = twin_from_cam * p;
-    uint32_t index = 0;
-    double d2 = 0;
-    if (tree.Nearest(q.data(), &index, &d2) && d2 <= max_mm * max_mm) {
-      sum += d2;
-      ++n;
-    }
-  }
-  *rmse = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
-  *fitness = cloud.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(cloud.size());
 }
 
 }  // namespace
@@ -122,8 +105,9 @@ StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv:
   result.icp_points = static_cast<int>(source.size());
   {
     const Point3Tree tree(target);
-    InlierFigures(source, tree, init_twin_from_cam, options.icp.max_correspondence_mm,
-                  &result.rmse_before, &result.fitness_before);
+    const SurfaceFit before = FitToSurface(source, tree, init_twin_from_cam, options.icp.max_correspondence_mm);
+    result.rmse_before = before.rmse;
+    result.fitness_before = before.fitness;
   }
   auto icp = RegisterIcp(source, target, init_twin_from_cam, options.icp, target_normals);
   if (!icp.ok()) return icp.status();

@@ -12,6 +12,7 @@
 #include "assets/calibration_io.h"
 #include "assets/mesh_io.h"
 #include "tracking/point_kdtree.h"
+#include "tracking/registration_metrics.h"
 #include "tracking/stereo_extrinsics.h"
 #include "tracking/stereo_registration.h"
 
@@ -37,18 +38,8 @@ std::vector<double> Depths(const std::vector<Eigen::Vector3d>& points) {
 // fraction of points within max_mm.
 std::pair<double, double> RmsToSurface(const std::vector<Eigen::Vector3d>& points, const Point3Tree& surface,
                                        const Rigid3& surface_from_points, double max_mm) {
-  double sum = 0;
-  size_t n = 0;
-  for (const auto& p : points) {
-    const Eigen::Vector3d q = surface_from_points * p;
-    uint32_t index = 0;
-    double d2 = 0;
-    if (surface.Nearest(q.data(), &index, &d2) && d2 <= max_mm * max_mm) {
-      sum += d2;
-      ++n;
-    }
-  }
-  return {n ? std::sqrt(sum / n) : 0.0, points.empty() ? 0.0 : static_cast<double>(n) / points.size()};
+  const SurfaceFit fit = FitToSurface(points, surface, surface_from_points, max_mm);
+  return {fit.rmse, fit.fitness};
 }
 
 // Distances of points to their least-squares plane (mm).

@@ -20,16 +20,21 @@ void FinishJobs(AppState& app) {
   HandleFinishedJobs(app);
 }
 
-TEST(BackgroundJobs, TrackJobFillsTheSessionWithAccuratePoses) {
-  // Keyframes only (0, 20, 40): the GUI's track job must write every frame between them through its own
-  // connection, and the session must show them once the job finished.
-  testing::SynthProject p = testing::MakeSynthProject("ui_track_job", 41, 320, 256, 20, /*keyframes_only=*/true);
+// A synthetic project with keyframes only, opened into a window-less AppState as the workstation would.
+void OpenSynthApp(AppState& app, testing::SynthProject& p) {
   const std::string path = p.store->path();
   p.store.reset();
   auto session = Session::Open(path);
   ASSERT_TRUE(session.ok()) << session.status().message();
-  AppState app;
   app.session = std::move(session).value();
+}
+
+TEST(BackgroundJobs, TrackJobFillsTheSessionWithAccuratePoses) {
+  // Keyframes only (0, 20, 40): the GUI's track job must write every frame between them through its own
+  // connection, and the session must show them once the job finished.
+  testing::SynthProject p = testing::MakeSynthProject("ui_track_job", 41, 320, 256, 20, /*keyframes_only=*/true);
+  AppState app;
+  ASSERT_NO_FATAL_FAILURE(OpenSynthApp(app, p));
   ASSERT_TRUE(app.session->frame_poses().empty());
   StartTrackJob(app, /*force=*/false);
   ASSERT_EQ(app.jobs.size(), 1u);
@@ -53,12 +58,8 @@ TEST(BackgroundJobs, TrackJobFillsTheSessionWithAccuratePoses) {
 
 TEST(BackgroundJobs, ScrubProxyJobBuildsAndOpensTheProxy) {
   testing::SynthProject p = testing::MakeSynthProject("ui_proxy_job", 12, 320, 256, 6, /*keyframes_only=*/true);
-  const std::string path = p.store->path();
-  p.store.reset();
-  auto session = Session::Open(path);
-  ASSERT_TRUE(session.ok()) << session.status().message();
   AppState app;
-  app.session = std::move(session).value();
+  ASSERT_NO_FATAL_FAILURE(OpenSynthApp(app, p));
   ASSERT_FALSE(app.session->video_path().empty());
   std::filesystem::remove(ScrubProxyPath(app.session->video_path()));
   OpenScrubProxy(app);
