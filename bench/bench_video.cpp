@@ -9,6 +9,7 @@
 #include <opencv2/videoio.hpp>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "assets/video_proxy.h"
@@ -175,6 +176,26 @@ int main(int argc, char** argv) {
                 "(goal: cached step <= 2 ms)\n",
                 Percentile(back_ms, 0.5), Percentile(forward_cached_ms, 0.5), Percentile(forward_new_ms, 0.5),
                 static_cast<long long>(decoded), Percentile(back_ms, 0.5) / (1e3 * per_frame));
+  }
+
+  // 4b. The workstation's setting: prefetch on. Stepping forward at a key-repeat pace (40 ms apart) through frames
+  // never requested before.
+  {
+    twinlabel::VideoOpenOptions prefetching;
+    prefetching.use_index_cache = false;
+    prefetching.prefetch = true;
+    auto stepper = twinlabel::VideoSource::Open(path, prefetching);
+    const int64_t first = std::min<int64_t>(n - 31, gop / 2);
+    (*stepper)->Frame(first);
+    std::vector<double> step_ms;
+    for (int64_t i = first + 1; i <= first + 30; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(40));
+      start = Clock::now();
+      (*stepper)->Frame(i);
+      step_ms.push_back(1e3 * Seconds(start));
+    }
+    std::printf("forward steps with prefetch (40 ms apart, new frames): p50 %.2f ms, p95 %.2f ms\n",
+                Percentile(step_ms, 0.5), Percentile(step_ms, 0.95));
   }
 
   // 5. Scrub proxy: build it, then 200 random exact accesses without a cache (goal <= 16 ms each).

@@ -11,6 +11,18 @@
 #include "ui/manipulation.h"
 
 namespace twinlabel::ui {
+namespace {
+
+// The workstation's video: a 512 MiB frame cache and background prefetch around the cursor, so that stepping
+// forward or back costs a cache hit instead of a decode.
+VideoOpenOptions WorkstationVideoOptions() {
+  VideoOpenOptions options;
+  options.cache_bytes = size_t(512) << 20;
+  options.prefetch = true;
+  return options;
+}
+
+}  // namespace
 
 const char* PoseOriginName(PoseOrigin origin) {
   switch (origin) {
@@ -95,9 +107,7 @@ void Session::LoadAssets(Job* job) {
   if (job) { job->SetStatusText("opening video"); job->SetProgress(0.2); }
   std::string video_path = store_->ResolvePath(sequence_.video_path);
   if (auto relinked = UiState("relink.video")) video_path = *relinked;
-  VideoOpenOptions video_options;
-  video_options.cache_bytes = size_t(512) << 20;
-  auto video = VideoSource::Open(video_path, video_options);
+  auto video = VideoSource::Open(video_path, WorkstationVideoOptions());
   if (video.ok()) {
     video_ = std::shared_ptr<VideoSource>(std::move(video).value());
     video_path_ = video_path;
@@ -144,7 +154,7 @@ void Session::LoadAssets(Job* job) {
 Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
   const std::string abs = std::filesystem::absolute(new_path).lexically_normal().string();
   if (kind == LoadProblem::Kind::kVideo) {
-    auto video = VideoSource::Open(abs);
+    auto video = VideoSource::Open(abs, WorkstationVideoOptions());
     if (!video.ok()) return video.status().WithContext(abs);
     video_ = std::shared_ptr<VideoSource>(std::move(video).value());
     video_path_ = abs;
