@@ -13,11 +13,11 @@
 
 #include "assets/calibration_io.h"
 #include "assets/yaml_guard.h"
+#include "tests/assets/video_test_util.h"
 
 namespace twinlabel {
 namespace {
 
-namespace fs = std::filesystem;
 
 // How a load in a child ended.
 enum class Outcome { kLoaded, kRefused, kHung, kCrashed };
@@ -57,17 +57,8 @@ Outcome LoadInChild(const std::string& path, std::chrono::seconds limit, std::st
 
 class CalibrationYamlHang : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("twinlabel_yaml_hang_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Write(const std::string& name, const std::string& content) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p, std::ios::binary) << content;
-    return p.string();
-  }
-  fs::path dir_;
+  std::string Write(const std::string& name, const std::string& content) { return dir_.Write(name, content); }
+  testing::TempDir dir_{"yaml-hang"};
 };
 
 // The 167 bytes libFuzzer found (build-fuzz/findings/fuzz_calibration/timeout-5a00352..., without its selector byte):

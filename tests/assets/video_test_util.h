@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/core.hpp>
 #include <random>
 #include <string>
@@ -26,6 +27,11 @@ class TempDir {
     std::filesystem::remove_all(path_, ignored);
   }
   std::string File(const std::string& name) const { return (path_ / name).string(); }
+  // Writes content (bytes as given) to a file of the folder; returns its path.
+  std::string Write(const std::string& name, const std::string& content) const {
+    std::ofstream(path_ / name, std::ios::binary) << content;
+    return File(name);
+  }
   const std::filesystem::path& path() const { return path_; }
 
  private:
