@@ -58,7 +58,7 @@ StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const 
   };
   cv::Mat small;
   for (int64_t i = 0; i < info.frame_count; ++i) {
-    if (options.cancel != nullptr && options.cancel->load()) {
+    if ((options.cancel != nullptr && options.cancel->load()) || (options.job && options.job->IsCancelRequested())) {
       result.cancelled = true;
       break;
     }
@@ -68,7 +68,9 @@ StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const 
     Status status = (*writer)->Write(small);
     if (!status.ok()) return fail(status.WithContext("scrub proxy " + part_path));
     ++result.frames_written;
-    if (options.progress != nullptr) options.progress->store(double(i + 1) / double(info.frame_count));
+    const double done = double(i + 1) / double(info.frame_count);
+    if (options.progress != nullptr) options.progress->store(done);
+    if (options.job != nullptr) options.job->SetProgress(done);
   }
   Status closed = (*writer)->Close();
   if (result.cancelled || !closed.ok()) {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/job.h"
 #include "core/status.h"
 
 namespace twinlabel {
@@ -18,6 +19,8 @@ struct ScrubProxyOptions {
   std::atomic<bool>* cancel = nullptr;
   // Written by the builder: fraction done in [0, 1].
   std::atomic<double>* progress = nullptr;
+  // A job to report progress to and to take a cancel from (as cancel and progress above, for job runners).
+  Job* job = nullptr;
   bool Check() const { return max_side >= 16 && crf >= 0 && crf <= 51; }
 };
 

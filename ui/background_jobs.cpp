@@ -77,23 +77,9 @@ void StartScrubProxyJob(AppState& app) {
   Launch(
       app, job,
       [video, proxy](Job& j) -> Status {
-        std::atomic<double> progress{0.0};
-        std::atomic<bool> cancel{false};
         ScrubProxyOptions options;
-        options.progress = &progress;
-        options.cancel = &cancel;
-        // The builder polls its own flags; a watcher thread mirrors the job's progress and cancel into them.
-        std::atomic<bool> done{false};
-        std::thread watch([&] {
-          while (!done.load()) {
-            j.SetProgress(progress.load());
-            if (j.IsCancelRequested()) cancel.store(true);
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
-          }
-        });
+        options.job = &j;
         auto result = BuildScrubProxy(video, proxy, options);
-        done.store(true);
-        watch.join();
         if (!result.ok()) return result.status();
         if (result->cancelled) return Status::Ok();  // Job::Run marks it cancelled
         j.SetProgress(1.0);

@@ -140,6 +140,15 @@ TEST(ScrubProxyTest, CancelStopsAndRemovesThePartialFile) {
   EXPECT_EQ(result->frames_written, 0);
   EXPECT_FALSE(std::filesystem::exists(dir.File("p.mp4")));
   EXPECT_FALSE(std::filesystem::exists(dir.File("p.mp4.part.mp4")));
+  // The same through a job (the workstation's Jobs tab): its cancel stops the build.
+  Job job("scrub proxy");
+  job.RequestCancel();
+  ScrubProxyOptions job_options;
+  job_options.job = &job;
+  auto by_job = BuildScrubProxy(video, dir.File("q.mp4"), job_options);
+  ASSERT_TRUE(by_job.ok()) << by_job.status().message();
+  EXPECT_TRUE(by_job->cancelled);
+  EXPECT_FALSE(std::filesystem::exists(dir.File("q.mp4")));
 }
 
 }  // namespace

@@ -67,6 +67,7 @@ TEST(BackgroundJobs, ScrubProxyJobBuildsAndOpensTheProxy) {
   StartScrubProxyJob(app);
   FinishJobs(app);
   ASSERT_EQ(app.jobs[0].job->state(), JobState::kDone) << app.jobs[0].job->error();
+  EXPECT_DOUBLE_EQ(app.jobs[0].job->progress(), 1.0);
   ASSERT_NE(app.proxy, nullptr);
   EXPECT_EQ(app.proxy->info().frame_count, 12);
   ASSERT_NE(app.proxy_fetcher, nullptr);
