@@ -15,6 +15,7 @@
 
 #include "core/job.h"
 #include "ui/frame_fetcher.h"
+#include "ui/pose_preview.h"
 #include "ui/session.h"
 #include "ui/twin_renderer.h"
 
@@ -104,6 +105,9 @@ struct AppState {
   int64_t proxy_requested = -1;
   bool scrubbing = false;      // the scrubber is held this frame
   bool showing_proxy = false;  // the frame texture holds a proxy frame
+
+  // A registration's proposed pose, drawn as a ghost beside the working pose (ui/pose_preview.h).
+  PosePreview preview;
 
   std::unique_ptr<TwinRenderer> renderer;
   bool overlay_dirty = true;

@@ -391,6 +391,17 @@ Status Session::ToggleKeyframe(const std::string& note, SurgicalPhase phase) {
   return ApplyStep("add keyframe " + std::to_string(f), std::move(commands));
 }
 
+Status Session::SetKeyframePose(const Rigid3& cam_from_twin, PoseSource source, const std::string& label) {
+  if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
+  if (editing_) EndPoseEdit("align twin");
+  const int64_t f = frame_;
+  std::vector<std::unique_ptr<EditCommand>> commands;
+  commands.push_back(MakeSetKeyframe(sequence_.id, f, cam_from_twin, source));
+  if (auto d = drafts_.find(f); d != drafts_.end())
+    commands.push_back(std::make_unique<DraftPoseCommand>(this, f, d->second, std::nullopt, "keyframe from draft"));
+  return ApplyStep(label, std::move(commands));
+}
+
 Status Session::EditKeyframeInfo(const std::string& note, SurgicalPhase phase) {
   auto k = keyframes_.find(frame_);
   if (k == keyframes_.end()) return Status::Error("frame " + std::to_string(frame_) + " is not a keyframe");

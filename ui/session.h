@@ -89,6 +89,10 @@ class Session {
   Status SetPose(const Rigid3& cam_from_twin, const std::string& label);
   // Adds a keyframe with the working pose at the current frame, or removes the keyframe there. One undo step.
   Status ToggleKeyframe(const std::string& note = "", SurgicalPhase phase = SurgicalPhase::kNone);
+  // Makes the current frame a keyframe with `cam_from_twin` and provenance `source` (an accepted registration,
+  // e.g. kRegisteredLearned), or replaces the pose and provenance of the keyframe there (note and phase kept); a
+  // draft of the frame is dropped (and comes back on undo). One undo step.
+  Status SetKeyframePose(const Rigid3& cam_from_twin, PoseSource source, const std::string& label);
   // Updates note/phase of the keyframe at the current frame. One undo step.
   Status EditKeyframeInfo(const std::string& note, SurgicalPhase phase);
 

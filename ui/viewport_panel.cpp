@@ -301,6 +301,7 @@ void DrawViewportPanel(AppState& app) {
                    ImVec2(0, 0), ImVec2(1, 1), IM_COL32(255, 255, 255, alpha));
     }
   }
+  DrawPosePreviewGhost(app, dl, p0, p1, pinhole);
   if (v.show_labels) DrawStructureLabels(app, dl, origin, pinhole);
   // Landmarks: twin points (projected at the working pose) and their image positions.
   if (session.twin() && session.has_pose()) {
@@ -323,6 +324,7 @@ void DrawViewportPanel(AppState& app) {
     dl->AddText(ImVec2(origin.x + 8, origin.y + 6), IM_COL32(255, 230, 120, 255),
                 ImGui::GetIO().KeyShift ? "fine" : (ImGui::GetIO().KeyCtrl ? "coarse" : "aligning"));
   dl->PopClipRect();
+  DrawPosePreviewBar(app);
 }
 
 }  // namespace twinlabel::ui

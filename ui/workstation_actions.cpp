@@ -33,6 +33,7 @@ void OnSessionChanged(AppState& app) {
   app.requested_frame = -1;
   app.shown_frame = -1;
   app.overlay_dirty = true;
+  ClearPosePreview(app.preview);  // it belonged to the previous session's frames
   if (!app.session) return;
   if (const PatientTwin* twin = app.session->twin()) {
     for (const TwinStructure& s : twin->structures) app.styles.push_back({s.color, s.opacity, s.visible});

@@ -1,0 +1,152 @@
+#include "ui/pose_preview.h"
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "ui/panels.h"
+
+namespace twinlabel::ui {
+namespace {
+
+// The ghost's colour: a cyan that none of the twin's default structure colours uses.
+const Eigen::Vector3f kGhostColor(0.25f, 1.0f, 0.95f);
+
+std::string FrameRefusal(const PosePreview& preview, const Session& session) {
+  if (!preview.active) return "no preview to use";
+  if (preview.sequence_id != session.sequence().id) return "the preview belongs to another sequence";
+  return "the preview is for frame " + std::to_string(preview.frame) + ": go there to use it";
+}
+
+}  // namespace
+
+void ShowPosePreviewAt(PosePreview& preview, int64_t sequence_id, int64_t frame, const Rigid3& cam_from_twin,
+                       const std::string& owner, PoseSource provenance, const std::string& figures) {
+  const uint64_t serial = preview.serial + 1;
+  preview = PosePreview();
+  preview.active = true;
+  preview.cam_from_twin = cam_from_twin;
+  preview.owner = owner;
+  preview.provenance = provenance;
+  preview.sequence_id = sequence_id;
+  preview.frame = frame;
+  preview.figures = figures;
+  preview.serial = serial;
+}
+
+void ShowPosePreview(PosePreview& preview, const Session& session, const Rigid3& cam_from_twin,
+                     const std::string& owner, PoseSource provenance, const std::string& figures) {
+  ShowPosePreviewAt(preview, session.sequence().id, session.frame(), cam_from_twin, owner, provenance, figures);
+}
+
+void ClearPosePreview(PosePreview& preview) {
+  preview.active = false;
+  ++preview.serial;
+}
+
+bool PosePreviewApplies(const PosePreview& preview, const Session& session) {
+  return preview.active && preview.sequence_id == session.sequence().id && preview.frame == session.frame();
+}
+
+Status AcceptPosePreviewAsKeyframe(PosePreview& preview, Session& session) {
+  if (!PosePreviewApplies(preview, session)) return Status::Error(FrameRefusal(preview, session));
+  const bool replacing = session.keyframes().count(session.frame()) > 0;
+  const std::string label = std::string(replacing ? "replace keyframe " : "add keyframe ") +
+                            std::to_string(session.frame()) + " from " + preview.owner;
+  Status s = session.SetKeyframePose(preview.cam_from_twin, preview.provenance, label);
+  if (s.ok()) ClearPosePreview(preview);
+  return s;
+}
+
+Status UsePosePreviewAsStart(PosePreview& preview, Session& session) {
+  if (!PosePreviewApplies(preview, session)) return Status::Error(FrameRefusal(preview, session));
+  Status s = session.SetPose(preview.cam_from_twin, "start from " + preview.owner + " pose");
+  if (s.ok()) ClearPosePreview(preview);
+  return s;
+}
+
+void DrawPosePreviewGhost(AppState& app, ImDrawList* draw_list, const ImVec2& p0, const ImVec2& p1,
+                          const CameraModel& pinhole) {
+  if (!app.session || !app.session->twin() || !app.renderer || !PosePreviewApplies(app.preview, *app.session))
+    return;
+  // Re-rendered only when the preview, the image size, the structures shown or the twin changed.
+  static uint64_t rendered_serial = 0;
+  static int rendered_width = 0;
+  static size_t rendered_triangles = 0;
+  static std::vector<bool> rendered_visible;
+  std::vector<bool> visible;
+  for (const StructureStyle& st : app.styles) visible.push_back(st.visible);
+  const int contour_px = std::max(2, app.view.contour_px);
+  if (rendered_serial != app.preview.serial || rendered_width != pinhole.width ||
+      app.renderer->width(kPosePreviewSlot) != pinhole.width || rendered_triangles != app.renderer->NumTriangles() ||
+      rendered_visible != visible) {
+    TwinRenderOptions options;
+    options.mode = RenderMode::kSilhouette;
+    options.contour_px = contour_px;
+    for (const StructureStyle& st : app.styles) options.styles.push_back({kGhostColor, 1.0f, st.visible});
+    app.renderer->Render(pinhole, app.preview.cam_from_twin, options, kPosePreviewSlot);
+    rendered_serial = app.preview.serial;
+    rendered_width = pinhole.width;
+    rendered_triangles = app.renderer->NumTriangles();
+    rendered_visible = visible;
+  }
+  if (!app.renderer->texture(kPosePreviewSlot)) return;
+  draw_list->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(app.renderer->texture(kPosePreviewSlot))),
+                      p0, p1, ImVec2(0, 0), ImVec2(1, 1), IM_COL32(255, 255, 255, 255));
+}
+
+void DrawPosePreviewBar(AppState& app) {
+  if (!app.session || !app.preview.active) return;
+  Session& s = *app.session;
+  PosePreview& preview = app.preview;
+  const ViewState& v = app.view;
+  ImGui::SetNextWindowPos(ImVec2(v.canvas_x + 6, v.canvas_y + v.canvas_h - 6), ImGuiCond_Always, ImVec2(0, 1));
+  ImGui::SetNextWindowBgAlpha(0.82f);
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                                 ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoMove;
+  if (!ImGui::Begin("##pose_preview_bar", nullptr, flags)) {
+    ImGui::End();
+    return;
+  }
+  const bool applies = PosePreviewApplies(preview, s);
+  ImGui::TextColored(ImVec4(kGhostColor.x(), kGhostColor.y(), kGhostColor.z(), 1), "ghost: %s preview",
+                     preview.owner.c_str());
+  ImGui::SameLine();
+  ImGui::TextDisabled("frame %lld", static_cast<long long>(preview.frame));
+  if (!preview.figures.empty()) {
+    ImGui::SameLine();
+    ImGui::Text("  %s", preview.figures.c_str());
+  }
+  if (applies && s.has_pose()) {
+    ImGui::Text("to the working pose: %.2f mm, %.2f deg", TranslationDistance(preview.cam_from_twin, s.pose()),
+                RotationDistance(preview.cam_from_twin, s.pose()) * 180.0 / M_PI);
+  }
+  if (applies) {
+    const bool is_keyframe = s.keyframes().count(s.frame()) > 0;
+    if (ImGui::Button(is_keyframe ? "Accept into keyframe" : "Accept as keyframe")) {
+      if (app.Report(AcceptPosePreviewAsKeyframe(preview, s))) {
+        app.overlay_dirty = true;
+        app.Flash(std::string("keyframe stored as ") + PoseSourceName(preview.provenance));
+      }
+    }
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("store this pose as the keyframe of frame %lld, provenance %s (undoable)",
+                        static_cast<long long>(preview.frame), PoseSourceName(preview.provenance));
+    ImGui::SameLine();
+    if (ImGui::Button("Use as start")) {
+      if (app.Report(UsePosePreviewAsStart(preview, s))) app.overlay_dirty = true;
+    }
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("make it the working pose and go on aligning by hand (undoable)");
+  } else {
+    if (preview.sequence_id == s.sequence().id &&
+        ImGui::Button(("Go to frame " + std::to_string(preview.frame)).c_str()))
+      GoToFrame(app, preview.frame);
+  }
+  ImGui::SameLine();
+  if (ImGui::Button("Discard")) ClearPosePreview(preview);
+  ImGui::End();
+}
+
+}  // namespace twinlabel::ui

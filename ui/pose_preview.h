@@ -1,0 +1,64 @@
+#pragma once
+// A proposed pose shown beside the working one: any registration (learned network, ICP, stereo, contour snap) puts
+// its result here, the viewport draws it as a ghost contour in its own colour over the frame (the working pose's
+// overlay stays as it is), and a small bar under the image offers "Accept as keyframe" (stored with the preview's
+// provenance, one undo step), "Use as start" (becomes the working pose, one undo step) and "Discard".
+//
+// How a panel sets a preview (UI thread, e.g. when its worker's result arrived):
+//   ShowPosePreview(app.preview, *app.session, result_cam_from_twin, "icp", PoseSource::kRegisteredIcp,
+//                   "rmse 0.8 mm, fitness 0.93");
+// A preview belongs to the frame and sequence that were current when it was set; it is drawn only there. Calling
+// ShowPosePreview again replaces it (same owner or not); ClearPosePreview(app.preview) removes it, and a panel
+// can test app.preview.owner to clear only its own.
+#include <cstdint>
+#include <string>
+
+#include "core/camera_model.h"
+#include "core/rigid3.h"
+#include "labelling/project_types.h"
+#include "ui/session.h"
+
+struct ImDrawList;
+struct ImVec2;
+
+namespace twinlabel::ui {
+
+struct PosePreview {
+  bool active = false;
+  Rigid3 cam_from_twin;                             // the proposed pose (mm)
+  std::string owner;                                // who set it, shown in the bar: "learned", "icp", ...
+  PoseSource provenance = PoseSource::kManual;      // stored with the keyframe on "Accept as keyframe"
+  int64_t sequence_id = 0;                          // the sequence and frame it was computed for
+  int64_t frame = -1;
+  std::string figures;                              // one line of quality figures, shown in the bar
+  uint64_t serial = 0;                              // bumped by every ShowPosePreview (the ghost's render cache)
+};
+
+// Sets the preview for the session's current frame and sequence, replacing any previous one.
+void ShowPosePreview(PosePreview& preview, const Session& session, const Rigid3& cam_from_twin,
+                     const std::string& owner, PoseSource provenance, const std::string& figures = "");
+// As above for an explicit frame (a worker's result for a frame the user may have left since).
+void ShowPosePreviewAt(PosePreview& preview, int64_t sequence_id, int64_t frame, const Rigid3& cam_from_twin,
+                       const std::string& owner, PoseSource provenance, const std::string& figures = "");
+void ClearPosePreview(PosePreview& preview);
+// True when the preview is active and belongs to the session's current frame and sequence.
+bool PosePreviewApplies(const PosePreview& preview, const Session& session);
+// Stores the preview as the keyframe of the current frame with its provenance (Session::SetKeyframePose, one
+// undo step) and clears it. Fails, keeping it, when it belongs to another frame or sequence.
+Status AcceptPosePreviewAsKeyframe(PosePreview& preview, Session& session);
+// Makes the preview the working pose (Session::SetPose: a draft, or the keyframe's new pose; one undo step) and
+// clears it. Fails, keeping it, when it belongs to another frame or sequence.
+Status UsePosePreviewAsStart(PosePreview& preview, Session& session);
+
+struct AppState;
+// The TwinRenderer slot the ghost is rendered into (the viewport uses 0, the film strip 1..).
+inline constexpr int kPosePreviewSlot = 64;
+// Renders (when changed) and draws the ghost contour over the image rectangle p0-p1 of the viewport; nothing when
+// no preview applies to the current frame. pinhole: the camera without distortion (the overlay's camera).
+void DrawPosePreviewGhost(AppState& app, ImDrawList* draw_list, const ImVec2& p0, const ImVec2& p1,
+                          const CameraModel& pinhole);
+// The bar with the preview's owner, figures, distance to the working pose and the three actions, as a small window
+// at the bottom-left of the viewport canvas (canvas geometry from app.view). Nothing when no preview is active.
+void DrawPosePreviewBar(AppState& app);
+
+}  // namespace twinlabel::ui
