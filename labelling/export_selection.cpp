@@ -29,6 +29,23 @@ StatusOr<ExportSelection> SelectExportFrames(const ProjectStore& store, const Se
     by_frame[k.frame] = f;
   }
 
+  // The open and excluded flags covering the current frame, kept by a sweep in frame order: flags enter when the
+  // frame reaches their first frame and leave after their last, so a selection costs O((frames + flags) log flags)
+  // (it looked at every flag for every frame, quadratic at 300,000 frames with thousands of flags).
+  std::vector<const AnomalyRecord*> by_first, by_last;
+  for (const AnomalyRecord& a : *anomalies) {
+    if (a.first > a.last || (a.review != ReviewState::kOpen && a.review != ReviewState::kExcluded)) continue;
+    by_first.push_back(&a);
+    by_last.push_back(&a);
+  }
+  std::sort(by_first.begin(), by_first.end(), [](auto* a, auto* b) { return a->first < b->first; });
+  std::sort(by_last.begin(), by_last.end(), [](auto* a, auto* b) { return a->last < b->last; });
+  size_t entered = 0, left = 0;
+  int64_t open_count = 0, excluded_count = 0;
+  auto count = [&](const AnomalyRecord& a, int64_t delta) {
+    (a.review == ReviewState::kExcluded ? excluded_count : open_count) += delta;
+  };
+
   ExportSelection out;
   for (auto& [frame, f] : by_frame) {
     if ((frame - filter.first) % filter.stride != 0) continue;
@@ -36,12 +53,10 @@ StatusOr<ExportSelection> SelectExportFrames(const ProjectStore& store, const Se
     f.phase = it == phase_at.begin() ? SurgicalPhase::kNone : std::prev(it)->second;
     if (!filter.phases.empty() && std::find(filter.phases.begin(), filter.phases.end(), f.phase) == filter.phases.end())
       continue;
-    bool open = false, excluded = false;
-    for (const AnomalyRecord& a : *anomalies) {
-      if (frame < a.first || frame > a.last) continue;
-      if (a.review == ReviewState::kExcluded) excluded = true;
-      if (a.review == ReviewState::kOpen) open = true;
-    }
+    // A flag with last < frame has first <= last < frame, so it entered before it leaves.
+    for (; entered < by_first.size() && by_first[entered]->first <= frame; ++entered) count(*by_first[entered], 1);
+    for (; left < by_last.size() && by_last[left]->last < frame; ++left) count(*by_last[left], -1);
+    const bool open = open_count > 0, excluded = excluded_count > 0;
     if (excluded) {
       ++out.excluded_review;
       continue;

@@ -11,9 +11,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "labelling/export_selection.h"
 #include "labelling/project_store.h"
 #include "tests/labelling/store_test_util.h"
 
@@ -152,6 +155,103 @@ TEST(Scale, ThreeHundredThousandFramesReopenCompleteAndQuickly) {
   }
   store->reset();
   EXPECT_EQ(testing_util::IntegrityCheck(path), "ok");
+}
+
+
+// The export's frame selection with thousands of flags (the sweep that replaced a look at every flag for every
+// frame, quadratic at scale: bench_scale) against the definition checked frame by frame: random flag ranges in all
+// four review states, inverted and single-frame ranges, flags reaching past the poses, stride, range and
+// include_flagged.
+TEST(Scale, ExportSelectionUnderThousandsOfFlagsMatchesTheFrameByFrameRule) {
+  constexpr int64_t kFrames = 20000;
+  testing_util::TempDir dir;
+  auto store = ProjectStore::Create(dir.File("flags.twinlabel"));
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  SequenceRecord seq;
+  seq.name = "flags";
+  seq.video_path = "flags.mp4";
+  seq.frame_count = kFrames + 100;
+  auto id = (*store)->AddSequence(seq);
+  ASSERT_TRUE(id.ok());
+  std::vector<FramePose> poses;
+  for (int64_t f = 0; f < kFrames; ++f) {
+    if (f % 11 == 5) continue;  // frames without a pose
+    FramePose p;
+    p.frame = f;
+    p.cam_from_twin = PoseOf(f);
+    p.source = SourceOf(f);
+    poses.push_back(p);
+  }
+  ASSERT_TRUE((*store)->WriteFramePoses(*id, poses).ok());
+  std::vector<KeyframeRecord> keys;
+  for (int64_t f = 3; f < kFrames; f += 250) {
+    KeyframeRecord k;
+    k.sequence_id = *id;
+    k.frame = f;
+    k.cam_from_twin = PoseOf(f);
+    keys.push_back(k);
+  }
+  ASSERT_TRUE((*store)->ImportKeyframes(*id, keys, "test").ok());
+  std::mt19937 rng(12);
+  std::uniform_int_distribution<int64_t> start(0, kFrames + 30), length(0, 60), state(0, 3);
+  std::vector<AnomalyRecord> flags;
+  for (int i = 0; i < 3000; ++i) {
+    AnomalyRecord a;
+    a.type = "abrupt_translation";
+    a.first = start(rng);
+    a.last = a.first + length(rng);
+    flags.push_back(a);
+  }
+  auto ids = (*store)->AddAnomalies(*id, flags);
+  ASSERT_TRUE(ids.ok()) << ids.status().message();
+  for (size_t i = 0; i < ids->size(); ++i) {
+    const auto review = static_cast<ReviewState>(state(rng));
+    if (review != ReviewState::kOpen) ASSERT_TRUE((*store)->ReviewAnomaly((*ids)[i], review, "").ok());
+  }
+  auto stored = (*store)->ListAnomalies(*id);
+  ASSERT_TRUE(stored.ok());
+  ASSERT_EQ(stored->size(), 3000u);
+  std::map<int64_t, bool> is_key;
+  for (const FramePose& p : poses) is_key[p.frame] = false;
+  for (const KeyframeRecord& k : keys) is_key[k.frame] = true;
+
+  for (const auto& [stride, first, last, include_flagged] :
+       std::vector<std::tuple<int64_t, int64_t, int64_t, bool>>{{1, 0, INT64_MAX, false},
+                                                                {1, 0, INT64_MAX, true},
+                                                                {3, 1000, 15000, false},
+                                                                {7, 4321, 4321 + 700, true}}) {
+    ExportFilter filter;
+    filter.stride = stride;
+    filter.first = first;
+    filter.last = last;
+    filter.include_flagged = include_flagged;
+    auto got = SelectExportFrames(**store, (*store)->FindSequence("flags").value(), filter);
+    ASSERT_TRUE(got.ok()) << got.status().message();
+    std::vector<int64_t> want;
+    int64_t want_flagged = 0, want_review = 0;
+    for (const auto& [frame, keyframe] : is_key) {
+      if (frame < first || frame > last || (frame - first) % stride != 0) continue;
+      bool open = false, excluded = false;
+      for (const AnomalyRecord& a : *stored) {
+        if (frame < a.first || frame > a.last) continue;
+        excluded |= a.review == ReviewState::kExcluded;
+        open |= a.review == ReviewState::kOpen;
+      }
+      if (excluded) ++want_review;
+      else if (open && !include_flagged) ++want_flagged;
+      else want.push_back(frame);
+    }
+    std::vector<int64_t> frames;
+    for (const ExportFrame& f : got->frames) {
+      frames.push_back(f.frame);
+      EXPECT_EQ(f.is_keyframe, is_key[f.frame]) << f.frame;
+    }
+    EXPECT_EQ(frames, want) << "stride " << stride << " from " << first;
+    EXPECT_EQ(got->excluded_flagged, want_flagged);
+    EXPECT_EQ(got->excluded_review, want_review);
+    EXPECT_GT(want_review, 0);
+    if (!include_flagged) EXPECT_GT(want_flagged, 0);
+  }
 }
 
 }  // namespace
