@@ -112,9 +112,10 @@ StatusOr<Eigen::Matrix3d> ReadK(const cv::FileNode& node, const std::string& key
 
 StatusOr<std::vector<double>> ReadDistortion(const cv::FileNode& node, const std::string& key) {
   if (node.empty() || node.isNone()) return std::vector<double>{};
-  // An empty matrix (rows or cols 0, as some writers store "no distortion") is no distortion.
+  // An empty matrix (rows or cols 0, as some writers store "no distortion") is no distortion. Not a product of
+  // the two: OpenCV reads a non-numeric entry as INT_MAX, and INT_MAX * 5 overflowed int (found by fuzzing).
   if (node.isMap() && !node["rows"].empty() && !node["cols"].empty() &&
-      static_cast<int>(node["rows"]) * static_cast<int>(node["cols"]) == 0)
+      (static_cast<int>(node["rows"]) == 0 || static_cast<int>(node["cols"]) == 0))
     return std::vector<double>{};
   auto m = ReadMatrixNode(node, key);
   if (!m.ok()) return m.status();

@@ -337,6 +337,29 @@ TEST_F(HostileInputs, CalibrationImageSizesAreBounded) {
   EXPECT_EQ(fine->left.width, 640);
 }
 
+// fuzz_calibration (hardening run): a distortion matrix whose "rows" is not a number. OpenCV reads it as INT_MAX,
+// and the "empty matrix" test multiplied rows by cols in int (UBSan: signed overflow). Now a clear error, in the
+// mono and in the stereo (M1/D1) layout of the fuzzer's input.
+TEST_F(HostileInputs, MatrixSizesThatAreNotNumbersAreRefused) {
+  const std::string K = "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+                        "  data: [500, 0, 320, 0, 500, 256, 0, 0, 1]\n";
+  const std::string bad_rows = "  rows: x\n  cols: 5\n  dt: d\n  data: [-0.17, -0.11, 0, 0, 0]\n";
+  auto mono = LoadCalibration(Write("mono.yaml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 512\n" + K +
+                                                     "distortion_coefficients: !!opencv-matrix\n" + bad_rows));
+  ASSERT_FALSE(mono.ok());
+  EXPECT_NE(mono.status().message().find("distortion_coefficients"), std::string::npos) << mono.status().message();
+  const std::string M1 = "M1: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+                         "  data: [534.8, 0, 335.7, 0, 534.8, 240.7, 0, 0, 1]\n";
+  auto stereo = LoadCalibration(Write("stereo.yaml", "%YAML:1.0\n" + M1 + "D1: !!opencv-matrix\n" + bad_rows));
+  ASSERT_FALSE(stereo.ok());
+  EXPECT_NE(stereo.status().message().find("D1"), std::string::npos) << stereo.status().message();
+  // Zero rows is still "no distortion".
+  auto none = LoadCalibration(Write("none.yaml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 512\n" + K +
+                                                     "distortion_coefficients: {rows: 0, cols: 5}\n"));
+  ASSERT_TRUE(none.ok()) << none.status().message();
+  EXPECT_FALSE(none->left.HasDistortion());
+}
+
 TEST_F(HostileInputs, PoseTrackImageSizesAreBounded) {
   const std::string head = R"({"K": [[500, 0, 320], [0, 500, 256], [0, 0, 1]], "frames": [], )";
   auto huge = ReadPoseTrack(Write("huge.json", head + R"("width": 4000000000, "height": 512})"));
