@@ -70,6 +70,18 @@ struct LandmarkState {
   std::string message;
 };
 
+// A series drawn under the pose plots besides the poses themselves (e.g. a registration's error against the
+// labels), for one sequence; points are (frame, value), in frame order. color: ImU32 (IM_COL32).
+struct ExtraPlotSeries {
+  std::string name;
+  std::string owner;  // who made it ("learned"), to replace or clear its own
+  uint32_t color = 0xffffffff;
+  int64_t sequence_id = 0;
+  std::vector<std::pair<int64_t, double>> points;
+};
+
+struct LearnedState;  // ui/learned_preview.h
+
 struct AppState;
 struct BackgroundJob {
   std::shared_ptr<Job> job;
@@ -108,6 +120,8 @@ struct AppState {
 
   // A registration's proposed pose, drawn as a ghost beside the working pose (ui/pose_preview.h).
   PosePreview preview;
+  std::vector<ExtraPlotSeries> extra_plots;
+  std::shared_ptr<LearnedState> learned;  // the Learned tab (ui/learned_preview.h)
 
   std::unique_ptr<TwinRenderer> renderer;
   bool overlay_dirty = true;

@@ -26,6 +26,8 @@ void DrawPosePanel(AppState& app);
 void DrawLandmarkPanel(AppState& app);
 // Contour snap of the working pose to the frame's edges, previewed and accepted as pose or keyframe (registration_panel.cpp).
 void DrawRegistrationPanel(AppState& app);
+// Image -> pose network: model, live ghost preview, batch over the sequence with errors on the plots (learned_panel.cpp).
+void DrawLearnedPanel(AppState& app);
 // Anomaly flags as a review queue: go to, accept / fixed / exclude, run the check (review_panel.cpp).
 void DrawReviewPanel(AppState& app);
 // The open flags of the session's sequence in review order (review_panel.cpp; used by the N shortcut and the

@@ -18,7 +18,13 @@ struct Series {
   std::vector<std::pair<int64_t, double>> points;
 };
 
-void PlotSeries(AppState& app, const Series& s, float height) {
+void PlotSeries(AppState& app, const char* name, ImU32 color, const std::vector<std::pair<int64_t, double>>& points,
+                float height);
+void PlotSeries(AppState& app, const Series& s, float height) { PlotSeries(app, s.name, s.color, s.points, height); }
+
+void PlotSeries(AppState& app, const char* name, ImU32 color, const std::vector<std::pair<int64_t, double>>& points,
+                float height) {
+  const Series s{name, color, {}};
   const TimelineState& t = app.timeline;
   const ImVec2 origin = ImGui::GetCursorScreenPos();
   const float width = std::max(ImGui::GetContentRegionAvail().x, 50.0f);
@@ -26,7 +32,7 @@ void PlotSeries(AppState& app, const Series& s, float height) {
   ImDrawList* dl = ImGui::GetWindowDrawList();
   dl->AddRectFilled(origin, ImVec2(origin.x + width, origin.y + height), IM_COL32(26, 26, 30, 255));
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const auto& [f, v] : s.points)
+  for (const auto& [f, v] : points)
     if (f >= t.view_first && f <= t.view_last && std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
   const double span = static_cast<double>(std::max<int64_t>(t.view_last - t.view_first + 1, 1));
   auto x_of = [&](double f) { return origin.x + static_cast<float>((f + 0.5 - t.view_first) / span * width); };
@@ -35,7 +41,7 @@ void PlotSeries(AppState& app, const Series& s, float height) {
     auto y_of = [&](double v) { return origin.y + height - 2 - static_cast<float>((v - lo) / (hi - lo) * (height - 4)); };
     ImVec2 prev;
     int64_t prev_f = -2;
-    for (const auto& [f, v] : s.points) {
+    for (const auto& [f, v] : points) {
       if (f < t.view_first || f > t.view_last || !std::isfinite(v)) continue;
       const ImVec2 p(x_of(static_cast<double>(f)), y_of(v));
       if (prev_f == f - 1) dl->AddLine(prev, p, s.color, 1.5f);
@@ -81,6 +87,9 @@ void DrawPosePlotsPanel(AppState& app) {
   }
   const float h = 38.0f;
   for (const Series* series : {&tx, &ty, &tz, &rot, &quality}) PlotSeries(app, *series, h);
+  // Series other tools added for this sequence (e.g. the Learned tab's errors against the labels).
+  for (const ExtraPlotSeries& extra : app.extra_plots)
+    if (extra.sequence_id == s.sequence().id) PlotSeries(app, extra.name.c_str(), extra.color, extra.points, h);
 }
 
 }  // namespace twinlabel::ui

@@ -17,6 +17,7 @@
 #include "ui/background_jobs.h"
 #include "ui/gl_program.h"
 #include "ui/glfw_input.h"
+#include "ui/learned_preview.h"
 #include "ui/panels.h"
 #include "ui/recent_projects.h"
 
@@ -110,6 +111,7 @@ void DrawLayout(AppState& app) {
     if (ImGui::BeginTabItem("Twin")) { DrawStructuresPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Landmarks")) { DrawLandmarkPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Register")) { DrawRegistrationPanel(app); ImGui::EndTabItem(); }
+    if (ImGui::BeginTabItem("Learned")) { DrawLearnedPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Review")) { DrawReviewPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Project")) { DrawProjectPanel(app); ImGui::EndTabItem(); }
     if (ImGui::BeginTabItem("Jobs")) { DrawJobsPanel(app); ImGui::EndTabItem(); }
@@ -316,6 +318,7 @@ int RunWorkstation(const WorkstationOptions& options) {
       AdvancePlayback(app, dt);
       HandleFinishedJobs(app);
       PumpDecoder(app);
+      PumpLearnedPreview(app);
       input.DeliverFrame();
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
