@@ -1,19 +1,20 @@
-#include <chrono>
+#include <map>
 #include <memory>
 #include <sstream>
 
 #include "app/command.h"
 #include "app/register_io.h"
 #include "app/register_learned.h"
+#include "assets/bop_format.h"
 #include "labelling/project_store.h"
 #include "labelling/sequence_context.h"
-#include "tracking/pose_network.h"
+#include "tracking/pose_network_batch.h"
 
 namespace twinlabel::app {
 namespace {
 
 struct LearnedArgs {
-  std::string project, model, card, sequence, frames;
+  std::string project, model, card, sequence, frames, bop_csv;
   int64_t stride = 1;
   bool write = false, json = false;
 };
@@ -40,17 +41,17 @@ StatusOr<std::vector<int64_t>> ParseFrames(const std::string& list, int64_t fram
   return frames;
 }
 
-// Mean distance (mm) of the twin's parenchyma vertices (every 8th) under two poses.
-double VertexDistanceMm(const PatientTwin& twin, const Rigid3& a, const Rigid3& b) {
-  const int idx = twin.FindRole(StructureRole::kParenchyma);
-  const TriangleMesh& mesh = twin.structures.at(idx >= 0 ? idx : 0).mesh;
-  double sum = 0;
-  size_t n = 0;
-  for (size_t i = 0; i < mesh.positions.size(); i += 8, ++n) {
-    const Eigen::Vector3d p = mesh.positions[i].cast<double>();
-    sum += (a * p - b * p).norm();
-  }
-  return n ? sum / static_cast<double>(n) : 0.0;
+// The labels to compare with: a frame's keyframe, else its computed pose unless that is itself registered_learned.
+StatusOr<std::map<int64_t, PoseLabel>> ReadLabels(ProjectStore& store, int64_t sequence_id) {
+  std::map<int64_t, PoseLabel> labels;
+  auto poses = store.ReadFramePoses(sequence_id);
+  if (!poses.ok()) return poses.status();
+  for (const FramePose& p : *poses)
+    if (p.source != PoseSource::kRegisteredLearned) labels[p.frame] = {p.cam_from_twin, PoseSourceName(p.source)};
+  auto keyframes = store.ListKeyframes(sequence_id);
+  if (!keyframes.ok()) return keyframes.status();
+  for (const KeyframeRecord& k : *keyframes) labels[k.frame] = {k.cam_from_twin, PoseSourceName(k.source)};
+  return labels;
 }
 
 int RunLearned(const LearnedArgs& a) {
@@ -65,61 +66,64 @@ int RunLearned(const LearnedArgs& a) {
   if (!ctx.ok()) return Fail(ctx.status());
   auto frames = ParseFrames(a.frames, sequence->frame_count, a.stride);
   if (!frames.ok()) return Fail(frames.status());
-  auto standardiser = network->MakeStandardiser(ctx->camera);
-  if (!standardiser.ok()) return Fail(standardiser.status().WithContext("sequence " + sequence->name));
+  auto labels = ReadLabels(**store, sequence->id);
+  if (!labels.ok()) return Fail(labels.status());
+  auto batch = RunPoseNetworkBatch(*network, *ctx->video, ctx->camera, ctx->twin, *frames, *labels);
+  if (!batch.ok()) return Fail(batch.status().WithContext("sequence " + sequence->name));
 
   nlohmann::json out_frames = nlohmann::json::array();
   std::vector<FramePose> poses;
-  double ms_sum = 0, err_sum = 0;
-  int64_t err_count = 0;
-  for (int64_t f : *frames) {
-    auto image = ctx->video->Frame(f);
-    if (!image.ok()) return Fail(image.status().WithContext(sequence->name + " frame " + std::to_string(f)));
-    const auto t0 = std::chrono::steady_clock::now();
-    auto p = network->PredictFrame(*standardiser, *image, ctx->twin.prototype_from_twin);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (!p.ok()) return Fail(p.status().WithContext(sequence->name + " frame " + std::to_string(f)));
-    ms_sum += ms;
-    nlohmann::json j = PoseJson(p->cam_from_twin);
-    j["index"] = f;
-    j["ms"] = ms;
-    j["orthonormality"] = p->orthonormality_error;
-    // Compare with the label of the frame when there is one (keyframe first, else a computed pose).
-    std::optional<Rigid3> label;
-    std::string label_source;
-    if (auto k = (*store)->GetKeyframe(sequence->id, f); k.ok() && *k) {
-      label = (*k)->cam_from_twin;
-      label_source = PoseSourceName((*k)->source);
-    } else if (auto fp = (*store)->ReadFramePose(sequence->id, f); fp.ok() && *fp &&
-                                                                    (*fp)->source != PoseSource::kRegisteredLearned) {
-      label = (*fp)->cam_from_twin;
-      label_source = PoseSourceName((*fp)->source);
-    }
-    if (label) {
-      const double e = VertexDistanceMm(ctx->twin, p->cam_from_twin, *label);
-      j["vertex_error_mm"] = e;
-      j["label_source"] = label_source;
-      err_sum += e;
-      ++err_count;
+  std::vector<Bop19Result> bop_rows;
+  for (const LearnedFrameResult& r : batch->frames) {
+    nlohmann::json j = PoseJson(r.cam_from_twin);
+    j["index"] = r.frame;
+    j["ms"] = r.ms;
+    j["orthonormality"] = r.orthonormality_error;
+    if (r.error) {
+      j["vertex_error_mm"] = r.error->vertex_mm;
+      j["translation_error_mm"] = r.error->translation_mm;
+      j["rotation_error_deg"] = r.error->rotation_deg;
+      j["label_source"] = r.label_source;
     }
     out_frames.push_back(j);
     FramePose fp;
-    fp.frame = f;
-    fp.cam_from_twin = p->cam_from_twin;
+    fp.frame = r.frame;
+    fp.cam_from_twin = r.cam_from_twin;
     fp.source = PoseSource::kRegisteredLearned;
     poses.push_back(fp);
+    // As `twinlabel export --format bop` names them: scene = sequence id, image = frame, object 1 = the twin.
+    Bop19Result row;
+    row.scene_id = static_cast<int>(sequence->id);
+    row.im_id = static_cast<int>(r.frame);
+    row.obj_id = 1;
+    row.score = 1.0;
+    row.cam_from_model = r.cam_from_twin;
+    row.time_s = r.ms / 1000.0;
+    bop_rows.push_back(row);
+  }
+  if (!a.bop_csv.empty()) {
+    if (Status s = WriteBop19Csv(a.bop_csv, bop_rows); !s.ok()) return Fail(s);
   }
   if (a.write) {
     if (Status s = (*store)->WriteFramePoses(sequence->id, poses, "register_learned"); !s.ok()) return Fail(s);
   }
+  int64_t labelled = 0;
+  const PoseError mean_error = batch->MeanError(&labelled);
   nlohmann::json doc = {{"model", a.model},
                         {"model_version", network->card().version},
                         {"sequence", sequence->name},
                         {"convention", "cam_from_twin; OpenCV camera; X_cam = R * X_model + t (mm)"},
                         {"count", out_frames.size()},
                         {"written", a.write},
-                        {"mean_ms", out_frames.empty() ? 0.0 : ms_sum / static_cast<double>(out_frames.size())}};
-  if (err_count) doc["mean_vertex_error_mm"] = err_sum / static_cast<double>(err_count);
+                        {"mean_ms", batch->MeanMs()},
+                        {"fps", batch->FramesPerSecond()}};
+  if (!a.bop_csv.empty()) doc["bop_csv"] = a.bop_csv;
+  if (labelled) {
+    doc["labelled"] = labelled;
+    doc["mean_vertex_error_mm"] = mean_error.vertex_mm;
+    doc["mean_translation_error_mm"] = mean_error.translation_mm;
+    doc["mean_rotation_error_deg"] = mean_error.rotation_deg;
+  }
   doc["frames"] = out_frames;
   if (a.json) {
     PrintJson(doc);
@@ -152,6 +156,9 @@ CLI::App* SetupRegisterLearned(CLI::App& register_command, std::function<int()>*
   sub->add_option("--frames", a->frames, "comma-separated frame numbers (default: every --stride-th frame)");
   sub->add_option("--stride", a->stride, "with no --frames: every N-th frame")->capture_default_str();
   sub->add_flag("--write", a->write, "store the poses as registered_learned frame poses");
+  sub->add_option("--bop-csv", a->bop_csv,
+                  "also write the predictions as a BOP19 results CSV (scene_id = sequence id, im_id = frame, "
+                  "obj_id 1, score 1, R row-major, t mm, time s)");
   sub->add_flag("--json", a->json, "print one JSON document");
   *run = [a] { return RunLearned(*a); };
   return sub;

@@ -2,10 +2,11 @@
 // poses from the shipped model of tools/train/model/, compared with the scene's ground-truth keyframes.
 #include <gtest/gtest.h>
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "assets/bop_format.h"
 #include "tests/app/cli_test_util.h"
 
 namespace twinlabel {
@@ -47,6 +48,43 @@ TEST(RegisterLearnedCli, PredictsPosesNearTheLabelsAndWritesThem) {
   auto info = RunTwinlabel("info " + project + " --json", dir.path());
   ASSERT_EQ(info.code, 0) << info.err;
   EXPECT_NE(info.out.find("registered_learned"), std::string::npos) << info.out;
+}
+
+TEST(RegisterLearnedCli, BopCsvParsesBackAndMatchesThePredictions) {
+  TestDir dir("register_learned_bop");
+  const std::string scene = dir.File("scene");
+  ASSERT_EQ(RunTwinlabel("synth --out '" + scene + "' --frames 21 --size 192x160 --seed 506 --keyframe-every 10 "
+                         "--threads 1", dir.path()).code, 0);
+  const std::string project = "'" + scene + "/project.twinlabel'";
+  const std::string csv = dir.File("preds.csv");
+  auto r = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0,7,20 --bop-csv '" +
+                        csv + "' --json", dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc.at("bop_csv").get<std::string>(), csv);
+  auto rows = ReadBop19Csv(csv);
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  ASSERT_EQ(rows->size(), 3u);
+  for (size_t i = 0; i < rows->size(); ++i) {
+    const Bop19Result& row = (*rows)[i];
+    const nlohmann::json& f = doc.at("frames")[i];
+    EXPECT_EQ(row.scene_id, 1);  // the sequence id, as `export --format bop` names its scene folder
+    EXPECT_EQ(row.im_id, f.at("index").get<int>());
+    EXPECT_EQ(row.obj_id, 1);
+    EXPECT_DOUBLE_EQ(row.score, 1.0);
+    const Eigen::Matrix3d R = row.cam_from_model.rotation.toRotationMatrix();
+    for (int k = 0; k < 9; ++k) EXPECT_NEAR(R(k / 3, k % 3), f.at("R")[static_cast<size_t>(k)].get<double>(), 1e-9);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(row.cam_from_model.translation[k], f.at("t")[static_cast<size_t>(k)].get<double>(), 1e-9);
+    EXPECT_NEAR(row.time_s, f.at("ms").get<double>() / 1000.0, 1e-9);
+    EXPECT_GT(row.time_s, 0.0);
+  }
+  EXPECT_EQ((*rows)[1].im_id, 7);
+  // An unwritable path fails the command (exit 1) with the path in the message.
+  auto bad = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0 --bop-csv '" +
+                          dir.File("no/such/dir/p.csv") + "'", dir.path());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("p.csv"), std::string::npos) << bad.err;
 }
 
 TEST(RegisterLearnedCli, BadModelOrFramesFail) {
