@@ -134,6 +134,25 @@ StatusOr<PoseTrack> ReadPoseTrack(const std::string& path) {
   return track;
 }
 
+namespace {
+
+nlohmann::json FrameToJson(const PoseTrackFrame& f) {
+  if (!f.cam_from_twin.IsValid())
+    throw std::invalid_argument("PoseTrackToJson: frame " + std::to_string(f.index) + " has a non-finite pose");
+  nlohmann::json j;
+  j["index"] = f.index;
+  const std::array<double, 9> r = f.cam_from_twin.RotationRowMajor();
+  j["R"] = r;
+  const Eigen::Vector3d& t = f.cam_from_twin.translation;
+  j["t"] = {t.x(), t.y(), t.z()};
+  if (f.extra.is_object())
+    for (auto it = f.extra.begin(); it != f.extra.end(); ++it)
+      if (!j.contains(it.key())) j[it.key()] = it.value();
+  return j;
+}
+
+}  // namespace
+
 nlohmann::json PoseTrackToJson(const PoseTrack& track) {
   const CameraModel& c = track.camera;
   nlohmann::json doc;
@@ -145,20 +164,7 @@ nlohmann::json PoseTrackToJson(const PoseTrack& track) {
   doc["units"] = "mm";
   doc["convention"] = kConvention;
   nlohmann::json frames = nlohmann::json::array();
-  for (const PoseTrackFrame& f : track.frames) {
-    if (!f.cam_from_twin.IsValid())
-      throw std::invalid_argument("PoseTrackToJson: frame " + std::to_string(f.index) + " has a non-finite pose");
-    nlohmann::json j;
-    j["index"] = f.index;
-    const std::array<double, 9> r = f.cam_from_twin.RotationRowMajor();
-    j["R"] = r;
-    const Eigen::Vector3d& t = f.cam_from_twin.translation;
-    j["t"] = {t.x(), t.y(), t.z()};
-    if (f.extra.is_object())
-      for (auto it = f.extra.begin(); it != f.extra.end(); ++it)
-        if (!j.contains(it.key())) j[it.key()] = it.value();
-    frames.push_back(std::move(j));
-  }
+  for (const PoseTrackFrame& f : track.frames) frames.push_back(FrameToJson(f));
   doc["frames"] = std::move(frames);
   return doc;
 }
@@ -171,7 +177,32 @@ Status WritePoseTrack(const std::string& path, const PoseTrack& track) {
   {
     std::ofstream out(tmp);
     if (!out) return Status::Error("cannot write pose track: " + path);
-    out << PoseTrackToJson(track).dump(1) << "\n";
+    // The bytes of PoseTrackToJson(track).dump(1), one frame at a time: the whole document and its text would
+    // hold every frame twice more (about 2 KB per frame, 600 MB at 300,000 frames; bench_scale).
+    PoseTrack head;
+    head.camera = track.camera;
+    head.fps = track.fps;
+    const std::string text = PoseTrackToJson(head).dump(1);
+    const std::string empty = "\n \"frames\": []";  // a top-level key: the only line that starts like this
+    const size_t at = text.find(empty);
+    if (at == std::string::npos || track.frames.empty()) {
+      out << text;
+    } else {
+      out << text.substr(0, at + empty.size() - 1);
+      for (size_t i = 0; i < track.frames.size(); ++i) {
+        std::string frame = FrameToJson(track.frames[i]).dump(1);
+        // Two levels deeper: strings in the dump hold no raw newline (JSON escapes it).
+        std::string indented = "\n  ";
+        indented.reserve(frame.size() + frame.size() / 8);
+        for (char c : frame) {
+          indented += c;
+          if (c == '\n') indented += "  ";
+        }
+        out << indented << (i + 1 < track.frames.size() ? "," : "");
+      }
+      out << "\n ]" << text.substr(at + empty.size());
+    }
+    out << "\n";
     out.close();  // the last buffer is written here: a full disk shows up only after close
     if (!out) {
       std::remove(tmp.c_str());

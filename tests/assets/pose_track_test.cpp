@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -73,6 +74,40 @@ TEST(PoseTrack, RoundTripsThroughFileWithDistortionAndExtras) {
   EXPECT_EQ(doc["units"], "mm");
   EXPECT_EQ(doc["convention"], "OpenCV camera; X_cam = R * X_model + t");
   EXPECT_EQ(doc["frames"][0]["R"].size(), 9u);
+  std::filesystem::remove(path);
+}
+
+// WritePoseTrack writes frame by frame (no second copy of a 300,000-frame document): the bytes must be exactly
+// those of the whole document's dump, for no frame, one frame and frames with nested, empty and escaped extras.
+TEST(PoseTrack, WrittenFileIsTheDocumentDumpByteForByte) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("twinlabel_pose_track_bytes_" + std::to_string(::getpid()) + ".json")).string();
+  PoseTrack track;
+  track.camera = *CameraModel::FromK((Eigen::Matrix3d() << 800, 0, 319.5, 0, 790, 239.5, 0, 0, 1).finished(), 640,
+                                     480, {-0.2, 0.05, 0.001, -0.002, 0.01});
+  track.fps = 50;
+  auto read_bytes = [&] {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  for (int frames : {0, 1, 4}) {
+    SCOPED_TRACE(frames);
+    track.frames.clear();
+    for (int i = 0; i < frames; ++i) {
+      PoseTrackFrame f;
+      f.index = 7 * i;
+      f.cam_from_twin = Rigid3::Exp((Vector6d() << i, -i, 100 + i, 0.1 * i, 0.2, -0.3).finished());
+      if (i % 2 == 1) f.extra = {{"source", "fused"}, {"quality", {{"inliers", 40 + i}, {"confidence", 0.5}}}};
+      if (i == 2) f.extra = {{"note", "line one\nline \"two\"\n frames: []"}, {"quality", nlohmann::json::object()},
+                             {"list", nlohmann::json::array()}};
+      track.frames.push_back(f);
+    }
+    ASSERT_TRUE(WritePoseTrack(path, track).ok());
+    EXPECT_EQ(read_bytes(), PoseTrackToJson(track).dump(1) + "\n");
+  }
+  track.camera = *CameraModel::FromK(track.camera.K(), 640, 480);  // no "dist" key
+  ASSERT_TRUE(WritePoseTrack(path, track).ok());
+  EXPECT_EQ(read_bytes(), PoseTrackToJson(track).dump(1) + "\n");
   std::filesystem::remove(path);
 }
 
