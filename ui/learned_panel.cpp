@@ -26,6 +26,13 @@ struct PanelState {
   FileBrowser browser{{".onnx"}};
 };
 
+// Greyed text that wraps at the panel's edge (the panel is narrow).
+void HintWrapped(const char* text) {
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+  ImGui::TextWrapped("%s", text);
+  ImGui::PopStyleColor();
+}
+
 PanelState& Panel() {
   static PanelState state;
   return state;
@@ -105,7 +112,7 @@ void LiveSection(AppState& app, LearnedState& st) {
   if (!r.error.empty()) ImGui::TextColored(ImVec4(1, 0.45f, 0.45f, 1), "%s", r.error.c_str());
   if (app.session && !PosePreviewApplies(app.preview, *app.session) && st.last_frame == app.session->frame() &&
       r.error.empty())
-    ImGui::TextDisabled("accepted or discarded: the next frame gets a new one");
+    HintWrapped("accepted or discarded: the next frame gets a new one");
 }
 
 void BatchSection(AppState& app, LearnedState& st) {

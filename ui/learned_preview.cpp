@@ -85,7 +85,7 @@ std::string Figures(const LearnedState& st, const Session& s, const LearnedPrevi
   }();
   if (auto it = labels.find(frame); it != labels.end() && s.twin() && n > 0 && n < static_cast<int>(sizeof(buf))) {
     const PoseError e = ComparePoses(*s.twin(), r.cam_from_twin, it->second.cam_from_twin);
-    std::snprintf(buf + n, sizeof(buf) - n, "; vs %s: %.1f mm, %.1f deg, vertex %.1f mm", it->second.source.c_str(),
+    std::snprintf(buf + n, sizeof(buf) - n, "\nvs the %s label: %.1f mm, %.1f deg, vertex %.1f mm", it->second.source.c_str(),
                   e.translation_mm, e.rotation_deg, e.vertex_mm);
   }
   return buf;
@@ -139,8 +139,8 @@ void PumpLearnedPreview(AppState& app) {
   if (!st.worker) return;
   if (st.requested_frame != s.frame()) {
     st.requested_frame = s.frame();
+    st.requested_at = std::chrono::steady_clock::now();  // before: the worker may finish before Request returns
     st.requested_id = st.worker->Request(s.frame());
-    st.requested_at = std::chrono::steady_clock::now();
   }
   auto done = st.worker->Poll();
   if (!done) return;

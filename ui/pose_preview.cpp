@@ -115,10 +115,7 @@ void DrawPosePreviewBar(AppState& app) {
                      preview.owner.c_str());
   ImGui::SameLine();
   ImGui::TextDisabled("frame %lld", static_cast<long long>(preview.frame));
-  if (!preview.figures.empty()) {
-    ImGui::SameLine();
-    ImGui::Text("  %s", preview.figures.c_str());
-  }
+  if (!preview.figures.empty()) ImGui::TextUnformatted(preview.figures.c_str());
   if (applies && s.has_pose()) {
     ImGui::Text("to the working pose: %.2f mm, %.2f deg", TranslationDistance(preview.cam_from_twin, s.pose()),
                 RotationDistance(preview.cam_from_twin, s.pose()) * 180.0 / M_PI);

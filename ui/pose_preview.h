@@ -30,7 +30,7 @@ struct PosePreview {
   PoseSource provenance = PoseSource::kManual;      // stored with the keyframe on "Accept as keyframe"
   int64_t sequence_id = 0;                          // the sequence and frame it was computed for
   int64_t frame = -1;
-  std::string figures;                              // one line of quality figures, shown in the bar
+  std::string figures;                              // quality figures shown in the bar (a line or two)
   uint64_t serial = 0;                              // bumped by every ShowPosePreview (the ghost's render cache)
 };
 
