@@ -77,18 +77,21 @@ class PoseNet(nn.Module):
     """Small CNN backbone; a regressor of 3 fully connected layers (LeakyReLU, dropout) refined by iterative error
     feedback from the mean pose; outputs 12 pose values (R row-major, t mm) de-normalised inside the graph."""
 
-    def __init__(self, size, mu, sigma, iterations=3, width=32):
+    def __init__(self, size, mu, sigma, iterations=3, width=32, backbone=None, feat=None):
         super().__init__()
-        chans = [3, width // 2, width, 2 * width, 3 * width, 4 * width]
-        layers = []
-        for i in range(5):
-            layers += [nn.Conv2d(chans[i], chans[i + 1], 5 if i == 0 else 3, stride=2, padding=2 if i == 0 else 1,
-                                 bias=False), nn.BatchNorm2d(chans[i + 1]), nn.LeakyReLU(0.1)]
-        self.backbone = nn.Sequential(*layers)
-        side = size
-        for _ in range(5):
-            side = (side + 1) // 2
-        feat = chans[-1] * side * side
+        if backbone is None:
+            chans = [3, width // 2, width, 2 * width, 3 * width, 4 * width]
+            layers = []
+            for i in range(5):
+                layers += [nn.Conv2d(chans[i], chans[i + 1], 5 if i == 0 else 3, stride=2,
+                                     padding=2 if i == 0 else 1, bias=False), nn.BatchNorm2d(chans[i + 1]),
+                           nn.LeakyReLU(0.1)]
+            backbone = nn.Sequential(*layers)
+            side = size
+            for _ in range(5):
+                side = (side + 1) // 2
+            feat = chans[-1] * side * side
+        self.backbone = backbone
         self.iterations = iterations
         hidden = 256
         self.fc1_feat = nn.Linear(feat, hidden)
@@ -116,31 +119,111 @@ class PoseNet(nn.Module):
         return self.forward_normalised(x) * self.sigma + self.mu
 
 
-def normalise_images(u8):
+IMAGENET_MEAN = [0.485, 0.456, 0.406]  # the torchvision backbones' own normalisation (RGB)
+IMAGENET_STD = [0.229, 0.224, 0.225]
+
+
+def normalise_images(u8, mean=None, std=None):
     x = u8.float() / 255.0
-    mean = torch.tensor(MEAN).view(1, 3, 1, 1)
-    std = torch.tensor(STD).view(1, 3, 1, 1)
+    mean = torch.tensor(MEAN if mean is None else mean).view(1, 3, 1, 1)
+    std = torch.tensor(STD if std is None else std).view(1, 3, 1, 1)
     return (x - mean) / std
 
 
-def augment(u8, gen):
-    """Photometric augmentations only (the label fixes the geometry): gain/offset, blur, sensor noise."""
+def jpeg_compress(u8, gen, prob, quality_lo, quality_hi):
+    """Re-encodes each image (B, 3, H, W uint8 RGB) as JPEG at a random quality with probability `prob` (PIL,
+    in memory), as a video codec or a JPEG export would degrade it."""
+    import io
+    out = u8.clone()
+    for i in range(u8.shape[0]):
+        if float(torch.rand(1, generator=gen)) >= prob:
+            continue
+        q = int(quality_lo + float(torch.rand(1, generator=gen)) * (quality_hi - quality_lo))
+        buf = io.BytesIO()
+        Image.fromarray(u8[i].permute(1, 2, 0).numpy()).save(buf, format="JPEG", quality=max(1, min(q, 95)))
+        buf.seek(0)
+        out[i] = torch.from_numpy(np.asarray(Image.open(buf).convert("RGB"), dtype=np.uint8).transpose(2, 0, 1).copy())
+    return out
+
+
+def augment(u8, gen, strength=1.0, jpeg_prob=0.0, jpeg_quality=(30, 90), mean=None, std=None):
+    """Photometric augmentations only (the label fixes the geometry): JPEG compression, gain/offset, blur, sensor
+    noise. strength (0..1) scales every amplitude (the curriculum ramps it); 1 is the full augmentation."""
+    if jpeg_prob > 0 and strength > 0:
+        # Weaker strength: fewer images compressed, and at higher quality.
+        lo = jpeg_quality[1] - strength * (jpeg_quality[1] - jpeg_quality[0])
+        u8 = jpeg_compress(u8, gen, jpeg_prob * strength, lo, jpeg_quality[1])
     x = u8.float() / 255.0
     b = x.shape[0]
-    gain = 1.0 + 0.15 * (torch.rand(b, 1, 1, 1, generator=gen) * 2 - 1)
-    offset = 0.05 * (torch.rand(b, 3, 1, 1, generator=gen) * 2 - 1)
+    gain = 1.0 + strength * 0.15 * (torch.rand(b, 1, 1, 1, generator=gen) * 2 - 1)
+    offset = strength * 0.05 * (torch.rand(b, 3, 1, 1, generator=gen) * 2 - 1)
     x = x * gain + offset
-    sigma = max(0.05, float(torch.rand(1, generator=gen)) * 1.2)  # one blur per batch (cheap on a CPU)
+    sigma = max(0.05, float(torch.rand(1, generator=gen)) * 1.2 * strength)  # one blur per batch (cheap on a CPU)
     k = torch.arange(-2, 3, dtype=torch.float32)
     kx = torch.exp(-(k ** 2) / (2 * sigma ** 2))
     kx = (kx / kx.sum()).view(1, 1, 1, 5).repeat(3, 1, 1, 1)
     x = F.conv2d(F.pad(x, (2, 2, 0, 0), mode="replicate"), kx, groups=3)
     x = F.conv2d(F.pad(x, (0, 0, 2, 2), mode="replicate"), kx.transpose(2, 3), groups=3)
-    x = x + torch.randn(x.shape, generator=gen) * (torch.rand(b, 1, 1, 1, generator=gen) * 0.03)
+    x = x + torch.randn(x.shape, generator=gen) * (torch.rand(b, 1, 1, 1, generator=gen) * 0.03 * strength)
     x = (x * 255).round().clamp(0, 255) / 255.0  # back to 8-bit levels, as at inference
-    mean = torch.tensor(MEAN).view(1, 3, 1, 1)
-    std = torch.tensor(STD).view(1, 3, 1, 1)
+    mean = torch.tensor(MEAN if mean is None else mean).view(1, 3, 1, 1)
+    std = torch.tensor(STD if std is None else std).view(1, 3, 1, 1)
     return (x - mean) / std
+
+
+def curriculum_strength(epoch, epochs, ramp):
+    """Augmentation strength of an epoch (0-based): a linear ramp from 0 to 1 over the first `ramp` fraction of
+    the epochs, then 1; ramp 0 = no curriculum (always 1)."""
+    if ramp <= 0:
+        return 1.0
+    ramp_epochs = max(1.0, ramp * epochs)
+    return min(1.0, (epoch + 1) / ramp_epochs)
+
+
+def make_backbone(name, size, weights=None):
+    """The feature extractor and its output size: 'small' (our CNN, below) or a torchvision 'resnet18' / 'vit_b_16'
+    built without weights and filled from a local state dict (`weights`); nothing is downloaded."""
+    if name == "small":
+        return None, None
+    try:
+        import torchvision
+    except ImportError:
+        sys.exit(f"--backbone {name} needs torchvision (Debian: apt install python3-torchvision), which is not "
+                 f"installed for {sys.executable}; the default --backbone small needs only torch")
+    if name == "resnet18":
+        net = torchvision.models.resnet18(weights=None)
+        feat = net.fc.in_features
+        net.fc = nn.Identity()
+    elif name == "vit_b_16":
+        if size % 16:
+            sys.exit(f"--backbone vit_b_16 needs an input size divisible by 16 (export --size), got {size}")
+        net = torchvision.models.vit_b_16(weights=None, image_size=size)
+        feat = net.heads.head.in_features
+        net.heads = nn.Identity()
+    else:
+        sys.exit(f"unknown --backbone {name} (small, resnet18, vit_b_16)")
+    if weights:
+        if not os.path.isfile(weights):
+            sys.exit(f"--weights {weights}: no such file (weights are only read from local files)")
+        state = torch.load(weights, map_location="cpu")
+        if isinstance(state, dict) and "state_dict" in state:
+            state = state["state_dict"]
+        state = {k: v for k, v in state.items() if not (k.startswith("fc.") or k.startswith("heads."))}
+        pos = state.get("encoder.pos_embedding")
+        if pos is not None and pos.shape != net.encoder.pos_embedding.shape:
+            # A ViT trained at another resolution: interpolate its patch position embeddings to this grid.
+            cls, grid = pos[:, :1], pos[:, 1:]
+            old = int(round(math.sqrt(grid.shape[1])))
+            new = size // 16
+            grid = grid.reshape(1, old, old, -1).permute(0, 3, 1, 2)
+            grid = F.interpolate(grid, size=(new, new), mode="bicubic", align_corners=False)
+            state["encoder.pos_embedding"] = torch.cat([cls, grid.permute(0, 2, 3, 1).reshape(1, new * new, -1)], 1)
+        missing, unexpected = net.load_state_dict(state, strict=False)
+        print(f"backbone {name}: weights from {weights} ({len(missing)} missing, {len(unexpected)} unexpected keys)",
+              file=sys.stderr)
+    else:
+        print(f"backbone {name}: random initialisation (no --weights given; nothing is downloaded)", file=sys.stderr)
+    return net, feat
 
 
 def vertex_error(pred, label, verts):
@@ -206,7 +289,7 @@ def fold_identities(path):
     return len(rename)
 
 
-def main():
+def make_parser():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--exports", nargs="+", required=True, help="regression-format export folders (one per patient)")
     ap.add_argument("--val", nargs="*", default=[], help="names of export folders held out for validation")
@@ -225,7 +308,30 @@ def main():
     ap.add_argument("--version", default="0.1.0")
     ap.add_argument("--init", help="start from this checkpoint (pose_net.pt of an earlier run); --epochs 0 only "
                                    "re-evaluates and re-exports it")
-    a = ap.parse_args()
+    ap.add_argument("--jpeg-prob", type=float, default=0.0,
+                    help="JPEG-compression augmentation: fraction of training images re-encoded per batch (0 = off)")
+    ap.add_argument("--jpeg-quality", type=int, nargs=2, default=[30, 90], metavar=("LO", "HI"),
+                    help="JPEG quality range of that augmentation")
+    ap.add_argument("--curriculum", type=float, default=0.0, metavar="FRACTION",
+                    help="ramp the augmentation strength from 0 to full over this fraction of the epochs (0 = off)")
+    ap.add_argument("--backbone", default="small", choices=["small", "resnet18", "vit_b_16"],
+                    help="feature extractor; resnet18 / vit_b_16 need torchvision and take --weights")
+    ap.add_argument("--weights", help="local state dict of the backbone (torchvision layout); never downloaded")
+    ap.add_argument("--no-export", action="store_true",
+                    help="train and evaluate only (no ONNX, card or reference files): what lopo.py uses per fold")
+    ap.add_argument("--quiet", action="store_true", help="no per-epoch lines")
+    return ap
+
+
+def main():
+    card = run(make_parser().parse_args())
+    if card is None:
+        sys.exit(1)
+
+
+def run(a):
+    """Trains, evaluates the --val exports and (unless --no-export) writes ONNX, card and references into --out.
+    Returns the card (with training.evaluation: one entry per held-out export)."""
     torch.set_num_threads(a.threads)
     torch.manual_seed(a.seed)
     rng = np.random.default_rng(a.seed)
@@ -255,7 +361,9 @@ def main():
     print(f"train: {len(tr_lab)} frames from {len(train)} exports; val: {sum(len(s['labels']) for s in val)} frames; "
           f"size {size}; loaded in {time.time() - t0:.0f} s", file=sys.stderr)
 
-    model = PoseNet(size, mu, sigma, width=a.width)
+    net_mean, net_std = (MEAN, STD) if a.backbone == "small" else (IMAGENET_MEAN, IMAGENET_STD)
+    backbone, feat = make_backbone(a.backbone, size, a.weights)
+    model = PoseNet(size, mu, sigma, width=a.width, backbone=backbone, feat=feat)
     if a.init:
         model.load_state_dict(torch.load(a.init))  # mu/sigma come with it
         mu, sigma = model.mu.numpy()[0].astype(np.float64), model.sigma.numpy()[0].astype(np.float64)
@@ -271,16 +379,18 @@ def main():
     def predict(imgs):
         model.eval()
         with torch.no_grad():
-            return torch.cat([model(normalise_images(imgs[i:i + 256])) for i in range(0, len(imgs), 256)]).numpy()
+            return torch.cat([model(normalise_images(imgs[i:i + 256], net_mean, net_std))
+                              for i in range(0, len(imgs), 256)]).numpy()
 
     history = []
     for epoch in range(a.epochs):
         model.train()
         perm = torch.randperm(len(lab_n), generator=gen)
         total, count = 0.0, 0
+        strength = curriculum_strength(epoch, a.epochs, a.curriculum)
         for i in range(0, len(perm), a.batch):
             idx = perm[i:i + a.batch]
-            x = augment(tr_img[idx], gen)
+            x = augment(tr_img[idx], gen, strength, a.jpeg_prob, tuple(a.jpeg_quality), net_mean, net_std)
             pn = model.forward_normalised(x)
             l_pose = (pn - lab_n[idx]).abs().mean()
             pred = pn * model.sigma + model.mu
@@ -292,12 +402,16 @@ def main():
             sched.step()
             total += loss.item() * len(idx)
             count += len(idx)
+        history.append(total / count)
+        if a.quiet:
+            continue
         line = f"epoch {epoch + 1}/{a.epochs} loss {total / count:.4f}"
+        if a.curriculum > 0:
+            line += f" (augmentation {strength:.2f})"
         for s in val:
             _, _, v = pose_errors(predict(torch.from_numpy(s["images"])), s["labels"], s["vertices"])
             line += f" | {s['name']} vertex {v.mean():.2f} mm"
         print(line + f" ({time.time() - t0:.0f} s)", file=sys.stderr)
-        history.append(total / count)
     os.makedirs(a.out, exist_ok=True)
     torch.save(model.state_dict(), os.path.join(a.out, "pose_net.pt"))
 
@@ -314,7 +428,20 @@ def main():
         print(f"{s['name']}: {len(pred)} frames, translation {tr.mean():.2f} mm, rotation {rot.mean():.2f} deg, "
               f"vertex {vert.mean():.2f} +- {vert.std():.2f} mm (mean pose: {base.mean():.2f} mm)", file=sys.stderr)
 
-    os.makedirs(a.out, exist_ok=True)
+    training = {"exports": [s["name"] for s in train], "held_out": [s["name"] for s in val],
+                "frames": int(len(tr_lab)), "stride": a.stride, "epochs": a.epochs, "batch": a.batch, "lr": a.lr,
+                "weight_decay": a.weight_decay, "lambda": a.lam, "seed": a.seed, "width": a.width,
+                "backbone": a.backbone, "backbone_weights": os.path.basename(a.weights) if a.weights else None,
+                "augmentations": "gain/offset, gaussian blur sigma 0-1.2 px (per batch), noise sigma 0-0.03" +
+                                 (f", JPEG p={a.jpeg_prob} q={a.jpeg_quality[0]}-{a.jpeg_quality[1]}"
+                                  if a.jpeg_prob > 0 else "") +
+                                 (f", curriculum ramp over {a.curriculum:.0%} of the epochs" if a.curriculum > 0
+                                  else ""),
+                "final_loss": history[-1] if history else None, "seconds": round(time.time() - t0),
+                "evaluation": evaluation, "torch": torch.__version__}
+    if a.no_export:
+        return {"format": FORMAT, "version": a.version, "training": training}
+
     onnx_path = os.path.join(a.out, "pose_net.onnx")
     model.eval()
     torch.onnx.export(model, torch.zeros(1, 3, size, size), onnx_path, input_names=["image"], output_names=["pose"],
@@ -335,7 +462,7 @@ def main():
         shutil.copyfile(os.path.join(a.exports[[s["name"] for s in sets].index(src["name"])], fr["image"]),
                         os.path.join(ref_dir, name))
         u8 = torch.from_numpy(src["images"][k:k + 1])
-        x = normalise_images(u8)
+        x = normalise_images(u8, net_mean, net_std)
         with torch.no_grad():
             out = model(x)[0].numpy()
         flat = x.flatten().numpy()
@@ -349,23 +476,19 @@ def main():
 
     card = {
         "format": FORMAT, "version": a.version, "model": "pose_net.onnx",
-        "input": {"size": size, "layout": "NCHW", "colour_order": "rgb", "scale": 1.0 / 255.0, "mean": MEAN,
-                  "std": STD},
+        "input": {"size": size, "layout": "NCHW", "colour_order": "rgb", "scale": 1.0 / 255.0, "mean": net_mean,
+                  "std": net_std},
         "K_default": K,
         "output": {"layout": "r9t3", "count": 12,
                    "meaning": "cam_from_prototype: R row-major (not orthonormal; SVD after) then t in mm"},
         "pose_frame": "prototype",
         "iterative_refinement_in_graph": True,
         "mean_pose": {"R": [float(v) for v in mpose[:9]], "t": [float(v) for v in mpose[9:]]},
-        "training": {"exports": [s["name"] for s in train], "held_out": [s["name"] for s in val],
-                     "frames": int(len(tr_lab)), "stride": a.stride, "epochs": a.epochs, "batch": a.batch, "lr": a.lr,
-                     "weight_decay": a.weight_decay, "lambda": a.lam, "seed": a.seed, "width": a.width,
-                     "augmentations": "gain/offset, gaussian blur sigma 0-1.2 px (per batch), noise sigma 0-0.03",
-                     "final_loss": history[-1] if history else None, "seconds": round(time.time() - t0), "evaluation": evaluation,
-                     "torch": torch.__version__},
+        "training": training,
     }
     json.dump(card, open(os.path.join(a.out, "pose_net.card.json"), "w"), indent=1)
     print(f"done in {time.time() - t0:.0f} s", file=sys.stderr)
+    return card
 
 
 if __name__ == "__main__":
