@@ -61,6 +61,9 @@ Status OpenStorage(const std::string& path, cv::FileStorage* storage) {
   return Status::Ok();
 }
 
+// Most values a calibration matrix may hold (the largest we read are 4x4; distortion has at most 14).
+constexpr int64_t kMaxMatrixValues = 1024;
+
 // A matrix node: an !!opencv-matrix, a ROS {rows, cols, data} map, or a plain sequence of numbers (1 x N).
 StatusOr<Eigen::MatrixXd> ReadMatrixNode(const cv::FileNode& node, const std::string& key) {
   if (node.empty() || node.isNone()) return Status::Error("missing '" + key + "'");
@@ -85,6 +88,18 @@ StatusOr<Eigen::MatrixXd> ReadMatrixNode(const cv::FileNode& node, const std::st
       for (int r = 0; r < rows; ++r)
         for (int c = 0; c < cols; ++c) m(r, c) = values[r * cols + c];
       return m;
+    }
+    if (node.isMap()) {
+      // OpenCV allocates rows x cols from the file before it reads the data, and reads a size that is not a
+      // number as INT_MAX: "rows: 1, cols: <damaged>" reserved 17 GB (found by fuzzing, where ASan's shadow of it
+      // alone was 2 GB). Calibration matrices are small: bound the sizes first.
+      const cv::FileNode rows = node["rows"], cols = node["cols"];
+      if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 0 || static_cast<int>(cols) < 0)
+        return Status::Error("'" + key + "' has no whole-number rows and cols");
+      if (int64_t{static_cast<int>(rows)} * static_cast<int>(cols) > kMaxMatrixValues)
+        return Status::Error("'" + key + "' says " + std::to_string(static_cast<int>(rows)) + "x" +
+                             std::to_string(static_cast<int>(cols)) + ": a calibration matrix has at most " +
+                             std::to_string(kMaxMatrixValues) + " values");
     }
     cv::Mat mat;
     node >> mat;

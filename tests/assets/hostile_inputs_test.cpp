@@ -353,6 +353,18 @@ TEST_F(HostileInputs, MatrixSizesThatAreNotNumbersAreRefused) {
   auto stereo = LoadCalibration(Write("stereo.yaml", "%YAML:1.0\n" + M1 + "D1: !!opencv-matrix\n" + bad_rows));
   ASSERT_FALSE(stereo.ok());
   EXPECT_NE(stereo.status().message().find("D1"), std::string::npos) << stereo.status().message();
+  // The second input of that run: "cols" damaged (OpenCV reserved rows x INT_MAX doubles, 17 GB, and ASan's shadow
+  // of it grew the fuzzer past 2 GB) and sizes too large for any calibration: refused before OpenCV allocates.
+  const long rss_before = PeakRssKiB();
+  for (const std::string& sizes : {std::string("  rows: 1\n  cols: x\n"), std::string("  rows: 100000\n  cols: 100000\n"),
+                                   std::string("  rows: 1\n  cols: 2000\n")}) {
+    SCOPED_TRACE(sizes);
+    auto big = LoadCalibration(Write("big.yaml", "%YAML:1.0\n" + M1 + "D1: !!opencv-matrix\n" + sizes +
+                                                     "  dt: d\n  data: [-0.17, -0.11, 0, 0, 0]\n"));
+    ASSERT_FALSE(big.ok());
+    EXPECT_NE(big.status().message().find("D1"), std::string::npos) << big.status().message();
+  }
+  EXPECT_LT(PeakRssKiB() - rss_before, 256 * 1024) << "peak RSS grew by " << (PeakRssKiB() - rss_before) << " KiB";
   // Zero rows is still "no distortion".
   auto none = LoadCalibration(Write("none.yaml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 512\n" + K +
                                                      "distortion_coefficients: {rows: 0, cols: 5}\n"));
