@@ -45,11 +45,13 @@ seed fuzz_project_open "" "$SEEDS/synth/project.twinlabel"
 status=0
 for t in "${TARGETS[@]}"; do
   mkdir -p "$BUILD/corpus/$t" "$BUILD/findings/$t"
+  touch "$BUILD/findings/$t/.start"  # findings of this run are the files newer than this
   echo "== $t: ${SECONDS_EACH}s, $(ls "$SEEDS/$t" 2>/dev/null | wc -l) seeds"
   if ! ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
       "$BUILD/tests/fuzz/$t" "$BUILD/corpus/$t" "$SEEDS/$t" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 \
       -timeout=30 -artifact_prefix="$BUILD/findings/$t/" -print_final_stats=1 2>"$BUILD/findings/$t/log.txt"; then
-    echo "   FOUND a problem: $(ls "$BUILD/findings/$t" | grep -v log.txt | head -3)"; status=1
+    echo "   FOUND a problem: $(find "$BUILD/findings/$t" -type f -newer "$BUILD/findings/$t/.start" ! -name log.txt | head -3)"
+    grep -m 3 -E "ERROR|runtime error|SUMMARY" "$BUILD/findings/$t/log.txt" | sed 's/^/   /'; status=1
   fi
   grep -E "stat::number_of_executed_units|cov:" "$BUILD/findings/$t/log.txt" | tail -2 | sed 's/^/   /'
 done

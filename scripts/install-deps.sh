@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs exactly the Debian 12 packages that twinlabel's build, tests and demo need. Idempotent: does
-# nothing when every package is already installed.
+# nothing when every package is already installed. clang, its sanitizer and libFuzzer runtimes (libclang-rt-14-dev)
+# and llvm (llvm-symbolizer, for readable sanitizer reports) serve `make test-sanitize` and `make fuzz-smoke`.
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
@@ -10,7 +11,7 @@ PACKAGES=(
   libglfw3-dev libimgui-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev
   xvfb xauth xdotool x11-apps imagemagick sqlite3 python3-numpy
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev llvm
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
