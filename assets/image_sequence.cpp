@@ -40,7 +40,7 @@ cv::Mat ToBgr8(const cv::Mat& image) {
 class ImageSequenceSource final : public VideoSource {
  public:
   ImageSequenceSource(std::vector<std::string> files, const VideoOpenOptions& options)
-      : files_(std::move(files)), cache_(options.cache_bytes) {
+      : files_(std::move(files)), grey_(options.grey), cache_(options.cache_bytes) {
     info_.fps = options.image_sequence_fps;
     info_.frame_count = static_cast<int64_t>(files_.size());
     info_.codec = "image";
@@ -75,6 +75,11 @@ class ImageSequenceSource final : public VideoSource {
     const cv::Mat raw = cv::imread(file, cv::IMREAD_UNCHANGED);
     if (raw.empty()) return Status::Error("cannot read image " + file + " (frame " + std::to_string(index) + ")");
     cv::Mat bgr = ToBgr8(raw);
+    if (grey_) {
+      cv::Mat grey;
+      cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+      bgr = grey;
+    }
     if (bgr.cols != info_.width || bgr.rows != info_.height) {
       return Status::Error("image " + file + " is " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
                            ", the sequence is " + std::to_string(info_.width) + "x" + std::to_string(info_.height));
@@ -86,6 +91,7 @@ class ImageSequenceSource final : public VideoSource {
 
  private:
   std::vector<std::string> files_;
+  bool grey_ = false;  // Frame() returns grey (VideoOpenOptions::grey)
   VideoInfo info_;
   std::mutex mutex_;
   FrameCache cache_;

@@ -39,6 +39,9 @@ struct VideoOpenOptions {
   int decode_threads = 0;
   // Frames decoded ahead of the last request by the prefetch thread.
   int prefetch_ahead = 8;
+  // Frame() returns 8-bit grey (the luma, full range, as cvtColor BGR2GRAY of the colour frame gives within a level)
+  // instead of BGR: trackers need no colour, and converting straight from YUV skips a BGR image per frame.
+  bool grey = false;
   // Frame rate given to image-sequence folders (they carry no timing).
   double image_sequence_fps = 25.0;
   bool Check() const;

@@ -129,6 +129,7 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
   auto worker = [&]() {
     VideoOpenOptions open_options;
     open_options.cache_bytes = size_t(64) << 20;  // tracking keeps its own frames
+    open_options.grey = true;                     // the tracker works on grey: no BGR frame per frame
     std::unique_ptr<VideoSource> video;
     for (size_t i = next++; i < tasks.size(); i = next++) {
       TrackTaskReport& report = reports[i];

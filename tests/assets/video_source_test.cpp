@@ -10,6 +10,9 @@
 #include <memory>
 #include <random>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "assets/video_index.h"
 #include "assets/video_writer.h"
 #include "tests/assets/video_test_util.h"
@@ -277,6 +280,54 @@ TEST(VideoSourceTest, WriterRoundTripThroughOurDecoder) {
     auto frame = (*source)->Frame(t);
     ASSERT_TRUE(frame.ok()) << frame.status().message();
     EXPECT_GT(cv::PSNR(*frame, written[t]), 35.0) << "frame " << t;
+  }
+}
+
+// Grey output (for trackers) is the luma of the colour frame: cvtColor of the BGR frame within a level or two, for
+// limited-range H.264 (the usual case), full-range MJPEG and an image folder.
+TEST(VideoSourceTest, GreyOutputMatchesTheGreyOfTheColourFrame) {
+  testing::TempDir dir("video-grey");
+  struct GreyCase {
+    const char* file;
+    const char* args;
+  };
+  const GreyCase cases[] = {{"limited.mp4", "-c:v libx264 -preset ultrafast -g 10 -pix_fmt yuv420p"},
+                            {"full.avi", "-c:v mjpeg -q:v 3 -pix_fmt yuvj420p"}};
+  std::vector<std::string> paths;
+  for (const GreyCase& c : cases) {
+    const std::string path = dir.File(c.file);
+    if (!testing::MakeVideo("testsrc2=size=320x240:rate=25:duration=1", c.args, path)) GTEST_SKIP() << "no ffmpeg";
+    paths.push_back(path);
+  }
+  std::filesystem::create_directories(dir.File("images"));
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat image(60, 80, CV_8UC3);
+    cv::randu(image, 0, 255);
+    ASSERT_TRUE(cv::imwrite(dir.File("images/f" + std::to_string(i) + ".png"), image));
+  }
+  paths.push_back(dir.File("images"));
+  for (const std::string& path : paths) {
+    VideoOpenOptions colour_options, grey_options;
+    colour_options.use_index_cache = grey_options.use_index_cache = false;
+    grey_options.grey = true;
+    auto colour = VideoSource::Open(path, colour_options);
+    auto grey = VideoSource::Open(path, grey_options);
+    ASSERT_TRUE(colour.ok() && grey.ok()) << path;
+    for (int64_t f : {int64_t(2), int64_t(0), int64_t(1)}) {
+      auto c = (*colour)->Frame(f);
+      auto g = (*grey)->Frame(f);
+      ASSERT_TRUE(c.ok() && g.ok()) << path << " frame " << f;
+      ASSERT_EQ(g->type(), CV_8UC1) << path;
+      ASSERT_EQ(g->size(), c->size()) << path;
+      cv::Mat expected, diff;
+      cv::cvtColor(*c, expected, cv::COLOR_BGR2GRAY);
+      cv::absdiff(expected, *g, diff);
+      // Luma is not the grey of the clipped RGB where saturated colours meet (4:2:0 chroma, clipping): a few
+      // edge pixels of the test pattern differ by up to ~30 levels.
+      const double far = cv::countNonZero(diff > 4) / static_cast<double>(diff.total());
+      EXPECT_LE(cv::mean(diff)[0], 1.0) << path << " frame " << f;
+      EXPECT_LE(far, 0.02) << path << " frame " << f;
+    }
   }
 }
 
