@@ -12,12 +12,14 @@
 namespace twinlabel {
 
 bool FeatureTrackerOptions::Check() const {
-  return max_features > 0 && min_features >= 0 && min_intensity >= 0 && min_intensity < 255 && min_features <= max_features && replenish_fraction >= 0 &&
-         replenish_fraction <= 1 && min_distance_px > 0 &&
+  return max_features > 0 && min_features >= 0 && min_features <= max_features && min_intensity >= 0 &&
+         min_intensity < 255 && replenish_fraction >= 0 && replenish_fraction <= 1 && min_distance_px > 0 &&
          quality_level > 0 && block_size >= 3 && klt_window_px >= 5 && klt_levels >= 0 && fb_threshold_px > 0 &&
-         refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 && match_ratio > 0 && match_ratio <= 1 &&
-         relocalise_radius_px > 0 && promote_age >= 0 && anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 &&
-         good_visible_fraction > 0 && pnp.Check() && refine.Check() && view.Check();
+         klt_iterations >= 1 && klt_epsilon_px > 0 && klt_fast_levels >= -1 && klt_fast_min_fraction >= 0 &&
+         klt_fast_min_fraction <= 1 && refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 &&
+         match_ratio > 0 && match_ratio <= 1 && relocalise_radius_px > 0 && promote_age >= 0 &&
+         anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 && good_visible_fraction > 0 &&
+         pnp.Check() && refine.Check() && view.Check();
 }
 
 FeatureTracker::FeatureTracker(const CameraModel& camera, const PatientTwin& twin,
@@ -208,39 +210,74 @@ StatusOr<PnpResult> FeatureTracker::SolveEstablished(const std::vector<Feature>&
   return SolvePnpPose(solver_points, solver_pixels, K_, prior, options_.pnp);
 }
 
-StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) {
-  if (!started_) throw std::logic_error("FeatureTracker::Step before Start");
-  const cv::Mat gray = ToGray(image);
-  std::vector<cv::Mat> pyramid;
-  BuildPyramid(gray, pyramid);
-  const Rigid3 predicted = velocity_ * pose_;
-
-  std::vector<cv::Point2f> prev_pts, next_pts, back_pts;
+std::vector<FeatureTracker::Feature> FeatureTracker::TrackFeatures(const std::vector<cv::Mat>& pyramid,
+                                                                   const Rigid3& predicted, int levels) const {
+  std::vector<Feature> tracked;
+  if (features_.empty()) return tracked;
+  std::vector<cv::Point2f> prev_pts, next_pts;
   prev_pts.reserve(features_.size());
+  next_pts.reserve(features_.size());
   for (const Feature& f : features_) {
     prev_pts.push_back(f.pixel);
     next_pts.push_back(ProjectRaw(predicted, f.p_in_twin));
   }
+  const cv::Size win(options_.klt_window_px, options_.klt_window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, options_.klt_iterations,
+                                  options_.klt_epsilon_px);
+  std::vector<uchar> status;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, prev_pts, next_pts, status, err, win, levels, criteria,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  // The backward pass checks the features that no template will check later (all of them when asked to).
+  const bool templates_check = options_.refine_templates && !options_.forward_backward_check;
+  std::vector<size_t> checked;
+  std::vector<cv::Point2f> from, back;
+  for (size_t i = 0; i < prev_pts.size(); ++i) {
+    if (!status[i] || (templates_check && features_[i].tmpl)) continue;
+    checked.push_back(i);
+    from.push_back(next_pts[i]);
+    back.push_back(prev_pts[i]);
+  }
+  std::vector<uchar> back_status;
+  if (!from.empty()) {
+    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, from, back, back_status, err, win, levels, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  }
+  std::vector<uchar> passed(prev_pts.size(), 0);
+  for (size_t i = 0; i < prev_pts.size(); ++i) passed[i] = status[i] && templates_check && features_[i].tmpl;
+  for (size_t j = 0; j < checked.size(); ++j) {
+    const cv::Point2f d = back[j] - prev_pts[checked[j]];
+    passed[checked[j]] = back_status[j] && d.x * d.x + d.y * d.y <= options_.fb_threshold_px * options_.fb_threshold_px;
+  }
+  const float w = static_cast<float>(camera_.width), h = static_cast<float>(camera_.height);
+  for (size_t i = 0; i < prev_pts.size(); ++i) {
+    if (!passed[i]) continue;
+    const cv::Point2f& p = next_pts[i];
+    if (p.x < 0 || p.y < 0 || p.x > w - 1 || p.y > h - 1) continue;
+    tracked.push_back({p, features_[i].p_in_twin, features_[i].age, features_[i].tmpl});
+  }
+  return tracked;
+}
+
+StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) {
+  if (!started_) throw std::logic_error("FeatureTracker::Step before Start");
+  const cv::Mat gray = ToGray(image);
+  // The previous step's buffers are rebuilt in place: a fresh pyramid per frame (about 9 MB at 1280x1024 with
+  // derivatives) cost more in page faults than in arithmetic.
+  std::vector<cv::Mat>& pyramid = next_pyramid_;
+  BuildPyramid(gray, pyramid);
+  const Rigid3 predicted = velocity_ * pose_;
+
+  // Most steps need only the finest levels: the constant-velocity prediction starts each feature within a pixel or
+  // two. When too many features fail there, the step is redone with the whole pyramid (fast motion, a jerk).
   std::vector<Feature> tracked;
-  if (!prev_pts.empty()) {
-    const cv::Size win(options_.klt_window_px, options_.klt_window_px);
-    const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.001);
-    std::vector<uchar> status, back_status;
-    std::vector<float> err;
-    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, prev_pts, next_pts, status, err, win, options_.klt_levels,
-                             criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    back_pts = prev_pts;
-    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, next_pts, back_pts, back_status, err, win,
-                             options_.klt_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    const float w = static_cast<float>(camera_.width), h = static_cast<float>(camera_.height);
-    for (size_t i = 0; i < prev_pts.size(); ++i) {
-      if (!status[i] || !back_status[i]) continue;
-      const cv::Point2f d = back_pts[i] - prev_pts[i];
-      if (d.x * d.x + d.y * d.y > options_.fb_threshold_px * options_.fb_threshold_px) continue;
-      const cv::Point2f& p = next_pts[i];
-      if (p.x < 0 || p.y < 0 || p.x > w - 1 || p.y > h - 1) continue;
-      tracked.push_back({p, features_[i].p_in_twin, features_[i].age, features_[i].tmpl});
+  if (options_.klt_fast_levels >= 0 && options_.klt_fast_levels < options_.klt_levels) {
+    tracked = TrackFeatures(pyramid, predicted, options_.klt_fast_levels);
+    if (static_cast<double>(tracked.size()) < options_.klt_fast_min_fraction * static_cast<double>(features_.size())) {
+      tracked = TrackFeatures(pyramid, predicted, options_.klt_levels);
     }
+  } else {
+    tracked = TrackFeatures(pyramid, predicted, options_.klt_levels);
   }
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
@@ -265,13 +302,13 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
     pnp = SolveEstablished(tracked, pnp->cam_from_twin, &points, &pixels);
   }
   if (!pnp.ok()) {
-    prev_pyramid_ = std::move(pyramid);
+    std::swap(prev_pyramid_, pyramid);
     features_.clear();
     return Status::Error("frame " + std::to_string(index) + ": tracking lost (" + pnp.status().message() + ")");
   }
   const double jump = PoseDifferenceMm(pnp->cam_from_twin, predicted, pivot_, radius_mm_);
   if (jump > options_.max_jump_mm) {
-    prev_pyramid_ = std::move(pyramid);
+    std::swap(prev_pyramid_, pyramid);
     features_.clear();
     return Status::Error("frame " + std::to_string(index) + ": pose jumped " + std::to_string(jump) +
                          " mm from the motion prediction");
@@ -294,12 +331,12 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   TrackedPose out;
   out.index = index;
   out.cam_from_twin = pnp->cam_from_twin;
-  out.quality = Quality(static_cast<int>(prev_pts.size()), static_cast<int>(inliers.size()), median,
+  out.quality = Quality(static_cast<int>(features_.size()), static_cast<int>(inliers.size()), median,
                         pnp->cam_from_twin);
   features_ = std::move(inliers);
   velocity_ = pnp->cam_from_twin * pose_.Inverse();
   pose_ = pnp->cam_from_twin;
-  prev_pyramid_ = std::move(pyramid);
+  std::swap(prev_pyramid_, pyramid);
   ++frames_since_refresh_;
   ++frames_since_anchor_;
   if (frames_since_refresh_ >= options_.refresh_every || NeedsFeatures()) {

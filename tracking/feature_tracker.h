@@ -38,6 +38,17 @@ struct FeatureTrackerOptions {
   int klt_window_px = 21;
   int klt_levels = 3;
   double fb_threshold_px = 0.5;
+  // KLT stopping rule per pyramid level: at most this many iterations, or a step below klt_epsilon_px.
+  int klt_iterations = 30;
+  double klt_epsilon_px = 0.001;
+  // Each step first tracks with this many levels (-1: always klt_levels) and redoes the step with klt_levels
+  // when fewer than klt_fast_min_fraction of the features pass the forward-backward check.
+  int klt_fast_levels = 1;
+  double klt_fast_min_fraction = 0.8;
+  // Track every feature back into the previous image and drop those not returning within fb_threshold_px. Off:
+  // only features without a template are checked so (with refine_templates, the others are compared with their
+  // original appearance at the solved pose anyway, a stricter test that also catches occluders).
+  bool forward_backward_check = true;
   // New features join the pose estimate after being inliers for this many frames (so that a flood of features
   // on an occluding instrument cannot take over). With fewer than pnp.min_inliers established features the step
   // fails and relocalisation takes over: fresh features alone are never trusted.
@@ -104,6 +115,9 @@ class FeatureTracker {
   // The twin's feature mask without the image's dark surround (see min_intensity).
   cv::Mat DetectionMask(const cv::Mat& gray) const;
   void BuildPyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) const;
+  // KLT of every feature from prev_pyramid_ into `pyramid` with `levels` levels, started at the projection at
+  // `predicted`; returns the features passing the forward-backward check, at their new pixels.
+  std::vector<Feature> TrackFeatures(const std::vector<cv::Mat>& pyramid, const Rigid3& predicted, int levels) const;
   void DetectFeatures(const cv::Mat& gray);
   StatusOr<PnpResult> SolveEstablished(const std::vector<Feature>& features, const Rigid3& prior,
                                        std::vector<Eigen::Vector3d>* points,
@@ -126,6 +140,7 @@ class FeatureTracker {
 
   std::vector<Feature> features_;
   std::vector<cv::Mat> prev_pyramid_;
+  std::vector<cv::Mat> next_pyramid_;  // the current image's pyramid, swapped with prev_pyramid_ (buffers reused)
   Rigid3 pose_;
   Rigid3 velocity_;  // cam-frame motion of the last step: pose_t * pose_{t-1}^-1
   int frames_since_refresh_ = 0;

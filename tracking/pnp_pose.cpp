@@ -1,7 +1,10 @@
 #include "tracking/pnp_pose.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <stdexcept>
@@ -65,6 +68,78 @@ std::vector<double> ReprojectionErrors(const std::vector<Eigen::Vector3d>& point
   return errors;
 }
 
+namespace {
+
+double ReprojectionCost(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector2d>& pixels,
+                        const std::vector<int>& use, const Eigen::Matrix3d& K, const Rigid3& pose) {
+  double cost = 0.0;
+  for (int i : use) {
+    const Eigen::Vector3d p = pose * points[static_cast<size_t>(i)];
+    if (!(p.z() > 1e-9)) return std::numeric_limits<double>::infinity();
+    const Eigen::Vector2d r(K(0, 0) * p.x() / p.z() + K(0, 2) - pixels[static_cast<size_t>(i)].x(),
+                            K(1, 1) * p.y() / p.z() + K(1, 2) - pixels[static_cast<size_t>(i)].y());
+    cost += r.squaredNorm();
+  }
+  return cost;
+}
+
+// Levenberg-Marquardt on the squared reprojection error of the `use` correspondences, with the analytic
+// Jacobian of the pinhole projection and a left-multiplied pose increment. Replaces cv::solvePnPRefineLM, which
+// spent most of its time in generic projectPoints calls (4 refinements per tracked frame).
+Rigid3 RefineReprojection(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector2d>& pixels,
+                          const std::vector<int>& use, const Eigen::Matrix3d& K, Rigid3 pose) {
+  const double fx = K(0, 0), fy = K(1, 1), cx = K(0, 2), cy = K(1, 2);
+  double cost = ReprojectionCost(points, pixels, use, K, pose);
+  if (!std::isfinite(cost)) return pose;
+  double lambda = 1e-3;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int i : use) {
+      const Eigen::Vector3d p = pose * points[static_cast<size_t>(i)];
+      const double iz = 1.0 / p.z();
+      const Eigen::Vector2d r(fx * p.x() * iz + cx - pixels[static_cast<size_t>(i)].x(),
+                              fy * p.y() * iz + cy - pixels[static_cast<size_t>(i)].y());
+      Eigen::Matrix<double, 2, 3> dproj;
+      dproj << fx * iz, 0, -fx * p.x() * iz * iz, 0, fy * iz, -fy * p.y() * iz * iz;
+      Eigen::Matrix<double, 3, 6> dp;
+      dp.leftCols<3>().setIdentity();
+      dp.rightCols<3>() << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;  // -[p]x
+      const Eigen::Matrix<double, 2, 6> J = dproj * dp;
+      H.noalias() += J.transpose() * J;
+      g.noalias() += J.transpose() * r;
+    }
+    bool accepted = false;
+    while (lambda < 1e8) {
+      Eigen::Matrix<double, 6, 6> damped = H;
+      damped.diagonal() *= 1.0 + lambda;
+      const Eigen::Matrix<double, 6, 1> delta = -damped.ldlt().solve(g);
+      if (!delta.allFinite()) break;
+      const Eigen::Vector3d omega = delta.tail<3>();
+      const double angle = omega.norm();
+      const Eigen::Quaterniond dq =
+          angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega / angle)) : Eigen::Quaterniond::Identity();
+      Rigid3 candidate;
+      candidate.rotation = (dq * pose.rotation).normalized();
+      candidate.translation = dq * pose.translation + delta.head<3>();
+      const double candidate_cost = ReprojectionCost(points, pixels, use, K, candidate);
+      if (candidate_cost < cost) {
+        const bool tiny = angle < 1e-10 && delta.head<3>().norm() < 1e-8;
+        pose = candidate;
+        cost = candidate_cost;
+        lambda = std::max(1e-7, lambda * 0.1);
+        accepted = !tiny;
+        break;
+      }
+      lambda *= 10.0;
+    }
+    if (!accepted) break;
+  }
+  return pose;
+}
+
+}  // namespace
+
 StatusOr<PnpResult> SolvePnpPose(const std::vector<Eigen::Vector3d>& points_in_twin,
                                  const std::vector<Eigen::Vector2d>& pixels, const Eigen::Matrix3d& K,
                                  const Rigid3& prior_cam_from_twin, const PnpOptions& options) {
@@ -112,18 +187,8 @@ StatusOr<PnpResult> SolvePnpPose(const std::vector<Eigen::Vector3d>& points_in_t
                          std::to_string(n) + ")");
   }
   for (int round = 0; round < options.refine_rounds; ++round) {
-    std::vector<cv::Point3f> in_obj;
-    std::vector<cv::Point2f> in_img;
-    for (int i : inliers) {
-      in_obj.push_back(object[static_cast<size_t>(i)]);
-      in_img.push_back(image[static_cast<size_t>(i)]);
-    }
-    cv::Mat rvec, tvec;
-    PoseToCv(pose, rvec, tvec);
-    cv::solvePnPRefineLM(in_obj, in_img, camera_matrix, cv::noArray(), rvec, tvec,
-                         cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 20, 1e-10));
-    if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) break;
-    const Rigid3 refined = PoseFromCv(rvec, tvec);
+    const Rigid3 refined = RefineReprojection(points_in_twin, pixels, inliers, K, pose);
+    if (!refined.IsValid()) break;
     std::vector<int> refined_inliers =
         Inliers(ReprojectionErrors(points_in_twin, pixels, K, refined), options.ransac_threshold_px);
     if (static_cast<int>(refined_inliers.size()) < options.min_inliers) break;

@@ -1,6 +1,7 @@
 #include "tracking/pose_propagation.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -15,12 +16,40 @@ cv::Mat Grey(const cv::Mat& image) {
   return grey;
 }
 
+// The images the tracker works on: grey, reduced by an integer factor when the video is wider than
+// max_tracking_width (camera scaled to match). Frames already reduced pass through.
+class TrackingFrames {
+ public:
+  TrackingFrames(const CameraModel& camera, int max_width) : camera_(camera) {
+    while (max_width > 0 && camera.width / factor_ > max_width) factor_ *= 2;
+    if (factor_ > 1) {
+      const int w = std::max(1, static_cast<int>(std::lround(static_cast<double>(camera.width) / factor_)));
+      const int h = std::max(1, static_cast<int>(std::lround(static_cast<double>(camera.height) / factor_)));
+      camera_ = camera.Scaled(static_cast<double>(w) / camera.width, static_cast<double>(h) / camera.height);
+    }
+  }
+  const CameraModel& camera() const { return camera_; }
+  // Video pixels per tracked pixel (reprojection errors are reported in video pixels).
+  double factor() const { return static_cast<double>(factor_); }
+  cv::Mat Prepare(const cv::Mat& image) const {
+    cv::Mat grey = Grey(image);
+    if (factor_ == 1 || (grey.cols == camera_.width && grey.rows == camera_.height)) return grey;
+    cv::Mat reduced;
+    cv::resize(grey, reduced, cv::Size(camera_.width, camera_.height), 0, 0, cv::INTER_AREA);
+    return reduced;
+  }
+
+ private:
+  CameraModel camera_;
+  int factor_ = 1;
+};
+
 // Grey frames of [lo, hi] for a pass in decreasing order: frames already decoded are kept (up to a cap); a
 // missing frame is loaded with the chunk of frames below it, decoded in increasing order.
 class ReverseFrameCache {
  public:
-  ReverseFrameCache(const FrameSource& source, int64_t lo, int64_t hi, int max_frames)
-      : source_(source), lo_(lo), hi_(hi), max_frames_(std::max(1, max_frames)) {}
+  ReverseFrameCache(const FrameSource& source, const TrackingFrames& prepare, int64_t lo, int64_t hi, int max_frames)
+      : source_(source), prepare_(prepare), lo_(lo), hi_(hi), max_frames_(std::max(1, max_frames)) {}
 
   void Put(int64_t index, const cv::Mat& grey) {
     if (index < lo_ || index > hi_ || index <= hi_ - max_frames_) return;
@@ -39,13 +68,14 @@ class ReverseFrameCache {
     for (int64_t i = first; i <= index; ++i) {
       StatusOr<cv::Mat> frame = source_(i);
       if (!frame.ok()) return frame.status();
-      frames_[i] = Grey(*frame);
+      frames_[i] = prepare_.Prepare(*frame);
     }
     return frames_[index];
   }
 
  private:
   const FrameSource& source_;
+  const TrackingFrames& prepare_;
   int64_t lo_, hi_;
   int max_frames_;
   std::map<int64_t, cv::Mat> frames_;
@@ -61,7 +91,7 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1;
+         max_cached_frames >= 1 && max_tracking_width >= 0;
 }
 
 PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t end, const Rigid3& start_pose,
@@ -73,13 +103,14 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     result.completed = true;
     return result;
   }
+  const TrackingFrames prepare(camera, options.max_tracking_width);
   StatusOr<cv::Mat> first = frames(start);
   if (!first.ok()) {
     result.stop_reason = first.status().message();
     return result;
   }
-  FeatureTracker tracker(camera, twin, options.tracker);
-  if (Status started = tracker.Start(*first, start_pose); !started.ok()) {
+  FeatureTracker tracker(prepare.camera(), twin, options.tracker);
+  if (Status started = tracker.Start(prepare.Prepare(*first), start_pose); !started.ok()) {
     result.stop_reason = "frame " + std::to_string(start) + ": " + started.message();
     return result;
   }
@@ -98,7 +129,9 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
       result.stop_reason = image.status().message();
       return result;
     }
-    StatusOr<TrackedPose> pose = tracking ? tracker.Step(*image, i) : tracker.Relocalise(*image, i);
+    const cv::Mat tracked_image = prepare.Prepare(*image);
+    StatusOr<TrackedPose> pose = tracking ? tracker.Step(tracked_image, i) : tracker.Relocalise(tracked_image, i);
+    if (pose.ok()) pose->quality.median_reprojection_px *= prepare.factor();
     if (pose.ok() && pose->quality.confidence >= options.min_confidence) {
       if (pose->quality.relocalised) ++result.relocalisations;
       result.poses.push_back(*pose);
@@ -129,11 +162,12 @@ IntervalTrackingResult TrackInterval(const FrameSource& frames, int64_t k0, cons
   if (k1 <= k0) throw std::invalid_argument("TrackInterval: k1 must be greater than k0");
   const PropagationOptions options = WithTwinPivot(raw_options, twin);
   IntervalTrackingResult result;
-  ReverseFrameCache cache(frames, k0, k1, options.max_cached_frames);
+  const TrackingFrames prepare(camera, options.max_tracking_width);
+  ReverseFrameCache cache(frames, prepare, k0, k1, options.max_cached_frames);
   const FrameSource forward_source = [&](int64_t index) -> StatusOr<cv::Mat> {
     StatusOr<cv::Mat> frame = frames(index);
     if (!frame.ok()) return frame;
-    cv::Mat grey = Grey(*frame);
+    cv::Mat grey = prepare.Prepare(*frame);
     cache.Put(index, grey);
     return grey;
   };
@@ -172,7 +206,8 @@ StatusOr<std::vector<PropagatedPose>> TrackOpenEnd(const FrameSource& frames, in
   if (end > key) {
     track = Propagate(frames, key, end, pose, camera, twin, options, hooks);
   } else {
-    ReverseFrameCache cache(frames, end, key, options.max_cached_frames);
+    const TrackingFrames prepare(camera, options.max_tracking_width);
+    ReverseFrameCache cache(frames, prepare, end, key, options.max_cached_frames);
     const FrameSource backward_source = [&](int64_t index) { return cache.Get(index); };
     track = Propagate(backward_source, key, end, pose, camera, twin, options, hooks);
   }

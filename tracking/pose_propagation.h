@@ -31,6 +31,10 @@ struct PropagationOptions {
   int max_lost_frames = 15;
   // Grey frames kept in memory for the backward pass of an interval; longer ranges are re-decoded in chunks.
   int max_cached_frames = 400;
+  // Videos wider than this are tracked at half size (or a quarter, ...): the image-sized work (pyramids, twin
+  // rendering, detection) falls fourfold while sub-pixel KLT on the reduced image still resolves well under a
+  // full-resolution pixel. 0: always full size.
+  int max_tracking_width = 960;
   bool Check() const;
 };
 

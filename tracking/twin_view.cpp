@@ -47,7 +47,8 @@ TwinView::TwinView(const CameraModel& camera, const PatientTwin& twin, const Twi
 
 void TwinView::Render(const Rigid3& cam_from_twin) {
   pose_ = cam_from_twin;
-  raster_ = Rasterize(raster_camera_, cam_from_twin, twin_, raster_options_);
+  // Into the last rendering's buffers: a fresh image per refresh cost more in page faults than the scan itself.
+  RasterizeInto(raster_camera_, cam_from_twin, twin_, raster_options_, &raster_);
   rendered_ = true;
 }
 
