@@ -45,6 +45,12 @@ struct PrototypeRegistrationOptions {
   double icp_max_distance_mm = 4;  // final ICP correspondence distance (multi-scale x4, x2, x1)
   int icp_iterations = 40;
   int hypothesis_icp_iterations = 15;  // short ICP of each axis-flip hypothesis before it is scored
+  // Hypotheses and the forward/backward ICP are compared on this fraction of smallest distances in each direction,
+  // so that a twin cropped by the CT's field of view (a pole cap missing) is judged by the part it has.
+  double score_keep_fraction = 0.85;
+  // Hypotheses whose short-ICP score is within this ratio of the best one are all refined in full; the best final
+  // fit wins.
+  double close_hypothesis_ratio = 1.25;
   // The twin is the other side's kidney: reflect it across its canonical X-Z plane before registering.
   bool mirror_twin = false;
   // Estimate a uniform scale (twin -> prototype) and take it out of the rigid part about the prototype's centre.
@@ -80,16 +86,21 @@ StatusOr<PrototypeRegistrationResult> RegisterToPrototype(const TriangleMesh& tw
                                                           const PrototypeRegistrationOptions& options = {});
 
 // Symmetric RMS distance (mm) between two point sets after target_from_source: the root of the mean of squared
-// nearest-neighbour distances over both directions.
+// nearest-neighbour distances over both directions, each direction over its `keep` fraction of smallest distances
+// (1: all of them).
 double SymmetricRmsDistance(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
-                            const Rigid3& target_from_source);
+                            const Rigid3& target_from_source, double keep = 1.0);
 
 struct AlignOptions {
   double icp_max_distance_mm = 0;  // 0: 2 % of the target's bounding-box diagonal
   int icp_iterations = 50;
   int hypothesis_icp_iterations = 10;
   size_t max_points = 5000;  // larger sets are subsampled evenly for the search
-  bool Check() const { return icp_max_distance_mm >= 0 && icp_iterations > 0 && hypothesis_icp_iterations > 0 && max_points >= 10; }
+  double score_keep_fraction = 0.85;  // as PrototypeRegistrationOptions: a partial scan is judged by what it has
+  bool Check() const {
+    return icp_max_distance_mm >= 0 && icp_iterations > 0 && hypothesis_icp_iterations > 0 && max_points >= 10 &&
+           score_keep_fraction > 0 && score_keep_fraction <= 1;
+  }
 };
 
 struct AlignResult {

@@ -54,7 +54,7 @@ void RunPerturbedTwins(bool cropped) {
   std::uniform_real_distribution<double> scale_draw(0.9, 1.1);
   PrototypeRegistrationOptions options;
   options.non_rigid = false;
-  double worst_deg = 0, worst_mm = 0, worst_rms = 0;
+  double worst_deg = 0, worst_mm = 0, worst_origin_mm = 0, worst_rms = 0;
   const auto start = std::chrono::steady_clock::now();
   const int cases = 12;
   for (int k = 0; k < cases; ++k) {
@@ -67,24 +67,32 @@ void RunPerturbedTwins(bool cropped) {
     ASSERT_TRUE(r.ok()) << r.status().message();
     const Rigid3 truth = twin_from_prototype.Inverse();
     const double deg = RotationDistance(truth, r->prototype_from_twin) * kDeg;
-    const double mm = TranslationDistance(truth, r->prototype_from_twin);
+    // Translation is judged at the organ: the twin frame's origin lies up to 170 mm away here (as a CT scanner's
+    // origin does), where any rotation error is multiplied by that lever.
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const auto& v : twin.positions) centre += v.cast<double>();
+    centre /= static_cast<double>(twin.NumVertices());
+    const double mm = (r->prototype_from_twin * centre - truth * centre).norm();
+    const double origin_mm = TranslationDistance(truth, r->prototype_from_twin);
     EXPECT_LT(deg, 1.0) << "case " << k << " scale " << scale << " crop " << crop;
     EXPECT_LT(mm, 1.0) << "case " << k << " scale " << scale << " crop " << crop;
     worst_deg = std::max(worst_deg, deg);
     worst_mm = std::max(worst_mm, mm);
+    worst_origin_mm = std::max(worst_origin_mm, origin_mm);
     worst_rms = std::max(worst_rms, r->rigid_rms);
   }
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   std::printf("[ figures ] %d perturbed prototypes (noise 0.3 mm, scale 0.9-1.1%s): worst rotation %.3f deg, "
-              "worst translation %.3f mm, worst symmetric RMS %.2f mm, %.0f ms per twin\n",
-              cases, cropped ? ", cropped" : "", worst_deg, worst_mm, worst_rms, ms / cases);
+              "worst translation %.3f mm at the organ's centre (%.3f mm at the twin frame's origin), worst "
+              "symmetric RMS %.2f mm, %.0f ms per twin\n",
+              cases, cropped ? ", cropped" : "", worst_deg, worst_mm, worst_origin_mm, worst_rms, ms / cases);
 }
 
 TEST(PrototypeRegistration, RecoversRigidTransformsOfPerturbedPrototypes) { RunPerturbedTwins(false); }
 
-// Known limitation: with a pole cap cropped the axis-flip choice can land 180 deg off and the scale estimate is
-// biased (up to ~2 mm). Kept disabled until the hypothesis score handles partial twins.
-TEST(PrototypeRegistration, DISABLED_RecoversRigidTransformsOfCroppedPrototypes) { RunPerturbedTwins(true); }
+// A pole cap cropped away (the CT's field of view): hypotheses scored on trimmed distances, the close ones refined
+// in full, and the scale estimated across the long axis only (before, 6 of 12 came back 180 deg off).
+TEST(PrototypeRegistration, RecoversRigidTransformsOfCroppedPrototypes) { RunPerturbedTwins(true); }
 
 TEST(PrototypeRegistration, MirroredTwinNeedsTheMirrorOption) {
   const TriangleMesh proto = Parenchyma(MakePrototypeKidney());
