@@ -2,6 +2,7 @@
 #include <imgui.h>
 
 #include "ui/panels.h"
+#include "ui/shape_panel.h"
 
 namespace twinlabel::ui {
 
@@ -40,6 +41,8 @@ void DrawStructuresPanel(AppState& app) {
   }
   ImGui::Separator();
   ImGui::TextDisabled("1-9 toggle structures; opacity is used in transparent mode");
+  ImGui::Separator();
+  DrawShapeSection(app);
 }
 
 }  // namespace twinlabel::ui

@@ -19,6 +19,7 @@
 #include "ui/glfw_input.h"
 #include "ui/learned_preview.h"
 #include "ui/panels.h"
+#include "ui/shape_panel.h"
 #include "ui/recent_projects.h"
 
 namespace twinlabel::ui {
@@ -138,6 +139,7 @@ void DrawLayout(AppState& app) {
   DrawStatusBar(app);
   ImGui::EndChild();
   ImGui::End();
+  DrawShapeWindow(app);  // floating, over the layout
 }
 
 // Takes the finished decode, if any, into the frame texture. While the scrubber is dragged and a scrub proxy is
