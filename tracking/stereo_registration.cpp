@@ -51,32 +51,34 @@ Status SampleTwinSurface(const PatientTwin& twin, const std::vector<int>& struct
   return Status::Ok();
 }
 
-StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv::Mat& right,
-                                                  const Calibration& calibration, const PatientTwin& twin,
-                                                  const Rigid3& init_cam_from_twin, const cv::Mat& roi,
-                                                  const StereoRegistrationOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+StatusOr<StereoCloud> ComputeTwinStereoCloud(const cv::Mat& left, const cv::Mat& right, const Calibration& calibration,
+                                             const PatientTwin& twin, const Rigid3& init_cam_from_twin,
+                                             const cv::Mat& roi, const StereoRegistrationOptions& options,
+                                             cv::Mat* mask_out, int* mask_pixels_out) {
   if (!options.Check()) return Status::Error("invalid stereo registration options");
   if (twin.structures.empty()) return Status::Error("the twin has no structures");
-  std::vector<Eigen::Vector3d> target, target_normals;
-  if (Status s = SampleTwinSurface(twin, options.structures, options.twin_samples, &target, &target_normals); !s.ok())
-    return s;
-
-  StereoRegistrationResult result;
+  cv::Mat mask;
   if (!roi.empty()) {
-    result.mask = roi;
+    mask = roi;
   } else {
     if (Status s = calibration.left.Validate(); !s.ok()) return s.WithContext("left camera");
-    result.mask = TwinRegionMask(calibration.left, twin, init_cam_from_twin, options.mask_dilate_px,
-                                 RegisteredStructures(twin, options.structures));
+    mask = TwinRegionMask(calibration.left, twin, init_cam_from_twin, options.mask_dilate_px,
+                          RegisteredStructures(twin, options.structures));
   }
-  if (result.mask.type() == CV_8UC1) result.mask_pixels = cv::countNonZero(result.mask);
-  if (result.mask.type() == CV_8UC1 && result.mask_pixels == 0)
+  const int mask_pixels = mask.type() == CV_8UC1 ? cv::countNonZero(mask) : 0;
+  if (mask_out) *mask_out = mask;
+  if (mask_pixels_out) *mask_pixels_out = mask_pixels;
+  if (mask.type() == CV_8UC1 && mask_pixels == 0)
     return Status::Error(roi.empty() ? "the twin is not in view at the initial pose (empty projected region)"
                                      : "the region of interest is empty");
 
   StereoCloudOptions cloud_options = options.cloud;
   if (cloud_options.match.num_disparities == 0) {
+    // The twin's depth span at the initial pose, from the surface samples ICP registers to.
+    std::vector<Eigen::Vector3d> target, target_normals;
+    if (Status s = SampleTwinSurface(twin, options.structures, options.twin_samples, &target, &target_normals);
+        !s.ok())
+      return s;
     double z_near = 1e300, z_far = 0;
     for (size_t i = 0; i < target.size(); i += 16) {
       const double z = (init_cam_from_twin * target[i]).z();
@@ -89,19 +91,33 @@ StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv:
     if (!(z_far > z_near)) return Status::Error("the twin is outside the depth range at the initial pose");
     if (Status s = LimitToDepthSpan(calibration, z_near, z_far, &cloud_options); !s.ok()) return s;
   }
-  auto cloud = ComputeStereoCloud(left, right, calibration, result.mask, cloud_options);
+  auto cloud = ComputeStereoCloud(left, right, calibration, mask, cloud_options);
   if (!cloud.ok()) return cloud.status();
-  result.cloud = std::move(*cloud);
-  if (static_cast<int>(result.cloud.points.size()) < options.min_points)
-    return Status::Error("only " + std::to_string(result.cloud.points.size()) +
+  if (static_cast<int>(cloud->points.size()) < options.min_points)
+    return Status::Error("only " + std::to_string(cloud->points.size()) +
                          " points were reconstructed in the region (at least " + std::to_string(options.min_points) +
                          " needed): too little texture, a wrong calibration or the twin out of view");
+  return cloud;
+}
 
+StatusOr<CloudRegistrationResult> RegisterCloudToTwin(const std::vector<Eigen::Vector3d>& points_in_cam,
+                                                      const PatientTwin& twin, const Rigid3& init_cam_from_twin,
+                                                      const StereoRegistrationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!options.Check()) return Status::Error("invalid stereo registration options");
+  if (twin.structures.empty()) return Status::Error("the twin has no structures");
+  if (static_cast<int>(points_in_cam.size()) < options.min_points)
+    return Status::Error("the cloud has " + std::to_string(points_in_cam.size()) + " points (at least " +
+                         std::to_string(options.min_points) + " needed)");
+  std::vector<Eigen::Vector3d> target, target_normals;
+  if (Status s = SampleTwinSurface(twin, options.structures, options.twin_samples, &target, &target_normals); !s.ok())
+    return s;
+  CloudRegistrationResult result;
   const Rigid3 init_twin_from_cam = init_cam_from_twin.Inverse();
   BoundingBox bounds;
   for (const auto& p : target) bounds.Extend(p);
   result.icp_voxel_mm = options.icp_voxel_mm > 0 ? options.icp_voxel_mm : std::max(1e-3, bounds.Diagonal() / 60.0);
-  const std::vector<Eigen::Vector3d> source = VoxelDownsample(result.cloud.points, result.icp_voxel_mm).points;
+  const std::vector<Eigen::Vector3d> source = VoxelDownsample(points_in_cam, result.icp_voxel_mm).points;
   result.icp_points = static_cast<int>(source.size());
   {
     const Point3Tree tree(target);
@@ -113,6 +129,28 @@ StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv:
   if (!icp.ok()) return icp.status();
   result.icp = *icp;
   result.cam_from_twin = icp->target_from_source.Inverse();
+  result.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+StatusOr<StereoRegistrationResult> RegisterStereo(const cv::Mat& left, const cv::Mat& right,
+                                                  const Calibration& calibration, const PatientTwin& twin,
+                                                  const Rigid3& init_cam_from_twin, const cv::Mat& roi,
+                                                  const StereoRegistrationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  StereoRegistrationResult result;
+  auto cloud = ComputeTwinStereoCloud(left, right, calibration, twin, init_cam_from_twin, roi, options, &result.mask,
+                                      &result.mask_pixels);
+  if (!cloud.ok()) return cloud.status();
+  result.cloud = std::move(*cloud);
+  auto reg = RegisterCloudToTwin(result.cloud.points, twin, init_cam_from_twin, options);
+  if (!reg.ok()) return reg.status();
+  result.cam_from_twin = reg->cam_from_twin;
+  result.icp = reg->icp;
+  result.icp_points = reg->icp_points;
+  result.icp_voxel_mm = reg->icp_voxel_mm;
+  result.rmse_before = reg->rmse_before;
+  result.fitness_before = reg->fitness_before;
   result.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

@@ -61,6 +61,29 @@ struct StereoRegistrationResult {
   double time_ms = 0;            // whole registration, cloud included
 };
 
+// ICP of a point cloud (camera frame, mm) onto the twin surface from init_cam_from_twin, as the second half of
+// RegisterStereo (the cloud downsampled to options.icp_voxel_mm, then options.icp). Used by the workstation, which
+// reconstructs the cloud once and registers it from whatever pose the expert has.
+struct CloudRegistrationResult {
+  Rigid3 cam_from_twin;          // registered pose
+  IcpResult icp;                 // twin_from_cam as target_from_source, with rmse / fitness / iterations
+  int icp_points = 0;            // cloud points after the voxel downsampling
+  double icp_voxel_mm = 0;
+  double rmse_before = 0;        // inlier RMS distance cloud -> twin at the initial pose (mm)
+  double fitness_before = 0;
+  double time_ms = 0;
+};
+StatusOr<CloudRegistrationResult> RegisterCloudToTwin(const std::vector<Eigen::Vector3d>& points_in_cam,
+                                                      const PatientTwin& twin, const Rigid3& init_cam_from_twin,
+                                                      const StereoRegistrationOptions& options = {});
+
+// The first half of RegisterStereo: the cloud of the pair inside the twin's projected region at init (dilated) or
+// roi, with the disparity search limited to the twin's depth span. result->mask / mask_pixels are set too.
+StatusOr<StereoCloud> ComputeTwinStereoCloud(const cv::Mat& left, const cv::Mat& right, const Calibration& calibration,
+                                             const PatientTwin& twin, const Rigid3& init_cam_from_twin,
+                                             const cv::Mat& roi, const StereoRegistrationOptions& options,
+                                             cv::Mat* mask = nullptr, int* mask_pixels = nullptr);
+
 // The twin's silhouette at cam_from_twin in the raw (distorted) image of `camera`, dilated by dilate_px: CV_8U
 // 0/255. Only the given structures (empty: all visible).
 cv::Mat TwinRegionMask(const CameraModel& camera, const PatientTwin& twin, const Rigid3& cam_from_twin, int dilate_px,
