@@ -201,9 +201,23 @@ CREATE TABLE track_arrivals (
 
 void MigrateV1ToV2(sqlite3* db) { sqlite::Exec(db, kSchemaV2Delta); }
 
+// Version 3: the right view of stereo sequences (one row per stereo sequence; mono sequences have none). A v2
+// file gains the empty table; a v3 file is refused by v2 builds (newer schema), so they never miss a right view.
+constexpr const char* kSchemaV3Delta = R"sql(
+CREATE TABLE sequence_stereo (
+  sequence_id INTEGER PRIMARY KEY REFERENCES sequences(id) ON DELETE CASCADE,
+  layout TEXT NOT NULL DEFAULT 'two-files' CHECK (layout IN ('two-files')),
+  right_video_path TEXT NOT NULL CHECK (right_video_path <> ''),
+  calibration_path TEXT NOT NULL DEFAULT ''
+);
+)sql";
+
+void MigrateV2ToV3(sqlite3* db) { sqlite::Exec(db, kSchemaV3Delta); }
+
 const Migration kMigrations[] = {
     {0, "v0 -> v1: quaternion pose columns, twins, per-frame poses, anomalies, audit log", MigrateV0ToV1},
     {1, "v1 -> v2: forward/backward disagreement per frame, track arrivals at keyframes", MigrateV1ToV2},
+    {2, "v2 -> v3: right view and stereo calibration of stereo sequences", MigrateV2ToV3},
 };
 
 }  // namespace
@@ -211,6 +225,7 @@ const Migration kMigrations[] = {
 void CreateCurrent(sqlite3* db) {
   sqlite::Exec(db, kSchemaV1);
   sqlite::Exec(db, kSchemaV2Delta);
+  sqlite::Exec(db, kSchemaV3Delta);
   FillPoseSources(db);
 }
 

@@ -86,6 +86,12 @@ class ProjectStore {
   // By name or numeric id; an empty selector picks the only sequence (error when there are several or none).
   StatusOr<SequenceRecord> FindSequence(const std::string& selector) const;
 
+  // The right view of a stereo sequence (labelling/sequence_stereo.h checks the files before calling this).
+  // Inserts or replaces; paths may be absolute or cwd-relative and are stored relative to the project; audited.
+  Status SetSequenceStereo(const SequenceStereoRecord& stereo);
+  // The stored record (paths as stored, relative: ResolvePath them), or nullopt for a mono sequence.
+  StatusOr<std::optional<SequenceStereoRecord>> GetSequenceStereo(int64_t sequence_id) const;
+
   // Keyframes (the experts' poses).
   StatusOr<std::optional<KeyframeRecord>> GetKeyframe(int64_t sequence_id, int64_t frame) const;
   StatusOr<std::vector<KeyframeRecord>> ListKeyframes(int64_t sequence_id) const;

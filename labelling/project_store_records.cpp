@@ -259,4 +259,53 @@ StatusOr<SequenceRecord> ProjectStore::FindSequence(const std::string& selector)
                        ")");
 }
 
+Status ProjectStore::SetSequenceStereo(const SequenceStereoRecord& stereo) {
+  std::lock_guard lock(mutex_);
+  if (Status s = CheckWritable("set the stereo view of a sequence"); !s.ok()) return s;
+  if (stereo.layout != "two-files")
+    return Status::Error("stereo layout '" + stereo.layout +
+                         "' cannot be stored in a project yet (only two-files: a right video beside the left one)");
+  if (stereo.right_video_path.empty()) return Status::Error("a stereo sequence needs a right video");
+  return Guarded("set stereo view", [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    const SequenceRecord seq = LoadSequence(stereo.sequence_id);
+    SequenceStereoRecord stored = stereo;
+    stored.right_video_path = RelativePath(stereo.right_video_path);
+    stored.calibration_path = stereo.calibration_path.empty() ? "" : RelativePath(stereo.calibration_path);
+    nlohmann::json before = nullptr;
+    sqlite::Statement get(db_, "SELECT layout, right_video_path, calibration_path FROM sequence_stereo "
+                               "WHERE sequence_id = ?");
+    get.BindInt(1, seq.id);
+    if (get.Step())
+      before = {{"layout", get.Text(0)}, {"right_video_path", get.Text(1)}, {"calibration_path", get.Text(2)}};
+    sqlite::Statement put(db_, "INSERT OR REPLACE INTO sequence_stereo (sequence_id, layout, right_video_path, "
+                               "calibration_path) VALUES (?,?,?,?)");
+    put.BindInt(1, seq.id).BindText(2, stored.layout).BindText(3, stored.right_video_path);
+    put.BindText(4, stored.calibration_path);
+    put.Run();
+    const nlohmann::json after = {{"layout", stored.layout},
+                                  {"right_video_path", stored.right_video_path},
+                                  {"calibration_path", stored.calibration_path}};
+    Audit("set_sequence_stereo", "sequence " + std::to_string(seq.id), before.dump(), after.dump());
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
+StatusOr<std::optional<SequenceStereoRecord>> ProjectStore::GetSequenceStereo(int64_t sequence_id) const {
+  std::lock_guard lock(mutex_);
+  return Guarded("read stereo view", [&]() -> StatusOr<std::optional<SequenceStereoRecord>> {
+    sqlite::Statement get(db_, "SELECT layout, right_video_path, calibration_path FROM sequence_stereo "
+                               "WHERE sequence_id = ?");
+    get.BindInt(1, sequence_id);
+    if (!get.Step()) return std::optional<SequenceStereoRecord>();
+    SequenceStereoRecord r;
+    r.sequence_id = sequence_id;
+    r.layout = get.Text(0);
+    r.right_video_path = get.Text(1);
+    r.calibration_path = get.Text(2);
+    return std::optional<SequenceStereoRecord>(r);
+  });
+}
+
 }  // namespace twinlabel

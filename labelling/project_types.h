@@ -70,6 +70,16 @@ struct SequenceRecord {
   std::string created_at;
 };
 
+// The right view of a stereo sequence (schema v3): the sequence's video is the left view; the right view is a second
+// video of the same frame count and size (layout "two-files"). The stereo calibration (left = the sequence's camera,
+// right camera, R, T = right_from_left in mm) is calibration_path, or the sequence's own calibration when empty.
+struct SequenceStereoRecord {
+  int64_t sequence_id = 0;
+  std::string layout = "two-files";   // assets/stereo_frames.h names; projects hold "two-files" only for now
+  std::string right_video_path;       // relative to the project folder
+  std::string calibration_path;       // relative to the project folder; empty = the sequence's calibration
+};
+
 // Display and identity of one structure of a twin (the mesh itself stays in its file).
 struct TwinStructureRecord {
   std::string name;
