@@ -5,6 +5,7 @@
 #include "app/command.h"
 #include "labelling/project_setup.h"
 #include "labelling/record_json.h"
+#include "labelling/sequence_stereo.h"
 
 namespace twinlabel::app {
 namespace {
@@ -12,6 +13,7 @@ namespace {
 struct NewOptions {
   std::string project;
   AddSequenceOptions add;
+  AttachStereoOptions stereo;  // right_video_path empty: a mono sequence
   std::string author;
   bool json = false;
 };
@@ -39,10 +41,26 @@ int RunNew(const NewOptions& o) {
       }
     }
   }
-  StatusOr<AddSequenceResult> added = AddSequenceFromFiles(**store, o.add);
-  if (!added.ok()) {
+  if (o.stereo.right_video_path.empty() && !o.stereo.calibration_path.empty()) {
     discard();
-    return Fail(added.status());
+    Fail("--stereo-calib needs --right-video");
+    return kExitUsage;
+  }
+  // The sequence and its right view in one transaction: a bad right video leaves the project as it was.
+  StatusOr<AddSequenceResult> added = Status::Error("not added");
+  std::optional<SequenceStereoRecord> stereo;
+  Status written = (*store)->RunInTransaction([&]() -> Status {
+    added = AddSequenceFromFiles(**store, o.add);
+    if (!added.ok()) return added.status();
+    if (o.stereo.right_video_path.empty()) return Status::Ok();
+    StatusOr<SequenceStereoRecord> attached = AttachStereoFromFiles(**store, added->sequence.id, o.stereo);
+    if (!attached.ok()) return attached.status();
+    stereo = *attached;
+    return Status::Ok();
+  });
+  if (!written.ok()) {
+    discard();
+    return Fail(written);
   }
   for (const std::string& w : added->warnings) std::cerr << "twinlabel: warning: " << w << std::endl;
   nlohmann::json doc;
@@ -51,6 +69,10 @@ int RunNew(const NewOptions& o) {
   doc["sequence"] = SequenceToJson(added->sequence);
   doc["twin"] = TwinToJson(added->twin);
   doc["twin_reused"] = added->twin_reused;
+  if (stereo)
+    doc["stereo"] = {{"layout", stereo->layout},
+                     {"right_video_path", stereo->right_video_path},
+                     {"calibration_path", stereo->calibration_path}};
   doc["warnings"] = added->warnings;
   if (o.json) PrintJson(doc); else PrintHuman(doc);
   return kExitOk;
@@ -68,6 +90,11 @@ void SetupNew(CLI::App& command, Runner& run) {
   command.add_option("--patient", o->add.patient_id, "patient identifier");
   command.add_option("--side", o->add.side, "kidney side")->check(CLI::IsMember({"left", "right"}));
   command.add_option("--name", o->add.name, "sequence name (default: the video's file name)");
+  command.add_option("--right-video", o->stereo.right_video_path,
+                     "stereo: the right view's video (same frame count and size; --video is the left view)");
+  command.add_option("--stereo-calib", o->stereo.calibration_path,
+                     "stereo calibration (right camera, R, T = right_from_left, mm); default: --calib, which must "
+                     "then be stereo");
   command.add_option("--author", o->author, "who is labelling (default: the project's author, else $USER)");
   command.add_flag("--json", o->json, "print one JSON document on stdout");
   run = [o] { return RunNew(*o); };

@@ -5,6 +5,7 @@
 #include "app/command.h"
 #include "app/register_io.h"
 #include "app/register_learned.h"
+#include "app/register_snap.h"
 #include "app/register_stereo.h"
 #include "tracking/global_registration.h"
 #include "tracking/icp.h"
@@ -340,7 +341,11 @@ void SetupRegister(CLI::App& command, Runner& run) {
   auto stereo_run = std::make_shared<std::function<int()>>();
   CLI::App* stereo = SetupRegisterStereo(command, stereo_run.get());
 
-  run = [a, g, l, c, al, icp, global, landmarks, canonical, align, learned, learned_run, stereo, stereo_run]() {
+  auto snap_run = std::make_shared<std::function<int()>>();
+  CLI::App* snap = SetupRegisterSnap(command, snap_run.get());
+
+  run = [a, g, l, c, al, icp, global, landmarks, canonical, align, learned, learned_run, stereo, stereo_run, snap,
+         snap_run]() {
     if (icp->parsed()) return RunIcp(*a);
     if (canonical->parsed()) return RunCanonical(*c);
     if (align->parsed()) return RunAlign(*al);
@@ -348,7 +353,8 @@ void SetupRegister(CLI::App& command, Runner& run) {
     if (global->parsed()) return RunGlobal(*g);
     if (landmarks->parsed()) return RunLandmarks(*l);
     if (stereo->parsed()) return (*stereo_run)();
-    return Fail("choose a registration: icp, global, canonical, align, stereo, landmarks, learned");
+    if (snap->parsed()) return (*snap_run)();
+    return Fail("choose a registration: icp, global, canonical, align, stereo, landmarks, learned, snap");
   };
 }
 

@@ -59,29 +59,6 @@ StatusOr<StereoPair> ReadPair(const StereoArgs& a, StereoLayout layout) {
   return (*frames)->Frame(a.frame);
 }
 
-// {"R", "t"}, or the frame `frame` of a pose-track JSON (its first frame when it has no such index).
-StatusOr<Rigid3> ReadInitialPose(const std::string& path, int64_t frame) {
-  std::ifstream in(path);
-  if (!in) return Status::Error("cannot open " + path);
-  try {
-    const nlohmann::json doc = nlohmann::json::parse(in);
-    if (doc.contains("frames") && doc["frames"].is_array()) {
-      for (const auto& f : doc["frames"])
-        if (f.contains("index") && f["index"].is_number_integer() && f["index"].get<int64_t>() == frame &&
-            f.contains("R") && f.contains("t")) {
-          std::array<double, 9> r{};
-          for (int i = 0; i < 9; ++i) r[static_cast<size_t>(i)] = f.at("R").at(static_cast<size_t>(i)).get<double>();
-          const auto& t = f.at("t");
-          return Rigid3::FromRowMajor(
-              r, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()));
-        }
-    }
-  } catch (const std::exception& e) {
-    return Status::Error(path + ": not a pose JSON (" + e.what() + ")");
-  }
-  return ReadPoseJson(path);
-}
-
 Status SaveCloud(const std::string& path, const StereoCloud& cloud) {
   TriangleMesh mesh;
   mesh.positions.reserve(cloud.points.size());
@@ -101,7 +78,7 @@ int RunStereo(const StereoArgs& a) {
     return Fail(a.calib + ": a mono calibration; stereo needs right_camera_matrix, R and T");
   auto twin = LoadTwin(a.twin);
   if (!twin.ok()) return Fail(twin.status().WithContext(a.twin));
-  auto init = ReadInitialPose(a.init, a.frame);
+  auto init = ReadPoseOfFrame(a.init, a.frame);
   if (!init.ok()) return Fail(init.status());
   cv::Mat roi;
   if (!a.roi.empty()) {

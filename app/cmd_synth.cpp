@@ -12,6 +12,7 @@
 #include "labelling/pose_exchange.h"
 #include "labelling/project_setup.h"
 #include "labelling/project_store.h"
+#include "labelling/sequence_stereo.h"
 
 namespace twinlabel::app {
 namespace {
@@ -74,6 +75,13 @@ StatusOr<std::string> WriteProject(const SynthWriteResult& files, const SynthSce
   add.side = "left";
   StatusOr<AddSequenceResult> added = AddSequenceFromFiles(**store, add);
   if (!added.ok()) return added.status();
+  if (!files.right_video_path.empty()) {
+    // Stereo scenes: the right view and the stereo calib.yaml, so that the workstation can reconstruct the pair.
+    AttachStereoOptions stereo;
+    stereo.right_video_path = files.right_video_path;
+    StatusOr<SequenceStereoRecord> attached = AttachStereoFromFiles(**store, added->sequence.id, stereo);
+    if (!attached.ok()) return attached.status();
+  }
   KeyframeImportOptions import;
   for (int64_t f = 0; f < static_cast<int64_t>(scene.frames.size()); f += every) import.frames.push_back(f);
   StatusOr<KeyframeImportResult> imported =

@@ -34,6 +34,28 @@ StatusOr<Rigid3> ReadPoseJson(const std::string& path) {
   }
 }
 
+StatusOr<Rigid3> ReadPoseOfFrame(const std::string& path, int64_t frame) {
+  std::ifstream in(path);
+  if (!in) return Status::Error("cannot open " + path);
+  try {
+    const nlohmann::json doc = nlohmann::json::parse(in);
+    if (doc.contains("frames") && doc["frames"].is_array()) {
+      for (const auto& f : doc["frames"])
+        if (f.contains("index") && f["index"].is_number_integer() && f["index"].get<int64_t>() == frame &&
+            f.contains("R") && f.contains("t")) {
+          std::array<double, 9> r{};
+          for (int i = 0; i < 9; ++i) r[static_cast<size_t>(i)] = f.at("R").at(static_cast<size_t>(i)).get<double>();
+          const auto& t = f.at("t");
+          return Rigid3::FromRowMajor(
+              r, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()));
+        }
+    }
+  } catch (const std::exception& e) {
+    return Status::Error(path + ": not a pose JSON (" + e.what() + ")");
+  }
+  return ReadPoseJson(path);
+}
+
 nlohmann::json PoseJson(const Rigid3& target_from_source) {
   const auto R = target_from_source.RotationRowMajor();
   const Eigen::Vector3d& t = target_from_source.translation;

@@ -2,6 +2,7 @@
 // Inputs and outputs shared by the `register` subcommands: point sets from files, poses as {"R": [9], "t": [3]}
 // JSON, and printing of a result document (JSON or human-readable).
 #include <Eigen/Core>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -22,6 +23,9 @@ StatusOr<RegistrationCloud> LoadRegistrationCloud(const std::string& path);
 
 // {"R": [9 row-major], "t": [3]} or the first frame of a pose-track JSON.
 StatusOr<Rigid3> ReadPoseJson(const std::string& path);
+
+// {"R", "t"}, or the frame `frame` of a pose-track JSON (its first frame when it has no such index).
+StatusOr<Rigid3> ReadPoseOfFrame(const std::string& path, int64_t frame);
 
 // {"R": [9 row-major], "t": [3]}, the pose part of every register result; more keys are added by the caller.
 nlohmann::json PoseJson(const Rigid3& target_from_source);
