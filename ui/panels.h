@@ -24,7 +24,8 @@ void DrawStructuresPanel(AppState& app);
 void DrawPosePanel(AppState& app);
 // Landmark pairs, PnP solve and residuals (landmark_panel.cpp).
 void DrawLandmarkPanel(AppState& app);
-// Contour snap of the working pose to the frame's edges, previewed and accepted as pose or keyframe (registration_panel.cpp).
+// Register tab: contour snap, stereo cloud, ICP to it and global registration, shown as the pose preview's ghost
+// (registration_panel.cpp, work in registration_preview.h).
 void DrawRegistrationPanel(AppState& app);
 // Image -> pose network: model, live ghost preview, batch over the sequence with errors on the plots (learned_panel.cpp).
 void DrawLearnedPanel(AppState& app);

@@ -1,0 +1,195 @@
+// The Register tab's work without a window (ui/registration_preview.h) on a synthetic STEREO project (right view
+// attached as `twinlabel synth --preset stereo` does): from a working pose 5 mm / 5 deg off the ground truth, the
+// stereo cloud, ICP to it and contour snap give poses that the pose preview turns into keyframes with the right
+// provenance; the stereo ICP pose is within 2 mm of the truth. Refusals say why.
+#include "ui/registration_preview.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <filesystem>
+
+#include "assets/synth_writer.h"
+#include "labelling/pose_exchange.h"
+#include "labelling/project_setup.h"
+#include "ui/pose_preview.h"
+
+namespace twinlabel::ui {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct StereoProject {
+  fs::path dir;
+  std::string path;
+  PoseTrack gt;
+  PatientTwin twin;
+};
+
+// A stereo synthetic scene as a project with a GT keyframe every 6 frames; `attach` adds the right view.
+StereoProject MakeStereoProject(const std::string& name, bool attach) {
+  StereoProject p;
+  p.dir = fs::temp_directory_path() / ("twinlabel_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p.dir);
+  SynthSceneOptions so;
+  so.preset = SynthPreset::kStereo;
+  so.num_frames = 12;
+  so.width = 640;
+  so.height = 512;
+  so.seed = 4;
+  const SynthScene scene = MakeSynthScene(so);
+  auto written = WriteSynthScene((p.dir / "scene").string(), scene);
+  if (!written.ok()) throw std::runtime_error(written.status().message());
+  p.path = (p.dir / "project.twinlabel").string();
+  auto store = ProjectStore::Create(p.path);
+  if (!store.ok()) throw std::runtime_error(store.status().message());
+  AddSequenceOptions add;
+  add.video_path = written->video_path;
+  add.calibration_path = written->calibration_path;
+  add.twin_path = written->twin_path;
+  auto seq = AddSequenceFromFiles(**store, add);
+  if (!seq.ok()) throw std::runtime_error(seq.status().message());
+  if (attach) {
+    AttachStereoOptions stereo;
+    stereo.right_video_path = written->right_video_path;
+    auto attached = AttachStereoFromFiles(**store, seq->sequence.id, stereo);
+    if (!attached.ok()) throw std::runtime_error(attached.status().message());
+  }
+  p.gt = scene.GroundTruth();
+  KeyframeImportOptions kio;
+  kio.frames = {0, 6};
+  auto imported = ImportKeyframesFromTrack(**store, seq->sequence, p.gt, kio, "gt");
+  if (!imported.ok()) throw std::runtime_error(imported.status().message());
+  p.twin = scene.kidney.twin;
+  return p;
+}
+
+double MeanVertexErrorMm(const PatientTwin& twin, const Rigid3& a, const Rigid3& b) {
+  const TriangleMesh& m = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
+  double sum = 0;
+  for (const auto& v : m.positions) sum += ((a * v.cast<double>()) - (b * v.cast<double>())).norm();
+  return sum / static_cast<double>(m.positions.size());
+}
+
+// The working pose of frame 3 (no keyframe there) set 5 mm / 5 deg off the truth, as an expert's rough pose.
+Rigid3 RoughStart(Session& s, const Rigid3& truth) {
+  const Rigid3 delta(Eigen::Quaterniond(Eigen::AngleAxisd(5 * M_PI / 180, Eigen::Vector3d(1, 1, 0).normalized())),
+                     Eigen::Vector3d(3, -4, 0));
+  const Rigid3 start = truth * delta;
+  EXPECT_TRUE(s.SetPose(start, "rough").ok());
+  return start;
+}
+
+TEST(RegistrationPreview, StereoCloudThenIcpLandsWithin2mmAndIsAcceptedAsRegisteredIcp) {
+  StereoProject p = MakeStereoProject("ui_reg_stereo", true);
+  auto session = Session::Open(p.path);
+  ASSERT_TRUE(session.ok()) << session.status().message();
+  Session& s = **session;
+  s.SetFrame(3);
+  const Rigid3 truth = p.gt.frames.at(3).cam_from_twin;
+  const Rigid3 start = RoughStart(s, truth);
+  auto stereo = LoadSequenceStereo(s.store(), s.sequence());
+  ASSERT_TRUE(stereo.ok()) << stereo.status().message();
+  ASSERT_TRUE(stereo->has_value());
+
+  // Nothing to register to before the cloud exists.
+  EXPECT_NE(RegistrationRefusal(MakeRegistrationInputs(s, RegistrationKind::kCloudIcp, *stereo, nullptr))
+                .find("no stereo cloud"),
+            std::string::npos);
+
+  RegistrationOutcome cloud =
+      StartRegistration(MakeRegistrationInputs(s, RegistrationKind::kStereoCloud, *stereo, nullptr)).get();
+  ASSERT_TRUE(cloud.status.ok()) << cloud.status.message();
+  ASSERT_TRUE(cloud.cloud);
+  EXPECT_FALSE(cloud.cam_from_twin);
+  EXPECT_EQ(cloud.cloud->frame, 3);
+  EXPECT_GT(cloud.cloud->points.size(), 5000u);
+  EXPECT_NEAR(cloud.cloud->baseline_mm, 4.5, 0.01);
+  EXPECT_GT(cloud.cloud->depth_min, 100.0);
+
+  RegistrationOutcome icp =
+      StartRegistration(MakeRegistrationInputs(s, RegistrationKind::kCloudIcp, *stereo, cloud.cloud)).get();
+  ASSERT_TRUE(icp.status.ok()) << icp.status.message();
+  ASSERT_TRUE(icp.cam_from_twin);
+  EXPECT_EQ(icp.provenance, PoseSource::kRegisteredIcp);
+  const double before = MeanVertexErrorMm(p.twin, start, truth);
+  const double after = MeanVertexErrorMm(p.twin, *icp.cam_from_twin, truth);
+  const double t_after = TranslationDistance(*icp.cam_from_twin, truth);
+  std::printf("[ gui stereo icp ] %zu points, cloud %.0f ms, ICP %.0f ms: mean vertex error %.2f -> %.2f mm, "
+              "translation %.2f mm, rotation %.2f deg; %s\n",
+              cloud.cloud->points.size(), cloud.ms, icp.ms, before, after, t_after,
+              RotationDistance(*icp.cam_from_twin, truth) * 180 / M_PI, icp.figures.c_str());
+  EXPECT_GT(before, 5.0);
+  EXPECT_LT(after, 2.0);
+  EXPECT_LT(t_after, 2.0);
+
+  // Through the preview, as the panel does: accepted as the frame's keyframe with its provenance, undoable.
+  PosePreview preview;
+  ShowPosePreviewAt(preview, icp.sequence_id, icp.frame, *icp.cam_from_twin, icp.owner, icp.provenance, icp.figures);
+  ASSERT_TRUE(PosePreviewApplies(preview, s));
+  ASSERT_TRUE(AcceptPosePreviewAsKeyframe(preview, s).ok());
+  ASSERT_EQ(s.keyframes().count(3), 1u);
+  EXPECT_EQ(s.keyframes().at(3).source, PoseSource::kRegisteredIcp);
+  EXPECT_LT(TranslationDistance(s.keyframes().at(3).cam_from_twin, *icp.cam_from_twin), 1e-9);
+  ASSERT_TRUE(s.Undo().ok());
+  EXPECT_EQ(s.keyframes().count(3), 0u);
+
+  // Global registration (no pose) onto the same cloud.
+  RegistrationOutcome global =
+      StartRegistration(MakeRegistrationInputs(s, RegistrationKind::kGlobal, *stereo, cloud.cloud)).get();
+  ASSERT_TRUE(global.status.ok()) << global.status.message();
+  ASSERT_TRUE(global.cam_from_twin);
+  const double global_error = MeanVertexErrorMm(p.twin, *global.cam_from_twin, truth);
+  std::printf("[ gui global ] %.0f ms: mean vertex error %.2f mm; %s\n", global.ms, global_error,
+              global.figures.c_str());
+  EXPECT_EQ(global.provenance, PoseSource::kRegisteredIcp);
+  EXPECT_TRUE(global.cam_from_twin->IsValid());
+  EXPECT_NE(global.figures.find("RANSAC"), std::string::npos);
+  // Not asserted: on this 4.5 mm-baseline cloud with the dilated region's background the global search is not
+  // reliable (the ghost shows it; the figures are printed above).
+
+  // A cloud of another frame is refused for this one.
+  s.SetFrame(4);
+  EXPECT_NE(RegistrationRefusal(MakeRegistrationInputs(s, RegistrationKind::kCloudIcp, *stereo, cloud.cloud))
+                .find("frame 3"),
+            std::string::npos);
+}
+
+TEST(RegistrationPreview, ContourSnapImprovesTheRoughPoseAndMonoSequencesRefuseStereo) {
+  StereoProject p = MakeStereoProject("ui_reg_mono", false);
+  auto session = Session::Open(p.path);
+  ASSERT_TRUE(session.ok()) << session.status().message();
+  Session& s = **session;
+  s.SetFrame(3);
+  const Rigid3 truth = p.gt.frames.at(3).cam_from_twin;
+  const Rigid3 start = RoughStart(s, truth);
+  auto stereo = LoadSequenceStereo(s.store(), s.sequence());
+  ASSERT_TRUE(stereo.ok());
+  EXPECT_FALSE(stereo->has_value());
+  const std::string why = RegistrationRefusal(MakeRegistrationInputs(s, RegistrationKind::kStereoCloud, *stereo, {}));
+  EXPECT_NE(why.find("no right view"), std::string::npos) << why;
+  RegistrationOutcome r = RunRegistration(MakeRegistrationInputs(s, RegistrationKind::kStereoCloud, *stereo, {}));
+  EXPECT_FALSE(r.status.ok());
+
+  RegistrationOutcome snap =
+      StartRegistration(MakeRegistrationInputs(s, RegistrationKind::kContourSnap, *stereo, {})).get();
+  ASSERT_TRUE(snap.status.ok()) << snap.status.message();
+  ASSERT_TRUE(snap.cam_from_twin);
+  EXPECT_EQ(snap.provenance, PoseSource::kManual);
+  const double before = MeanVertexErrorMm(p.twin, start, truth);
+  const double after = MeanVertexErrorMm(p.twin, *snap.cam_from_twin, truth);
+  std::printf("[ gui contour snap ] %.0f ms: mean vertex error %.2f -> %.2f mm; %s\n", snap.ms, before, after,
+              snap.figures.c_str());
+  EXPECT_LT(after, 0.5 * before);
+  PosePreview preview;
+  ShowPosePreviewAt(preview, snap.sequence_id, snap.frame, *snap.cam_from_twin, snap.owner, snap.provenance);
+  ASSERT_TRUE(UsePosePreviewAsStart(preview, s).ok());
+  EXPECT_LT(TranslationDistance(s.pose(), *snap.cam_from_twin), 1e-9);
+  ASSERT_TRUE(s.Undo().ok());
+  EXPECT_LT(TranslationDistance(s.pose(), start), 1e-9);
+}
+
+}  // namespace
+}  // namespace twinlabel::ui
