@@ -24,7 +24,7 @@ struct FeatureTrackerOptions {
   // Features kept at most. New ones are detected on the rendered twin when fewer than
   // max(min_features, replenish_fraction * the count after the last detection) remain: every re-detection lifts
   // points at an estimated (slightly wrong) pose, so it is done only when needed.
-  int max_features = 300;
+  int max_features = 200;
   int min_features = 40;
   double replenish_fraction = 0.5;
   // Pixels darker than this (8-bit grey), grown by the KLT window, never get features: the black surround of a
