@@ -28,10 +28,9 @@ class RegisterSnapCli : public ::testing::Test {
   CliResult Run(const std::string& args) const { return twinlabel::testing::RunTwinlabel(args, scratch_.path()); }
   std::string File(const std::string& name) const { return scratch_.File(name); }
 
-  // A scene (its project with GT keyframes every 6 frames) and init.json 5 mm / 5 deg off the truth of `frame`.
-  void MakeScene(const std::string& preset, int frame, const std::string& size = "640x512") {
-    const CliResult s = Run("synth --out " + File("scene") + " --preset " + preset + " --frames 12 --size " + size +
-                            " --seed 4 --keyframe-every 6");
+  // A scene (`scene` = synth options) and init.json 5 mm / 5 deg off the truth of `frame`.
+  void MakeScene(const std::string& scene, int frame) {
+    const CliResult s = Run("synth --out " + File("scene") + " " + scene);
     ASSERT_EQ(s.code, 0) << s.err;
     auto gt = twinlabel::ReadPoseTrack(File("scene/gt.json"));
     ASSERT_TRUE(gt.ok()) << gt.status().message();
@@ -61,9 +60,10 @@ class RegisterSnapCli : public ::testing::Test {
 };
 
 TEST_F(RegisterSnapCli, ConvergesFromA5mm5degOffsetAndWritesTheKeyframe) {
-  MakeScene("smooth", 3);
+  // The scene and frame of tracking/contour_snap_test (seed 5, default size; frame 20, one of its offsets).
+  MakeScene("--preset smooth --frames 40 --seed 5 --keyframe-every 10", 20);
   const std::string project = File("scene/project.twinlabel");
-  CliResult r = Run("register snap " + project + " --frame 3 --init " + File("init.json") + " --json");
+  CliResult r = Run("register snap " + project + " --frame 20 --init " + File("init.json") + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
   nlohmann::json doc = nlohmann::json::parse(r.out);
   const double before = twinlabel::MeanVertexError(kidney_, init_, truth_);
@@ -79,21 +79,21 @@ TEST_F(RegisterSnapCli, ConvergesFromA5mm5degOffsetAndWritesTheKeyframe) {
   {
     auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
     ASSERT_TRUE(store.ok());
-    auto k = (*store)->GetKeyframe(1, 3);
+    auto k = (*store)->GetKeyframe(1, 20);
     ASSERT_TRUE(k.ok());
     EXPECT_FALSE(k->has_value());  // nothing written without --write
   }
-  r = Run("register snap " + project + " --frame 3 --init " + File("init.json") + " --write --json");
+  r = Run("register snap " + project + " --frame 20 --init " + File("init.json") + " --write --json");
   ASSERT_EQ(r.code, 0) << r.err;
   doc = nlohmann::json::parse(r.out);
   auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
   ASSERT_TRUE(store.ok());
-  auto k = (*store)->GetKeyframe(1, 3);
+  auto k = (*store)->GetKeyframe(1, 20);
   ASSERT_TRUE(k.ok() && k->has_value());
   EXPECT_LT(twinlabel::TranslationDistance((*k)->cam_from_twin, PoseOf(doc)), 1e-6);
   EXPECT_EQ((*k)->source, twinlabel::PoseSource::kManual);
-  // From the frame's own keyframe (the GT at frame 6) it stays put.
-  r = Run("register snap " + project + " --frame 6 --json");
+  // From the frame's own keyframe (the GT at frame 10) it stays put.
+  r = Run("register snap " + project + " --frame 10 --json");
   ASSERT_EQ(r.code, 0) << r.err;
   doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["start"], "keyframe");
@@ -101,7 +101,7 @@ TEST_F(RegisterSnapCli, ConvergesFromA5mm5degOffsetAndWritesTheKeyframe) {
 }
 
 TEST_F(RegisterSnapCli, RefusesBadFramesMissingStartsAndStereoOnMono) {
-  MakeScene("smooth", 3, "320x256");
+  MakeScene("--preset smooth --frames 12 --size 320x256 --seed 4 --keyframe-every 6", 3);
   const std::string project = File("scene/project.twinlabel");
   CliResult r = Run("register snap " + project + " --frame 99");
   EXPECT_EQ(r.code, 1);
@@ -117,9 +117,9 @@ TEST_F(RegisterSnapCli, RefusesBadFramesMissingStartsAndStereoOnMono) {
 }
 
 TEST_F(RegisterSnapCli, StereoProjectsHoldTheRightViewAndSnapWithBothViews) {
-  MakeScene("stereo", 3);
+  MakeScene("--preset stereo --frames 40 --seed 5 --keyframe-every 10", 30);
   const std::string project = File("scene/project.twinlabel");
-  CliResult r = Run("register snap " + project + " --frame 3 --stereo --init " + File("init.json") + " --json");
+  CliResult r = Run("register snap " + project + " --frame 30 --stereo --init " + File("init.json") + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
   nlohmann::json doc = nlohmann::json::parse(r.out);
   const double before = twinlabel::MeanVertexError(kidney_, init_, truth_);
@@ -143,7 +143,8 @@ TEST_F(RegisterSnapCli, StereoProjectsHoldTheRightViewAndSnapWithBothViews) {
     cv::Mat K, D;
     in["camera_matrix"] >> K;
     in["distortion_coefficients"] >> D;
-    out << "camera_matrix" << K << "distortion_coefficients" << D << "image_width" << 640 << "image_height" << 512;
+    out << "camera_matrix" << K << "distortion_coefficients" << D << "image_width" << static_cast<int>(in["image_width"].real())
+        << "image_height" << static_cast<int>(in["image_height"].real());
   }
   r = Run("new " + File("p3.twinlabel") + " --video " + File("scene/video.mp4") + " --calib " + File("mono.yaml") +
           " --twin " + File("scene/twin/twin.json") + " --right-video " + File("scene/right.mp4"));
@@ -158,7 +159,7 @@ TEST_F(RegisterSnapCli, StereoProjectsHoldTheRightViewAndSnapWithBothViews) {
 
 // Row-interlaced stereo (even rows left, odd rows right) in one video: `register stereo --layout interlaced`.
 TEST_F(RegisterSnapCli, RegisterStereoOnARowInterlacedVideo) {
-  MakeScene("stereo", 6);
+  MakeScene("--preset stereo --frames 12 --size 640x512 --seed 4", 6);
   auto left = twinlabel::VideoSource::Open(File("scene/video.mp4"), {});
   auto right = twinlabel::VideoSource::Open(File("scene/right.mp4"), {});
   ASSERT_TRUE(left.ok() && right.ok());

@@ -17,7 +17,7 @@
 namespace twinlabel {
 namespace {
 
-using testing::TempDir;
+using testing_util::TempDir;
 
 void RawExec(const std::string& path, const std::string& sql) {
   sqlite3* db = nullptr;
@@ -36,18 +36,19 @@ struct Fixture {
   int64_t sequence_id = 0;
 };
 
-Fixture MakeFixture(const TempDir& dir, int frames = 6) {
+Fixture MakeFixture(const std::string& base, int frames = 6) {
+  std::filesystem::create_directories(base);
   SynthSceneOptions so;
   so.preset = SynthPreset::kStereo;
   so.num_frames = frames;
   so.width = 160;
   so.height = 128;
   so.seed = 2;
-  auto written = WriteSynthScene(dir.File("scene"), MakeSynthScene(so));
+  auto written = WriteSynthScene(base + "/scene", MakeSynthScene(so));
   if (!written.ok()) throw std::runtime_error(written.status().message());
   Fixture f;
   f.files = *written;
-  f.project = dir.File("p.twinlabel");
+  f.project = base + "/p.twinlabel";
   auto store = ProjectStore::Create(f.project);
   if (!store.ok()) throw std::runtime_error(store.status().message());
   AddSequenceOptions add;
@@ -62,7 +63,7 @@ Fixture MakeFixture(const TempDir& dir, int frames = 6) {
 
 TEST(SequenceStereo, AttachedRightViewIsStoredRelativeAuditedAndLoaded) {
   TempDir dir;
-  Fixture f = MakeFixture(dir);
+  Fixture f = MakeFixture(dir.File("a"));
   auto store = ProjectStore::Open(f.project);
   ASSERT_TRUE(store.ok());
   auto seq = (*store)->GetSequence(f.sequence_id);
@@ -75,7 +76,7 @@ TEST(SequenceStereo, AttachedRightViewIsStoredRelativeAuditedAndLoaded) {
   o.right_video_path = f.files.right_video_path;
   auto attached = AttachStereoFromFiles(**store, f.sequence_id, o);
   ASSERT_TRUE(attached.ok()) << attached.status().message();
-  EXPECT_EQ(attached->right_video_path, "scene/right.mp4");  // relative to the project folder
+  EXPECT_EQ(attached->right_video_path, "scene/right.mp4");  // beside a/p.twinlabel  // relative to the project folder
   EXPECT_EQ(attached->calibration_path, "");                 // the sequence's own (stereo) calibration
   auto audit = (*store)->ReadAudit();
   ASSERT_TRUE(audit.ok());
@@ -96,7 +97,7 @@ TEST(SequenceStereo, AttachedRightViewIsStoredRelativeAuditedAndLoaded) {
 
 TEST(SequenceStereo, RefusesWhatDoesNotFitTheSequence) {
   TempDir dir;
-  Fixture f = MakeFixture(dir);
+  Fixture f = MakeFixture(dir.File("a"));
   auto store = ProjectStore::Open(f.project);
   ASSERT_TRUE(store.ok());
   AttachStereoOptions o;
@@ -127,8 +128,7 @@ TEST(SequenceStereo, RefusesWhatDoesNotFitTheSequence) {
   EXPECT_NE(r.status().message().find("mono calibration"), std::string::npos) << r.status().message();
 
   // A right video of another length.
-  TempDir other;
-  Fixture g = MakeFixture(other, 4);
+  Fixture g = MakeFixture(dir.File("b"), 4);
   o.calibration_path.clear();
   o.right_video_path = g.files.right_video_path;
   r = AttachStereoFromFiles(**store, f.sequence_id, o);
@@ -148,7 +148,7 @@ TEST(SequenceStereo, RefusesWhatDoesNotFitTheSequence) {
 
 TEST(SequenceStereo, Version2ProjectsMigrateAndNewerSchemasAreRefused) {
   TempDir dir;
-  Fixture f = MakeFixture(dir);
+  Fixture f = MakeFixture(dir.File("a"));
   EXPECT_EQ(ProjectStore::SchemaVersion(), 3);
   // Back to the v2 layout: no sequence_stereo table.
   RawExec(f.project, "PRAGMA journal_mode = DELETE; DROP TABLE sequence_stereo; PRAGMA user_version = 2;");
