@@ -36,6 +36,11 @@ bench: deps
 # and its reports readable. No GUI: ui/ is covered by `make test`.
 SAN_BUILD ?= build-fuzz
 SAN_CTEST_ARGS ?=
+# Left out under the sanitizers, too slow there (docs/reliability.md): the three SynthKidneyTracking end-to-end
+# accuracy tests take 45-120 s in Release and did not finish within ctest's 10 minutes under ASan on the shared
+# 2-core machine (one, run alone, used over 4 CPU minutes). `make test` runs them; their code (propagation,
+# fusion, the track job) runs instrumented in the Propagation.* and TrackJobTest.* tests.
+SAN_CTEST_EXCLUDE ?= ^SynthKidneyTracking\.
 SAN_ENV := ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 sanitize-configure: deps
 	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -45,7 +50,7 @@ sanitize-configure: deps
 
 test-sanitize: sanitize-configure
 	$(SAN_ENV) cmake --build $(SAN_BUILD) -j $(JOBS)
-	cd $(SAN_BUILD) && $(SAN_ENV) TWINLABEL_SANITIZED=1 ctest --output-on-failure -j $(JOBS) $(SAN_CTEST_ARGS)
+	cd $(SAN_BUILD) && $(SAN_ENV) TWINLABEL_SANITIZED=1 ctest --output-on-failure -j $(JOBS) -E '$(SAN_CTEST_EXCLUDE)' $(SAN_CTEST_ARGS)
 
 # A short run of each fuzz target in the same folder (FUZZ_SECONDS each).
 FUZZ_SECONDS ?= 20
