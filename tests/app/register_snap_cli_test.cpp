@@ -61,7 +61,7 @@ class RegisterSnapCli : public ::testing::Test {
 
 TEST_F(RegisterSnapCli, ConvergesFromA5mm5degOffsetAndWritesTheKeyframe) {
   // The scene and frame of tracking/contour_snap_test (seed 5, default size; frame 20, one of its offsets).
-  MakeScene("--preset smooth --frames 40 --seed 5 --keyframe-every 10", 20);
+  MakeScene("--preset smooth --frames 40 --seed 5 --keyframe-every 40", 20);  // one keyframe, at 0
   const std::string project = File("scene/project.twinlabel");
   CliResult r = Run("register snap " + project + " --frame 20 --init " + File("init.json") + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -92,8 +92,8 @@ TEST_F(RegisterSnapCli, ConvergesFromA5mm5degOffsetAndWritesTheKeyframe) {
   ASSERT_TRUE(k.ok() && k->has_value());
   EXPECT_LT(twinlabel::TranslationDistance((*k)->cam_from_twin, PoseOf(doc)), 1e-6);
   EXPECT_EQ((*k)->source, twinlabel::PoseSource::kManual);
-  // From the frame's own keyframe (the GT at frame 10) it stays put.
-  r = Run("register snap " + project + " --frame 10 --json");
+  // From the frame's own keyframe (the GT at frame 0) it stays put.
+  r = Run("register snap " + project + " --frame 0 --json");
   ASSERT_EQ(r.code, 0) << r.err;
   doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["start"], "keyframe");
