@@ -109,8 +109,8 @@ TEST(ProjectFile, MigratesVersion1ForwardKeepingPoses) {
     p.quality.confidence = 0.9;
     ASSERT_TRUE((*store)->WriteFramePoses(seq, {p}).ok());
   }
-  // Back to the v1 layout: no disagreement column, no arrivals table.
-  RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE track_arrivals;"
+  // Back to the v1 layout: no disagreement column, no arrivals table (and no v3 stereo table).
+  RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE track_arrivals; DROP TABLE sequence_stereo;"
                 "ALTER TABLE frame_poses DROP COLUMN disagreement_mm; PRAGMA user_version = 1;");
   auto store = ProjectStore::Open(path);
   ASSERT_TRUE(store.ok()) << store.status().message();
