@@ -1,4 +1,5 @@
 #include <Eigen/Core>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 
@@ -15,6 +16,7 @@
 #include "assets/mesh_io.h"
 #include "assets/synth_kidney.h"
 #include "assets/twin_io.h"
+#include "labelling/project_store.h"
 
 namespace twinlabel::app {
 namespace {
@@ -40,9 +42,36 @@ struct LandmarkArgs {
 };
 
 struct CanonicalArgs {
-  std::string twin, prototype, out, residual_ply;
+  std::string twin, prototype, out, residual_ply, project;
+  int64_t twin_id = 0;
   bool mirror = false, no_scale = false, json = false;
 };
+
+// The project's twin record that TWIN names: --twin-id when given, else the one whose description resolves to
+// the same file or folder.
+StatusOr<int64_t> FindProjectTwin(const ProjectStore& store, const std::string& twin_path, int64_t twin_id) {
+  auto twins = store.ListTwins();
+  if (!twins.ok()) return twins.status();
+  std::string listing;
+  std::error_code ec;
+  const std::filesystem::path wanted = std::filesystem::weakly_canonical(twin_path, ec);
+  // The same twin: the same path, or a description file and the folder holding it.
+  auto same = [&](const std::filesystem::path& stored) {
+    return stored == wanted || (stored.parent_path() == wanted && !std::filesystem::is_directory(stored, ec)) ||
+           (wanted.parent_path() == stored && !std::filesystem::is_directory(wanted, ec));
+  };
+  for (const TwinRecord& t : *twins) {
+    if (twin_id > 0 ? t.id == twin_id
+                    : same(std::filesystem::weakly_canonical(store.ResolvePath(t.description_path), ec))) {
+      return t.id;
+    }
+    listing += "\n  " + std::to_string(t.id) + ": " + t.name + " (" + t.description_path + ")";
+  }
+  if (twins->empty()) return Status::Error("the project has no twin to store the registration in");
+  return Status::Error((twin_id > 0 ? "the project has no twin " + std::to_string(twin_id)
+                                    : "the project has no twin loaded from " + twin_path) +
+                       "; its twins (choose one with --twin-id):" + listing);
+}
 
 struct AlignArgs {
   std::string source, target;
@@ -62,6 +91,23 @@ StatusOr<TriangleMesh> TwinSurface(const std::string& path) {
 }
 
 int RunCanonical(const CanonicalArgs& a) {
+  // --project: checked before the work, so that a mistake costs nothing and nothing is written.
+  std::unique_ptr<ProjectStore> store;
+  int64_t project_twin = 0;
+  if (!a.project.empty()) {
+    if (a.mirror) {
+      return Fail("--mirror registers the twin's mirror image, which no rigid prototype_from_twin describes: give a "
+                  "right-kidney prototype with --prototype instead to store the result in a project");
+    }
+    auto opened = ProjectStore::Open(a.project, OpenMode::kReadWrite);
+    if (!opened.ok()) return Fail(opened.status().WithContext(a.project));
+    store = std::move(*opened);
+    auto found = FindProjectTwin(*store, a.twin, a.twin_id);
+    if (!found.ok()) return Fail(found.status().WithContext(a.project));
+    project_twin = *found;
+  } else if (a.twin_id > 0) {
+    return Fail("--twin-id needs --project");
+  }
   auto twin = TwinSurface(a.twin);
   if (!twin.ok()) return Fail(twin.status());
   TriangleMesh prototype;
@@ -111,6 +157,12 @@ int RunCanonical(const CanonicalArgs& a) {
     if (Status s = SavePly(a.residual_ply, coloured); !s.ok()) return Fail(s.WithContext(a.residual_ply));
     doc["residual_ply"] = a.residual_ply;
     doc["residual_colour_max_mm"] = std::max(1.0, 2.0 * shape.rms);
+  }
+  if (store) {
+    if (Status s = store->SetTwinPrototype(project_twin, r->prototype_from_twin); !s.ok())
+      return Fail(s.WithContext(a.project));
+    doc["stored_in_project"] = a.project;
+    doc["twin_id"] = project_twin;
   }
   if (!a.out.empty()) {
     std::ofstream out(a.out);
@@ -327,6 +379,10 @@ void SetupRegister(CLI::App& command, Runner& run) {
   canonical->add_option("--residual-ply", c->residual_ply, "write the twin coloured by its distance to the prototype");
   canonical->add_flag("--mirror", c->mirror, "the twin is the other side's kidney: reflect it first");
   canonical->add_flag("--no-scale", c->no_scale, "do not estimate a uniform scale");
+  canonical->add_option("--project", c->project,
+                        "store prototype_from_twin in this project's record of TWIN (exports then use it)");
+  canonical->add_option("--twin-id", c->twin_id, "with --project: the twin record to store it in (default: the "
+                                                 "one loaded from TWIN)");
   canonical->add_flag("--json", c->json, "print one JSON document");
 
   auto al = std::make_shared<AlignArgs>();

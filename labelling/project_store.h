@@ -77,6 +77,8 @@ class ProjectStore {
   StatusOr<TwinRecord> GetTwin(int64_t twin_id) const;
   // Display state of structure `index` (colour RGB 0-1, opacity 0-1, visibility); audited.
   Status SetStructureDisplay(int64_t twin_id, int index, const Eigen::Vector3f& color, float opacity, bool visible);
+  // The twin's registration to the shape prototype (rigid, mm; nullopt clears it); audited.
+  Status SetTwinPrototype(int64_t twin_id, const std::optional<Rigid3>& prototype_from_twin);
 
   // Sequences. Paths may be absolute or cwd-relative; they are stored relative to the project. An empty name
   // becomes the video's stem (made unique). Returns the new id.

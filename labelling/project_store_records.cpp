@@ -167,6 +167,47 @@ Status ProjectStore::SetStructureDisplay(int64_t twin_id, int index, const Eigen
   });
 }
 
+Status ProjectStore::SetTwinPrototype(int64_t twin_id, const std::optional<Rigid3>& prototype_from_twin) {
+  std::lock_guard lock(mutex_);
+  if (Status s = CheckWritable("store the twin's prototype registration"); !s.ok()) return s;
+  if (prototype_from_twin && !prototype_from_twin->IsValid())
+    return Status::Error("prototype_from_twin has NaN/inf values or a non-unit rotation");
+  return Guarded("store the twin's prototype registration", [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    sqlite::Statement get(db_, "SELECT has_prototype, proto_qw, proto_qx, proto_qy, proto_qz, proto_tx, proto_ty, "
+                               "proto_tz FROM twins WHERE id = ?");
+    get.BindInt(1, twin_id);
+    if (!get.Step()) Refuse("the project has no twin " + std::to_string(twin_id));
+    auto json_of = [](const std::optional<Rigid3>& p) -> nlohmann::json {
+      if (!p) return nullptr;
+      return {{"q", {p->rotation.w(), p->rotation.x(), p->rotation.y(), p->rotation.z()}},
+              {"t", {p->translation.x(), p->translation.y(), p->translation.z()}}};
+    };
+    std::optional<Rigid3> before;
+    if (get.Int(0) != 0) {
+      before = Rigid3(Eigen::Quaterniond(get.Real(1), get.Real(2), get.Real(3), get.Real(4)),
+                      Eigen::Vector3d(get.Real(5), get.Real(6), get.Real(7)));
+    }
+    sqlite::Statement put(db_, "UPDATE twins SET has_prototype = ?, proto_qw = ?, proto_qx = ?, proto_qy = ?, "
+                               "proto_qz = ?, proto_tx = ?, proto_ty = ?, proto_tz = ? WHERE id = ?");
+    put.BindInt(1, prototype_from_twin ? 1 : 0);
+    if (prototype_from_twin) {
+      const Rigid3& p = *prototype_from_twin;
+      put.BindReal(2, p.rotation.w()).BindReal(3, p.rotation.x()).BindReal(4, p.rotation.y());
+      put.BindReal(5, p.rotation.z()).BindReal(6, p.translation.x()).BindReal(7, p.translation.y());
+      put.BindReal(8, p.translation.z());
+    } else {
+      for (int i = 2; i <= 8; ++i) put.BindNull(i);
+    }
+    put.BindInt(9, twin_id);
+    put.Run();
+    Audit("set_twin_prototype", "twin " + std::to_string(twin_id), json_of(before).dump(),
+          json_of(prototype_from_twin).dump());
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
 StatusOr<int64_t> ProjectStore::AddSequence(const SequenceRecord& sequence) {
   std::lock_guard lock(mutex_);
   if (Status s = CheckWritable("add a sequence"); !s.ok()) return s;

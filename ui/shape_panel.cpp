@@ -8,6 +8,7 @@
 
 #include "assets/mesh_io.h"
 #include "assets/synth_kidney.h"
+#include "labelling/twin_prototype_command.h"
 #include "tracking/prototype_registration.h"
 #include "tracking/registration_metrics.h"
 #include "ui/gl.h"
@@ -147,6 +148,19 @@ void DrawShapeSection(AppState& app) {
   if (r.has_nonrigid) ImGui::Text("non-rigid RMS %.2f -> %.2f mm", r.nonrigid.rms_before, r.nonrigid.rms_after);
   ImGui::Text("shape difference mean %.2f, max %.2f mm", st.result->shape.mean, st.result->shape.max);
   if (ImGui::Button(st.window_open ? "Hide residual view" : "Show residual view")) st.window_open = !st.window_open;
+  // Exports express poses in the prototype's frame through the stored prototype_from_twin; one undo step.
+  ImGui::BeginDisabled(r.mirrored || app.session->store().read_only());
+  if (ImGui::Button("Store in project")) {
+    Session& s = *app.session;
+    if (app.Report(s.history().Apply(
+            std::make_unique<TwinPrototypeCommand>(s.sequence().twin_id, r.prototype_from_twin)))) {
+      s.mutable_twin()->prototype_from_twin = r.prototype_from_twin;
+      app.Flash("prototype_from_twin stored (Ctrl+Z undoes)");
+    }
+  }
+  ImGui::EndDisabled();
+  if (r.mirrored && ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+    ImGui::SetTooltip("a mirrored registration is not rigid: register against a right-kidney prototype instead");
 }
 
 void DrawShapeWindow(AppState& app) {

@@ -9,6 +9,7 @@
 #include "assets/mesh_io.h"
 #include "assets/synth_kidney.h"
 #include "core/rigid3.h"
+#include "labelling/project_store.h"
 
 namespace {
 
@@ -53,6 +54,52 @@ TEST(RegisterCanonicalCli, RecoversAMovedPrototypeAndWritesTheResidualPly) {
 
   const auto missing = RunTwinlabel("register canonical '" + dir.File("none.ply") + "'", dir.path());
   EXPECT_EQ(missing.code, 1);
+}
+
+// --project stores prototype_from_twin in the twin's record (exports use it); mistakes write nothing.
+TEST(RegisterCanonicalCli, ProjectOptionStoresTheRegistrationInTheTwinsRecord) {
+  TestDir dir("register_canonical_project");
+  const auto synth = RunTwinlabel("synth --out '" + dir.File("p") + "' --frames 4 --size 128x96 --keyframe-every 3",
+                                  dir.path());
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  const std::string project = dir.File("p/project.twinlabel");
+  auto stored = [&]() {
+    auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
+    EXPECT_TRUE(store.ok());
+    auto twins = (*store)->ListTwins();
+    EXPECT_TRUE(twins.ok() && twins->size() == 1u);
+    return twins->front().prototype_from_twin;
+  };
+  // synth's twin is built in the prototype's frame and says so (identity); a mistake must leave that as it is.
+  const auto initial = stored();
+  auto unchanged = [&]() {
+    const auto now = stored();
+    return now.has_value() == initial.has_value() && (!now || now->IsApprox(*initial, 0, 0));
+  };
+
+  // Refused before any work: another twin's path, an unknown id, --mirror.
+  const auto wrong = RunTwinlabel("register canonical '" + dir.File("p/twin/twin.json") + "x' --project '" + project +
+                                      "'", dir.path());
+  EXPECT_EQ(wrong.code, 1);
+  const auto wrong_path = RunTwinlabel("register canonical '" + dir.File("p/calib.yaml") + "' --project '" + project +
+                                           "'", dir.path());
+  EXPECT_EQ(wrong_path.code, 1);
+  EXPECT_NE(wrong_path.err.find("--twin-id"), std::string::npos) << wrong_path.err;
+  const auto mirrored = RunTwinlabel("register canonical '" + dir.File("p/twin") + "' --mirror --project '" + project +
+                                         "'", dir.path());
+  EXPECT_EQ(mirrored.code, 1);
+  EXPECT_NE(mirrored.err.find("--prototype"), std::string::npos) << mirrored.err;
+  EXPECT_TRUE(unchanged());
+
+  const auto r = RunTwinlabel("register canonical '" + dir.File("p/twin") + "' --project '" + project + "' --json",
+                              dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc.at("stored_in_project").get<std::string>(), project);
+  const auto kept = stored();
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_TRUE(kept->IsApprox(PoseOf(doc.at("prototype_from_twin")), 1e-9, 1e-6));
+  EXPECT_FALSE(unchanged());  // the registration's own estimate, not synth's exact identity
 }
 
 TEST(RegisterCanonicalCli, AlignPrintsTargetFromSource) {
