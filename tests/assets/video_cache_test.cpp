@@ -96,8 +96,9 @@ TEST(VideoPrefetchTest, PrefetchFillsFramesAheadAndStaysExact) {
   auto source = VideoSource::Open(path, options);
   ASSERT_TRUE(source.ok()) << source.status().message();
   ASSERT_TRUE((*source)->Frame(30).ok());
-  // Give the prefetch thread time to decode ahead, then the next frames are cache hits.
-  for (int wait = 0; wait < 200 && (*source)->stats().frames_decoded < 41 - 25 + 10; ++wait)
+  // Give the prefetch thread time to decode ahead (frames 0-30 were decoded for the request, then 31-40 by the
+  // prefetch), then the next frames are cache hits. Up to 20 s: a loaded machine may starve the thread.
+  for (int wait = 0; wait < 2000 && (*source)->stats().frames_decoded < 41; ++wait)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const int64_t hits_before = (*source)->stats().cache_hits;
   for (int64_t f = 31; f <= 38; ++f) {
