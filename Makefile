@@ -39,8 +39,10 @@ SAN_CTEST_ARGS ?=
 # Left out under the sanitizers, too slow there (docs/reliability.md): the three SynthKidneyTracking end-to-end
 # accuracy tests take 45-120 s in Release and did not finish within ctest's 10 minutes under ASan on the shared
 # 2-core machine (one, run alone, used over 4 CPU minutes). `make test` runs them; their code (propagation,
-# fusion, the track job) runs instrumented in the Propagation.* and TrackJobTest.* tests.
-SAN_CTEST_EXCLUDE ?= ^SynthKidneyTracking\.
+# fusion, the track job) runs instrumented in the Propagation.* and TrackJobTest.* tests. Also left out:
+# RegisterSnapCli.StereoProjects..., whose `synth --preset stereo` renders two videos (over 4 CPU minutes under ASan);
+# the stereo code runs instrumented in SequenceStereo.* and RegisterSnapCli.RegisterStereoOnARowInterlacedVideo.
+SAN_CTEST_EXCLUDE ?= ^SynthKidneyTracking\.|^RegisterSnapCli\.StereoProjectsHoldTheRightViewAndSnapWithBothViews$$
 SAN_ENV := ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 sanitize-configure: deps
 	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
