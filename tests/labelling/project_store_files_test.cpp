@@ -18,17 +18,8 @@ namespace {
 
 using testing_util::RandomPose;
 using testing_util::ReadBytes;
+using testing_util::RawExec;
 using testing_util::TempDir;
-
-void RawExec(const std::string& path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  char* error = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
-  EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
-  sqlite3_free(error);
-  sqlite3_close(db);
-}
 
 int64_t MakeSequence(ProjectStore& store, int64_t frames) {
   SequenceRecord s;

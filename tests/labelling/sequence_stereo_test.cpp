@@ -17,17 +17,8 @@
 namespace twinlabel {
 namespace {
 
+using testing_util::RawExec;
 using testing_util::TempDir;
-
-void RawExec(const std::string& path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  char* error = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
-  EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
-  sqlite3_free(error);
-  sqlite3_close(db);
-}
 
 // A small stereo scene (video.mp4, right.mp4, stereo calib.yaml) and a project with its left view as a sequence.
 struct Fixture {

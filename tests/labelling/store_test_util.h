@@ -51,6 +51,17 @@ inline Rigid3 RandomPose(std::mt19937& rng) {
   return Rigid3::Exp(xi);
 }
 
+// Runs SQL on a project file behind the store's back (to build old layouts or damage one).
+inline void RawExec(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* error = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
+  EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
+  sqlite3_free(error);
+  sqlite3_close(db);
+}
+
 // PRAGMA integrity_check of a project file opened read-only: "ok", the problems found, or "cannot open".
 inline std::string IntegrityCheck(const std::string& path) {
   sqlite3* db = nullptr;
