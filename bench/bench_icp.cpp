@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
+#include <ctime>
 #include <unistd.h>
 #include <vector>
 
@@ -30,6 +31,12 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace {
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -125,43 +132,52 @@ int main(int argc, char** argv) {
               source.size(), target.size(), max_d, iterations, repeats);
 
   for (bool fixed : {true, false}) {
-    tl::IcpOptions o;
-    o.method = tl::IcpMethod::kPointToPlane;
-    o.max_correspondence_mm = max_d;
-    o.max_iterations = iterations;
-    if (fixed) o.min_rotation_step = o.min_translation_step = 0;  // run the whole cap, as Open3D with thresholds 0
-    std::vector<double> ms;
-    tl::IcpResult ours;
-    for (int r = 0; r < repeats; ++r) {
-      const auto t0 = Clock::now();
-      auto res = tl::RegisterIcp(source, target, tl::Rigid3::Identity(), o, normals);
-      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-      if (!res.ok()) {
-        std::fprintf(stderr, "our ICP failed: %s\n", res.status().message().c_str());
-        return 1;
-      }
-      ours = *res;
-    }
-    const double our_ms = Median(ms);
-    const auto our_eval = Evaluate(source, target, ours.target_from_source, max_d);
-    std::printf("\n[%s] ours: %.2f ms, %d iterations, rmse %.4f mm, fitness %.4f, error %.3f deg %.3f mm\n",
-                fixed ? "fixed iterations" : "default convergence", our_ms, ours.iterations, ours.rmse, ours.fitness,
-                tl::RotationDistance(ours.target_from_source, truth) * 180 / M_PI,
-                tl::TranslationDistance(ours.target_from_source, truth));
+    std::printf("\n[%s]\n", fixed ? "fixed iterations" : "default convergence");
+    // Each side once on one thread and once with its default threads (ours: a pool of all cores), compared in pairs.
     for (int threads : {1, 0}) {
+      const char* label = threads == 1 ? "1 thread" : "default threads";
+      tl::IcpOptions o;
+      o.method = tl::IcpMethod::kPointToPlane;
+      o.max_correspondence_mm = max_d;
+      o.max_iterations = iterations;
+      o.threads = threads;
+      if (fixed) o.min_rotation_step = o.min_translation_step = 0;  // run the whole cap, as Open3D with thresholds 0
+      std::vector<double> ms, cpu_ms;
+      tl::IcpResult ours;
+      for (int r = 0; r < repeats; ++r) {
+        const auto t0 = Clock::now();
+        const double c0 = ThreadCpuMs();
+        auto res = tl::RegisterIcp(source, target, tl::Rigid3::Identity(), o, normals);
+        cpu_ms.push_back(ThreadCpuMs() - c0);
+        ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        if (!res.ok()) {
+          std::fprintf(stderr, "our ICP failed: %s\n", res.status().message().c_str());
+          return 1;
+        }
+        ours = *res;
+      }
+      const double our_ms = Median(ms);
+      const auto our_eval = Evaluate(source, target, ours.target_from_source, max_d);
+      // On one thread the CPU time of the calling thread is the work itself, whatever else the machine runs.
+      char cpu[48] = "";
+      if (threads == 1) std::snprintf(cpu, sizeof(cpu), " (CPU %.2f ms)", Median(cpu_ms));
+      std::printf("  ours (%s): %.2f ms%s, %d iterations, rmse %.4f mm, fitness %.4f, error %.3f deg %.3f mm\n", label,
+                  our_ms, cpu, ours.iterations, ours.rmse, ours.fitness,
+                  tl::RotationDistance(ours.target_from_source, truth) * 180 / M_PI,
+                  tl::TranslationDistance(ours.target_from_source, truth));
       const Open3dRun o3d = RunOpen3d(script, dir, max_d, iterations, repeats, fixed, threads);
       if (!o3d.ok) {
-        std::printf("  open3d (%s): failed to run %s with /usr/bin/python3 (python3-open3d installed?)\n",
-                    threads == 1 ? "1 thread" : "default threads", script.c_str());
+        std::printf("  open3d (%s): failed to run %s with /usr/bin/python3 (python3-open3d installed?)\n", label,
+                    script.c_str());
         continue;
       }
       const auto o3d_eval = Evaluate(source, target, o3d.target_from_source, max_d);
-      std::printf("  open3d (%s): %.2f ms, rmse %.4f mm, fitness %.4f, error %.3f deg %.3f mm\n",
-                  threads == 1 ? "1 thread" : "default threads", o3d.ms, o3d.rmse, o3d.fitness,
-                  tl::RotationDistance(o3d.target_from_source, truth) * 180 / M_PI,
+      std::printf("  open3d (%s): %.2f ms, rmse %.4f mm, fitness %.4f, error %.3f deg %.3f mm\n", label, o3d.ms,
+                  o3d.rmse, o3d.fitness, tl::RotationDistance(o3d.target_from_source, truth) * 180 / M_PI,
                   tl::TranslationDistance(o3d.target_from_source, truth));
-      std::printf("  ratio open3d / ours: %.2fx time; rmse difference %+.3f %% (reported), %+.3f %% (same evaluation)\n",
-                  o3d.ms / our_ms, 100.0 * (ours.rmse - o3d.rmse) / o3d.rmse,
+      std::printf("  ratio open3d / ours (%s): %.2fx time (goal >= 1.5); rmse difference %+.3f %% (reported), "
+                  "%+.3f %% (same evaluation)\n",
+                  label, o3d.ms / our_ms, 100.0 * (ours.rmse - o3d.rmse) / o3d.rmse,
                   100.0 * (our_eval.first - o3d_eval.first) / o3d_eval.first);
     }
   }

@@ -6,8 +6,12 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <limits>
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <nanoflann.hpp>
+
+#include "core/thread_pool.h"
 
 namespace twinlabel {
 namespace {
@@ -21,6 +25,13 @@ struct CloudAdaptor {
 };
 
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>, CloudAdaptor, 3>;
+
+// Fixed number of chunks of the correspondence search and the normal equations (independent of the thread count).
+constexpr int kChunks = 16;
+// Clouds smaller than this are registered on the calling thread (the hand-off would cost more than it saves).
+constexpr size_t kParallelMinPoints = 4096;
+// Smallest margin (mm) beyond a point's last nearest distance searched for its second nearest target.
+constexpr double kCertificateMarginMm = 0.25;
 
 struct Pair {
   size_t s;
@@ -44,35 +55,92 @@ Rigid3 SolvePointToPoint(const std::vector<Eigen::Vector3d>& src, const std::vec
   return Rigid3(R, mq - R * mp);
 }
 
-// Linearised point-to-plane (or symmetric, with summed normals) step: minimise sum ((R p + t - q) . n)^2.
+using ChunkRunner = std::function<void(size_t, const std::function<void(int, int64_t, int64_t)>&)>;
+
+// Linearised point-to-plane (or symmetric, with summed normals) step: minimise sum ((R p + t - q) . n)^2. The normal
+// equations are summed per fixed chunk of pairs and then in chunk order (the same sums with any thread count).
 Rigid3 SolvePlane(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst,
                   const std::vector<Eigen::Vector3d>& n_dst, const std::vector<Eigen::Vector3d>* n_src,
-                  const std::vector<Pair>& pairs) {
-  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-  for (const Pair& pr : pairs) {
-    const Eigen::Vector3d& p = src[pr.s];
-    const Eigen::Vector3d& q = dst[pr.t];
-    Eigen::Vector3d n = n_dst[pr.t];
-    if (n_src) {
-      const Eigen::Vector3d ns = (*n_src)[pr.s];
-      n = n.dot(ns) >= 0 ? Eigen::Vector3d(n + ns) : Eigen::Vector3d(n - ns);
-      if (n.norm() < 1e-9) continue;
-      n.normalize();
+                  const std::vector<Pair>& pairs, const ChunkRunner& for_chunks) {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  std::vector<Mat6> As(kChunks, Mat6::Zero());
+  std::vector<Vec6> bs(kChunks, Vec6::Zero());
+  for_chunks(pairs.size(), [&](int c, int64_t begin, int64_t end) {
+    Mat6 A = Mat6::Zero();
+    Vec6 b = Vec6::Zero();
+    for (int64_t k = begin; k < end; ++k) {
+      const Pair& pr = pairs[static_cast<size_t>(k)];
+      const Eigen::Vector3d& p = src[pr.s];
+      const Eigen::Vector3d& q = dst[pr.t];
+      Eigen::Vector3d n = n_dst[pr.t];
+      if (n_src) {
+        const Eigen::Vector3d ns = (*n_src)[pr.s];
+        n = n.dot(ns) >= 0 ? Eigen::Vector3d(n + ns) : Eigen::Vector3d(n - ns);
+        if (n.norm() < 1e-9) continue;
+        n.normalize();
+      }
+      Vec6 J;
+      J.head<3>() = p.cross(n);
+      J.tail<3>() = n;
+      const double r = (p - q).dot(n);
+      A.selfadjointView<Eigen::Upper>().rankUpdate(J);
+      b -= J * r;
     }
-    Eigen::Matrix<double, 6, 1> J;
-    J.head<3>() = p.cross(n);
-    J.tail<3>() = n;
-    const double r = (p - q).dot(n);
-    A += J * J.transpose();
-    b -= J * r;
-  }
-  const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+    As[c] = A;
+    bs[c] = b;
+  });
+  Mat6 A = Mat6::Zero();
+  Vec6 b = Vec6::Zero();
+  for (int c = 0; c < kChunks; ++c) A += As[c], b += bs[c];
+  const Vec6 x = A.selfadjointView<Eigen::Upper>().ldlt().solve(b);
   const Eigen::Vector3d w = x.head<3>();
   const double angle = w.norm();
   const Eigen::Matrix3d R =
       angle > 1e-12 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
   return Rigid3(R, x.tail<3>());
+}
+
+// Interleaves the low 10 bits of x, y and z (Morton / Z-order code).
+uint32_t Morton3(uint32_t x, uint32_t y, uint32_t z) {
+  auto spread = [](uint32_t v) {
+    v &= 0x3ff;
+    v = (v | (v << 16)) & 0x030000ff;
+    v = (v | (v << 8)) & 0x0300f00f;
+    v = (v | (v << 4)) & 0x030c30c3;
+    v = (v | (v << 2)) & 0x09249249;
+    return v;
+  };
+  return spread(x) | (spread(y) << 1) | (spread(z) << 2);
+}
+
+// The points' indices in Z-order over their bounding box (1024 cells a side; ties keep the input order).
+std::vector<uint32_t> SpatialOrder(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& p : points)
+    if (p.allFinite()) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Eigen::Vector3d scale = (1023.0 / (hi - lo).array().max(1e-12)).matrix();
+  std::vector<std::pair<uint32_t, uint32_t>> keyed(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d c = (points[i] - lo).cwiseProduct(scale);
+    auto cell = [](double v) { return v >= 0 ? static_cast<uint32_t>(std::min(v, 1023.0)) : 0u; };  // NaN: 0
+    keyed[i] = {Morton3(cell(c.x()), cell(c.y()), cell(c.z())), static_cast<uint32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<uint32_t> order(points.size());
+  for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
+  return order;
+}
+
+std::vector<Eigen::Vector3d> Permuted(const std::vector<Eigen::Vector3d>& v, const std::vector<uint32_t>& order) {
+  std::vector<Eigen::Vector3d> out(order.size());
+  for (size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
+  return out;
+}
+
+ThreadPool& SharedPool() {
+  static ThreadPool pool(0);
+  return pool;
 }
 
 }  // namespace
@@ -111,10 +179,19 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
   if (!options.Check()) return Status::Error("ICP options: distances, iterations and trim fraction must be positive");
   if (source.size() < 3 || target.size() < 3) return Status::Error("ICP needs at least 3 points in each cloud");
   const bool planar = options.method != IcpMethod::kPointToPoint;
+  const bool symmetric = options.method == IcpMethod::kSymmetric;
   if (planar && target_normals.empty()) target_normals = EstimateNormals(target);
-  if (options.method == IcpMethod::kSymmetric && source_normals.empty()) source_normals = EstimateNormals(source);
+  if (symmetric && source_normals.empty()) source_normals = EstimateNormals(source);
   if (planar && target_normals.size() != target.size()) return Status::Error("one normal per target point needed");
-  CloudAdaptor adaptor{target};
+  if (symmetric && source_normals.size() != source.size()) return Status::Error("one normal per source point needed");
+
+  // Both clouds in Morton order: consecutive queries then walk the same tree cells over nearby target points, which
+  // keeps the search in cache (the input order of a sampled or reconstructed cloud is often random).
+  const std::vector<uint32_t> target_order = SpatialOrder(target), source_order = SpatialOrder(source);
+  const std::vector<Eigen::Vector3d> dst = Permuted(target, target_order), src = Permuted(source, source_order);
+  const std::vector<Eigen::Vector3d> n_dst = planar ? Permuted(target_normals, target_order) : std::vector<Eigen::Vector3d>{};
+  const std::vector<Eigen::Vector3d> n_src = symmetric ? Permuted(source_normals, source_order) : std::vector<Eigen::Vector3d>{};
+  CloudAdaptor adaptor{dst};
   KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   tree.buildIndex();
 
@@ -122,47 +199,92 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
   if (options.multi_scale) schedule = {4 * options.max_correspondence_mm, 2 * options.max_correspondence_mm};
   schedule.push_back(options.max_correspondence_mm);
 
+  // The correspondence search runs in kChunks fixed ranges of the source, on a pool when the cloud is large enough
+  // to pay for it; the pairs are joined in chunk order, so the result is the same with any number of threads.
+  std::unique_ptr<ThreadPool> own_pool;
+  ThreadPool* pool = nullptr;
+  if (options.threads != 1 && src.size() >= kParallelMinPoints) {
+    if (options.threads == 0) {
+      pool = &SharedPool();
+    } else {
+      own_pool = std::make_unique<ThreadPool>(options.threads);
+      pool = own_pool.get();
+    }
+    if (pool->NumThreads() < 2) pool = nullptr;
+  }
+  auto for_chunks = [&](size_t count, const std::function<void(int, int64_t, int64_t)>& fn) {
+    if (pool) {
+      ParallelForChunks(*pool, 0, static_cast<int64_t>(count), kChunks, fn);
+    } else {
+      const auto ranges = ChunkRanges(0, static_cast<int64_t>(count), kChunks);
+      for (size_t c = 0; c < ranges.size(); ++c) fn(static_cast<int>(c), ranges[c].first, ranges[c].second);
+    }
+  };
+
   IcpResult result;
   result.target_from_source = init;
-  std::vector<Eigen::Vector3d> moved(source.size()), moved_normals;
+  std::vector<Eigen::Vector3d> moved(src.size()), moved_normals;
   std::vector<Pair> pairs;
-  // Each point's nearest target from the previous iteration bounds this iteration's search (the result stays the
-  // exact nearest neighbour; the tree only visits cells closer than the bound).
-  constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
-  std::vector<uint32_t> last_nearest(source.size(), kNone);
+  std::vector<std::vector<Pair>> chunk_pairs(kChunks);
+  // Each point's nearest target is kept with where it was searched from (q), its distance d1 there and a lower
+  // bound d2 on the distance of the second nearest. A point that has since moved by e with d1 + e < d2 - e still has
+  // the same nearest target (every other one is at least d2 - e away, this one at most d1 + e), so its search is
+  // skipped. Once ICP settles, most points move by micrometres and the search runs only near Voronoi boundaries.
+  // The pairs are exactly the nearest neighbours either way (up to ties).
+  struct Nearest {
+    Eigen::Vector3d q;
+    double d1 = 0, d2 = 0;
+    uint32_t index = std::numeric_limits<uint32_t>::max();
+  };
+  std::vector<Nearest> nearest(src.size());
   auto correspond = [&](double max_d) {
     const Eigen::Matrix3d R = result.target_from_source.RotationMatrix();
     const Eigen::Vector3d t = result.target_from_source.translation;
     const double max_d2 = max_d * max_d;
-    pairs.clear();
-    for (size_t i = 0; i < source.size(); ++i) {
-      moved[i] = R * source[i] + t;
-      double bound = max_d2;
-      uint32_t best = kNone;
-      if (last_nearest[i] != kNone) {
-        const double d2_last = (moved[i] - target[last_nearest[i]]).squaredNorm();
-        if (d2_last <= bound) bound = d2_last, best = last_nearest[i];
+    for_chunks(src.size(), [&](int c, int64_t begin, int64_t end) {
+      std::vector<Pair>& out = chunk_pairs[c];
+      out.clear();
+      for (int64_t k = begin; k < end; ++k) {
+        const size_t i = static_cast<size_t>(k);
+        moved[i] = R * src[i] + t;
+        Nearest& nn = nearest[i];
+        const bool known = nn.index != std::numeric_limits<uint32_t>::max();
+        const double e = known ? (moved[i] - nn.q).norm() : 0.0;
+        if (!known || nn.d1 + e >= nn.d2 - e) {
+          uint32_t idx[2] = {0, 0};
+          double d2[2] = {0, 0};
+          nanoflann::KNNResultSet<double, uint32_t> found(2);
+          found.init(idx, d2);
+          // The search only accepts points closer than r. Near a known nearest target a ball somewhat larger than
+          // its distance is enough: it holds the nearest, and a second one beyond r still bounds d2 from below.
+          double r = max_d;
+          if (known) r = std::min(max_d, (moved[i] - dst[nn.index]).norm() + std::max(3 * e, kCertificateMarginMm));
+          d2[1] = r * r;
+          tree.findNeighbors(found, moved[i].data(), nanoflann::SearchParams());
+          if (found.size() == 0) {
+            nn.index = std::numeric_limits<uint32_t>::max();
+            continue;
+          }
+          nn.q = moved[i];
+          nn.index = idx[0];
+          nn.d1 = std::sqrt(d2[0]);
+          nn.d2 = found.size() == 2 ? std::sqrt(d2[1]) : r;  // none closer than r: a lower bound
+        }
+        const double d2 = (moved[i] - dst[nn.index]).squaredNorm();
+        if (d2 <= max_d2) out.push_back({i, nn.index, d2});
       }
-      uint32_t j = 0;
-      double d2 = 0;
-      nanoflann::KNNResultSet<double, uint32_t> found(1);
-      found.init(&j, &d2);
-      d2 = bound;  // the search only accepts points closer than this
-      tree.findNeighbors(found, moved[i].data(), nanoflann::SearchParams());
-      if (found.size() == 1) best = j, bound = d2;
-      if (best == kNone) continue;
-      last_nearest[i] = best;
-      pairs.push_back({i, best, bound});
-    }
+    });
+    pairs.clear();
+    for (const auto& cp : chunk_pairs) pairs.insert(pairs.end(), cp.begin(), cp.end());
     if (options.trim_fraction < 1.0 && pairs.size() > 10) {
       const size_t keep = std::max<size_t>(3, static_cast<size_t>(pairs.size() * options.trim_fraction));
       std::nth_element(pairs.begin(), pairs.begin() + static_cast<long>(keep) - 1, pairs.end(),
                        [](const Pair& a, const Pair& b) { return a.d2 < b.d2; });
       pairs.resize(keep);
     }
-    if (options.method == IcpMethod::kSymmetric) {
-      moved_normals.resize(source.size());
-      for (size_t i = 0; i < source.size(); ++i) moved_normals[i] = R * source_normals[i];
+    if (symmetric) {
+      moved_normals.resize(src.size());
+      for (size_t i = 0; i < src.size(); ++i) moved_normals[i] = R * n_src[i];
     }
   };
   for (size_t level = 0; level < schedule.size(); ++level) {
@@ -170,9 +292,8 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
       correspond(schedule[level]);
       if (pairs.size() < 6) return Status::Error("ICP found fewer than 6 correspondences: the initial pose is too far off");
       const Rigid3 step = options.method == IcpMethod::kPointToPoint
-                              ? SolvePointToPoint(moved, target, pairs)
-                              : SolvePlane(moved, target, target_normals,
-                                           options.method == IcpMethod::kSymmetric ? &moved_normals : nullptr, pairs);
+                              ? SolvePointToPoint(moved, dst, pairs)
+                              : SolvePlane(moved, dst, n_dst, symmetric ? &moved_normals : nullptr, pairs, for_chunks);
       if (!step.IsValid()) return Status::Error("ICP step is degenerate (all points on a line or plane?)");
       result.target_from_source = step * result.target_from_source;
       ++result.iterations;

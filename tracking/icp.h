@@ -23,9 +23,12 @@ struct IcpOptions {
   double trim_fraction = 1.0;
   // Coarse-to-fine: run first with max_correspondence_mm * 4, * 2 (when true), then at the final distance.
   bool multi_scale = false;
+  // Threads of the correspondence search: 0 = a shared pool of all cores, 1 = the calling thread only. Small clouds
+  // always run on the calling thread. The result does not depend on the thread count (fixed chunks, summed in order).
+  int threads = 0;
   bool Check() const {
     return max_correspondence_mm > 0 && max_iterations > 0 && trim_fraction > 0 && trim_fraction <= 1 &&
-           min_rotation_step >= 0 && min_translation_step >= 0;
+           min_rotation_step >= 0 && min_translation_step >= 0 && threads >= 0;
   }
 };
 

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <limits>
 #include <random>
 
 #include "assets/mesh_io.h"
@@ -88,6 +89,66 @@ TEST(Icp, RealBunnyRoundTrip) {
   EXPECT_LT(TranslationDistance(r->target_from_source, truth), 1e-3 * scale);
 }
 
+// The final fit ICP reports must use each point's exact nearest target, although most searches are skipped once the
+// pose settles (a point whose motion cannot have changed its nearest target keeps it): compare with brute force.
+TEST(Icp, ReportedFitUsesTheExactNearestTargets) {
+  const auto target = KidneyLikeCloud(3000, 21);
+  const Rigid3 truth = Offset(6, {2, -1, 1}, {3, 2, -2});
+  std::vector<Eigen::Vector3d> source;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.3);
+  for (const auto& q : KidneyLikeCloud(2500, 22))
+    source.push_back(truth.Inverse() * q + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+  for (IcpMethod method : {IcpMethod::kPointToPoint, IcpMethod::kPointToPlane, IcpMethod::kSymmetric}) {
+    IcpOptions o;
+    o.method = method;
+    o.max_correspondence_mm = 2.0;  // small enough that some points have no target and some pairs change late
+    o.max_iterations = 40;
+    o.min_rotation_step = o.min_translation_step = 0;  // all 40: the late ones move by micrometres
+    o.multi_scale = true;
+    auto r = RegisterIcp(source, target, Rigid3::Identity(), o);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    double sum = 0;
+    size_t inliers = 0;
+    for (const auto& p : source) {
+      const Eigen::Vector3d m = r->target_from_source * p;
+      double best = std::numeric_limits<double>::infinity();
+      for (const auto& q : target) best = std::min(best, (m - q).squaredNorm());
+      if (best <= o.max_correspondence_mm * o.max_correspondence_mm) sum += best, ++inliers;
+    }
+    ASSERT_GT(inliers, source.size() / 2);
+    EXPECT_EQ(r->fitness, static_cast<double>(inliers) / source.size());
+    EXPECT_NEAR(r->rmse, std::sqrt(sum / inliers), 1e-9);
+  }
+}
+
+// Large clouds search their correspondences on several threads; the result must be the same bit for bit.
+TEST(Icp, ResultDoesNotDependOnTheThreadCount) {
+  const auto target = KidneyLikeCloud(12000, 31);
+  const Rigid3 truth = Offset(7, {1, 1, -2}, {-2, 4, 1});
+  std::vector<Eigen::Vector3d> source;
+  for (const auto& q : KidneyLikeCloud(9000, 32)) source.push_back(truth.Inverse() * q);
+  for (IcpMethod method : {IcpMethod::kPointToPlane, IcpMethod::kSymmetric}) {
+    std::vector<IcpResult> results;
+    for (int threads : {1, 2, 3, 0}) {
+      IcpOptions o;
+      o.method = method;
+      o.max_correspondence_mm = 10;
+      o.trim_fraction = 0.9;
+      o.threads = threads;
+      auto r = RegisterIcp(source, target, Rigid3::Identity(), o);
+      ASSERT_TRUE(r.ok()) << r.status().message();
+      results.push_back(*r);
+    }
+    EXPECT_LT(RotationDistance(results[0].target_from_source, truth) * 180 / M_PI, 0.2);
+    for (size_t k = 1; k < results.size(); ++k) {
+      EXPECT_EQ(results[k].target_from_source.ToMatrix4(), results[0].target_from_source.ToMatrix4()) << k;
+      EXPECT_EQ(results[k].rmse, results[0].rmse);
+      EXPECT_EQ(results[k].iterations, results[0].iterations);
+    }
+  }
+}
+
 TEST(Icp, BadInputsGiveMessages) {
   IcpOptions o;
   EXPECT_FALSE(RegisterIcp({}, KidneyLikeCloud(10, 1), Rigid3::Identity(), o).ok());
@@ -98,6 +159,9 @@ TEST(Icp, BadInputsGiveMessages) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("initial pose"), std::string::npos);
   o.trim_fraction = 0;
+  EXPECT_FALSE(RegisterIcp(far, far, Rigid3::Identity(), o).ok());
+  o = IcpOptions();
+  o.threads = -1;
   EXPECT_FALSE(RegisterIcp(far, far, Rigid3::Identity(), o).ok());
 }
 
