@@ -15,6 +15,7 @@
 
 #include "core/job.h"
 #include "ui/frame_fetcher.h"
+#include "ui/landmark_registration_view.h"
 #include "ui/pose_preview.h"
 #include "ui/session.h"
 #include "ui/twin_renderer.h"
@@ -52,22 +53,6 @@ struct DragState {
   Eigen::Vector3d grabbed_in_twin = Eigen::Vector3d::Zero();
   Eigen::Vector2d grabbed_px = Eigen::Vector2d::Zero();
   double last_wheel_s = 0;
-};
-
-// Landmark pairs: a twin point and the image pixel (pinhole) where the user says it is.
-struct LandmarkPair {
-  Eigen::Vector3d point_in_twin = Eigen::Vector3d::Zero();
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
-  bool has_pixel = false;
-};
-
-struct LandmarkState {
-  bool active = false;
-  std::vector<LandmarkPair> pairs;
-  std::optional<Rigid3> solved;
-  std::vector<double> residuals_px;
-  int inliers = 0;
-  std::string message;
 };
 
 // A series drawn under the pose plots besides the poses themselves (e.g. a registration's error against the
@@ -120,6 +105,8 @@ struct AppState {
 
   // A registration's proposed pose, drawn as a ghost beside the working pose (ui/pose_preview.h).
   PosePreview preview;
+  // The Register tab's last stereo cloud (ui/registration_preview.h), for picking 3D-3D landmarks on it.
+  std::shared_ptr<const FrameCloud> stereo_cloud;
   std::vector<ExtraPlotSeries> extra_plots;
   std::shared_ptr<LearnedState> learned;  // the Learned tab (ui/learned_preview.h)
 

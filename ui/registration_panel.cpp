@@ -53,7 +53,10 @@ void Drain(AppState& app, PanelState& st) {
   if (!r.status.ok()) {
     app.Report(r.status);
   } else {
-    if (r.cloud) st.cloud = r.cloud;
+    if (r.cloud) {
+      st.cloud = r.cloud;
+      app.stereo_cloud = r.cloud;  // the Landmarks tab picks 3D-3D pairs on it
+    }
     if (r.cam_from_twin) {
       char time[64];
       std::snprintf(time, sizeof(time), ", %.0f ms", r.ms);

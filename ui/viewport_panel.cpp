@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "ui/manipulation.h"
 #include "ui/panels.h"
+#include "ui/registration_preview.h"
 #include "ui/view_crop.h"
 
 namespace twinlabel::ui {
@@ -68,7 +70,8 @@ void Toolbar(AppState& app, int img_w, int img_h) {
   ImGui::Text("%.0f%%  %dx%d", v.zoom * 100.0f, img_w, img_h);
   if (app.landmarks.active) {
     ImGui::SameLine();
-    ImGui::TextColored(ImVec4(1, 0.8f, 0.2f, 1), "  LANDMARK MODE: click twin, then image");
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.2f, 1), "  LANDMARK MODE: click twin, then %s",
+                       app.landmarks.mode == LandmarkMode::kPoint ? "the stereo cloud" : "image");
   }
 }
 
@@ -171,22 +174,22 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
   }
   if (!twin || !session.has_pose()) return;
 
-  // Landmark picking: first a twin point, then its image position.
+  // Landmark picking: first a twin point, then its image side (the pixel, or the stereo cloud point there); the
+  // pairs are solved as soon as there are enough and the result replaces the pose preview.
   if (app.landmarks.active) {
     if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
       LandmarkState& lm = app.landmarks;
+      Status status;
       if (lm.pairs.empty() || lm.pairs.back().has_pixel) {
-        if (auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px)) {
-          lm.pairs.push_back({hit->point_in_twin, Eigen::Vector2d::Zero(), false});
-          lm.message = "now click where this point is in the image";
-        } else {
-          lm.message = "no twin surface under the cursor";
-        }
+        if (auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px))
+          status = BeginLandmarkPair(lm, session, hit->point_in_twin);
+        else
+          status = Status::Error("no twin surface under the cursor");
       } else {
-        lm.pairs.back().pixel = mouse_px;
-        lm.pairs.back().has_pixel = true;
-        lm.message = std::to_string(lm.pairs.size()) + " pair(s)";
+        status = CompleteLandmarkPair(lm, session, mouse_px, app.stereo_cloud.get());
+        if (status.ok()) RefreshLandmarkPreview(app.preview, lm);
       }
+      if (!status.ok()) lm.message = status.message();
     }
     return;
   }
@@ -242,6 +245,85 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
       app.Report(session.EndPoseEdit("move twin along ray"));
     }
   }
+}
+
+ImU32 ResidualColor32(double residual, double scale, int alpha = 255) {
+  const Eigen::Vector3f c = LandmarkResidualColor(residual, scale);
+  return IM_COL32(static_cast<int>(c.x() * 255), static_cast<int>(c.y() * 255), static_cast<int>(c.z() * 255), alpha);
+}
+
+// The residual colour map's legend: a green -> red bar with its scale, at the canvas's top-right corner.
+void DrawResidualLegend(ImDrawList* dl, const ViewState& v, LandmarkMode mode) {
+  const double scale = LandmarkResidualScale(mode);
+  const float w = 120, h = 10, right = v.canvas_x + v.canvas_w - 12, top = v.canvas_y + 10;
+  const ImVec2 a(right - w, top + 16);
+  dl->AddRectFilled(ImVec2(a.x - 6, top - 4), ImVec2(right + 6, a.y + h + 20), IM_COL32(0, 0, 0, 170), 4);
+  dl->AddText(ImVec2(a.x, top), IM_COL32(230, 230, 230, 255), "pair residual");
+  const int steps = 24;
+  for (int i = 0; i < steps; ++i) {
+    const double r0 = scale * i / steps, r1 = scale * (i + 1) / steps;
+    dl->AddRectFilledMultiColor(ImVec2(a.x + w * i / steps, a.y), ImVec2(a.x + w * (i + 1) / steps, a.y + h),
+                                ResidualColor32(r0, scale), ResidualColor32(r1, scale), ResidualColor32(r1, scale),
+                                ResidualColor32(r0, scale));
+  }
+  char high[32];
+  std::snprintf(high, sizeof(high), ">= %.0f %s", scale, LandmarkResidualUnit(mode));
+  dl->AddText(ImVec2(a.x, a.y + h + 2), IM_COL32(230, 230, 230, 255), "0");
+  dl->AddText(ImVec2(right - ImGui::CalcTextSize(high).x, a.y + h + 2), IM_COL32(230, 230, 230, 255), high);
+}
+
+// Landmarks of the current frame: the twin points at the working pose (blue, numbered), their image sides (dots),
+// and, once solved, the twin points at the proposed pose (crosses) with residual lines from the image sides, both
+// coloured by the pair's residual. In 3D-3D mode the stereo cloud is drawn faintly: clicks must land on it.
+void DrawLandmarks(AppState& app, ImDrawList* dl, const ImVec2& origin, const CameraModel& pinhole) {
+  Session& session = *app.session;
+  const LandmarkState& lm = app.landmarks;
+  const ViewState& v = app.view;
+  if (!session.twin() || !session.has_pose()) return;
+  if (lm.active && lm.mode == LandmarkMode::kPoint && app.stereo_cloud &&
+      app.stereo_cloud->sequence_id == session.sequence().id && app.stereo_cloud->frame == session.frame()) {
+    const std::vector<Eigen::Vector3d>& points = app.stereo_cloud->points;
+    const size_t step = std::max<size_t>(1, points.size() / 4000);
+    for (size_t i = 0; i < points.size(); i += step) {
+      if (points[i].z() <= 1e-6) continue;
+      const Eigen::Vector2d px = pinhole.ProjectPinhole(points[i]);
+      dl->AddRectFilled(ScreenFromPixel(v, origin, px.x() - 0.5, px.y() - 0.5),
+                        ScreenFromPixel(v, origin, px.x() + 0.5, px.y() + 0.5), IM_COL32(200, 120, 255, 90));
+    }
+  }
+  if (lm.pairs.empty() || lm.sequence_id != session.sequence().id || lm.frame != session.frame()) return;
+  const LandmarkSolution* sol = lm.solution ? &*lm.solution : nullptr;
+  const double scale = LandmarkResidualScale(lm.mode);
+  for (size_t i = 0; i < lm.pairs.size(); ++i) {
+    const LandmarkPair& lp = lm.pairs[i];
+    const Eigen::Vector3d at_working = session.pose() * lp.point_in_twin;
+    if (at_working.z() <= 1e-6) continue;
+    const Eigen::Vector2d tw = pinhole.ProjectPinhole(at_working);
+    const ImVec2 a = ScreenFromPixel(v, origin, tw.x(), tw.y());
+    dl->AddCircle(a, 5, IM_COL32(80, 200, 255, 255), 12, 2);
+    dl->AddText(ImVec2(a.x + 6, a.y - 14), IM_COL32(80, 200, 255, 255), std::to_string(i + 1).c_str());
+    if (!lp.has_pixel) continue;
+    const ImVec2 b = ScreenFromPixel(v, origin, lp.pixel.x(), lp.pixel.y());
+    const double residual = sol && i < sol->residuals.size() ? sol->residuals[i] : std::nan("");
+    if (!sol) {
+      dl->AddLine(a, b, IM_COL32(255, 200, 40, 160), 1.5f);
+      dl->AddCircleFilled(b, 4, IM_COL32(255, 200, 40, 255));
+      continue;
+    }
+    dl->AddLine(a, b, IM_COL32(160, 160, 160, 110), 1.0f);
+    const Eigen::Vector3d at_proposed = sol->cam_from_twin * lp.point_in_twin;
+    if (at_proposed.z() > 1e-6) {
+      const Eigen::Vector2d pp = pinhole.ProjectPinhole(at_proposed);
+      const ImVec2 c = ScreenFromPixel(v, origin, pp.x(), pp.y());
+      const ImU32 color = ResidualColor32(residual, scale);
+      dl->AddLine(b, c, color, 2.5f);
+      dl->AddLine(ImVec2(c.x - 4, c.y - 4), ImVec2(c.x + 4, c.y + 4), color, 2.0f);
+      dl->AddLine(ImVec2(c.x - 4, c.y + 4), ImVec2(c.x + 4, c.y - 4), color, 2.0f);
+    }
+    dl->AddCircleFilled(b, 5, ResidualColor32(residual, scale));
+    dl->AddCircle(b, 5, IM_COL32(0, 0, 0, 200), 12, 1);
+  }
+  if (sol) DrawResidualLegend(dl, v, lm.mode);
 }
 
 }  // namespace
@@ -303,21 +385,7 @@ void DrawViewportPanel(AppState& app) {
   }
   DrawPosePreviewGhost(app, dl, p0, p1, pinhole);
   if (v.show_labels) DrawStructureLabels(app, dl, origin, pinhole);
-  // Landmarks: twin points (projected at the working pose) and their image positions.
-  if (session.twin() && session.has_pose()) {
-    for (size_t i = 0; i < app.landmarks.pairs.size(); ++i) {
-      const LandmarkPair& lp = app.landmarks.pairs[i];
-      const Eigen::Vector2d tw = pinhole.ProjectPinhole(session.pose() * lp.point_in_twin);
-      const ImVec2 a = ScreenFromPixel(v, origin, tw.x(), tw.y());
-      dl->AddCircle(a, 5, IM_COL32(80, 200, 255, 255), 12, 2);
-      dl->AddText(ImVec2(a.x + 6, a.y - 6), IM_COL32(80, 200, 255, 255), std::to_string(i + 1).c_str());
-      if (lp.has_pixel) {
-        const ImVec2 b = ScreenFromPixel(v, origin, lp.pixel.x(), lp.pixel.y());
-        dl->AddCircleFilled(b, 4, IM_COL32(255, 200, 40, 255));
-        dl->AddLine(a, b, IM_COL32(255, 200, 40, 160), 1.5f);
-      }
-    }
-  }
+  DrawLandmarks(app, dl, origin, pinhole);
   if (!app.frame_error.empty())
     dl->AddText(ImVec2(origin.x + 8, origin.y + size.y - 22), IM_COL32(255, 110, 110, 255), app.frame_error.c_str());
   if (app.drag.kind != DragState::Kind::kNone && app.drag.kind != DragState::Kind::kPan)

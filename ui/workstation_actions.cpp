@@ -80,6 +80,7 @@ void OpenProject(AppState& app, const std::string& path) {
   app.project_path = path;
   app.open_error.clear();
   app.landmarks = LandmarkState();
+  app.stereo_cloud.reset();  // of the previous project (sequence ids and frames repeat between projects)
   app.timeline = TimelineState();
   app.view.fit_pending = true;
   if (auto zoom = app.session->UiState("zoom")) {
