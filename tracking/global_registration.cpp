@@ -229,6 +229,7 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
     result.swapped = true;
     result.target_from_source = inverse->target_from_source.Inverse();
     result.coarse_target_from_source = inverse->coarse_target_from_source.Inverse();
+    for (Rigid3& h : result.hypotheses) h = h.Inverse();
     std::swap(result.source_samples, result.target_samples);
     SetFit(result, FitToSurface(source, Point3Tree(target), result.target_from_source, options.refine_voxels * voxel));
     result.timing.total_ms = MsSince(t_start);
@@ -326,6 +327,12 @@ StatusOr<GlobalRegistrationResult> RegisterGlobal(const std::vector<Eigen::Vecto
       return RotationDistance(f.pose, v.pose) < 10 * M_PI / 180 && TranslationDistance(f.pose, v.pose) < 3 * voxel;
     });
     if (!repeat) finalists.push_back(v);
+  }
+  for (const Verified& v : verified) {
+    const bool repeat = std::any_of(result.hypotheses.begin(), result.hypotheses.end(), [&](const Rigid3& h) {
+      return RotationDistance(h, v.pose) < 10 * M_PI / 180 && TranslationDistance(h, v.pose) < 3 * voxel;
+    });
+    if (!repeat) result.hypotheses.push_back(v.pose);
   }
   result.timing.verify_ms = MsSince(t0);
 

@@ -70,6 +70,9 @@ struct GlobalRegistrationResult {
   int ransac_iterations = 0;
   size_t finalists = 0;                           // hypotheses refined on the full clouds
   bool swapped = false;                           // solved as target onto source, then inverted
+  // The distinct verified hypotheses (target_from_source, after the ICP on the downsampled clouds), best agreement
+  // first, for callers that judge them with knowledge the search lacks (what a camera can see of the source).
+  std::vector<Rigid3> hypotheses;
   struct Timing {
     double downsample_ms = 0, features_ms = 0, matching_ms = 0, ransac_ms = 0, verify_ms = 0, refine_ms = 0,
            total_ms = 0;

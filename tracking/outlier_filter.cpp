@@ -1,5 +1,7 @@
 #include "tracking/outlier_filter.h"
 
+#include <algorithm>
+#include <numeric>
 #include <stdexcept>
 
 #include "tracking/point_kdtree.h"
@@ -25,6 +27,33 @@ std::vector<Eigen::Vector3d> RemoveSparsePoints(const std::vector<Eigen::Vector3
   for (size_t i = 0; i < points.size(); ++i)
     if (keep[i]) kept.push_back(points[i]);
   return kept;
+}
+
+std::vector<bool> LargestClusterFlags(const std::vector<Eigen::Vector3d>& points, double link_mm) {
+  if (!(link_mm > 0)) throw std::invalid_argument("LargestClusterFlags: link distance must be positive");
+  std::vector<bool> keep(points.size(), false);
+  if (points.empty()) return keep;
+  // Union-find over the radius graph, with path halving.
+  std::vector<uint32_t> parent(points.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](uint32_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  const Point3Tree tree(points);
+  std::vector<std::pair<uint32_t, double>> near;
+  for (uint32_t i = 0; i < points.size(); ++i) {
+    tree.Radius(points[i].data(), link_mm * link_mm, &near);
+    for (const auto& [j, d2] : near) {
+      const uint32_t a = find(i), b = find(j);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  std::vector<uint32_t> size(points.size(), 0);
+  for (uint32_t i = 0; i < points.size(); ++i) ++size[find(i)];
+  const auto largest = static_cast<uint32_t>(std::max_element(size.begin(), size.end()) - size.begin());
+  for (uint32_t i = 0; i < points.size(); ++i) keep[i] = find(i) == largest;
+  return keep;
 }
 
 }  // namespace twinlabel

@@ -7,8 +7,8 @@
 
 #include "assets/stereo_frames.h"
 #include "tracking/contour_snap.h"
-#include "tracking/global_registration.h"
 #include "tracking/stereo_registration.h"
+#include "tracking/twin_cloud_registration.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -101,23 +101,28 @@ void CloudIcpRun(const RegistrationInputs& in, RegistrationOutcome* out) {
 }
 
 void GlobalRun(const RegistrationInputs& in, RegistrationOutcome* out) {
-  std::vector<Eigen::Vector3d> source, normals;
-  if (Status s = SampleTwinSurface(*in.twin, {}, 20000, &source, &normals); !s.ok()) {
-    out->status = s;
-    return;
-  }
-  GlobalRegistrationOptions o;
-  auto r = RegisterGlobal(source, in.cloud->points, o);
+  // The twin onto the cloud's largest connected surface, each hypothesis judged on the side of the twin the camera
+  // sees (tracking/twin_cloud_registration.h); a doubtful answer is still shown, labelled as such.
+  auto r = RegisterTwinToCloudGlobal(in.cloud->points, *in.twin, TwinCloudGlobalOptions());
   if (!r.ok()) {
     out->status = r.status().WithContext("global registration");
     return;
   }
-  out->cam_from_twin = r->target_from_source;  // twin -> camera-frame cloud
+  const TwinCloudGlobalOptions defaults;
+  out->cam_from_twin = r->cam_from_twin;  // twin -> camera-frame cloud
   out->provenance = PoseSource::kRegisteredIcp;  // FPFH + RANSAC, refined by point-to-plane ICP
-  out->owner = "global";
-  out->figures = Format("rmse %.2f mm, fitness %.2f, voxel %.1f mm", r->rmse, r->fitness, r->voxel_mm) + "\n" +
-                 std::to_string(r->ransac_iterations) + " RANSAC draws, " + std::to_string(r->icp_iterations) +
-                 " ICP iterations" + Format(", %.0f ms", r->timing.total_ms);
+  out->owner = r->trusted ? "global" : "global (NOT trusted)";
+  out->figures = (r->trusted ? std::string()
+                             : Format("NOT trusted (needs %.0f %% on the visible side and %.0f points more than the "
+                                      "next hypothesis)\n",
+                                      100 * defaults.min_visible_fitness, 100 * defaults.min_margin)) +
+                 Format("%.0f %% of the cloud on the twin's visible side (rmse %.2f mm), next hypothesis %.0f %%",
+                        100 * r->visible_fitness, r->rmse, 100 * r->runner_up_fitness) +
+                 "\n" +
+                 Format("%.0f of %.0f cloud voxels in its largest surface, search voxel %.1f mm, ",
+                        static_cast<double>(r->cloud_voxels_kept), static_cast<double>(r->cloud_voxels), r->voxel_mm) +
+                 std::to_string(r->global.ransac_iterations) + " RANSAC draws, " +
+                 std::to_string(r->hypotheses_judged) + " hypotheses judged" + Format(", %.0f ms", r->time_ms);
 }
 
 }  // namespace

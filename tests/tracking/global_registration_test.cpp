@@ -236,5 +236,22 @@ TEST(GlobalRegistration, RealBunnyPartialViews) {
   EXPECT_GE(ok, 8);
 }
 
+TEST(OutlierFilter, LargestClusterKeepsTheSurfaceAndDropsWhatLiesBehindADepthStep) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) pts.emplace_back(i, j, 0);  // the organ: a 1 mm grid
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 10; ++j) pts.emplace_back(i + 25, j + 35, 8);  // background beside and behind its rim
+  pts.emplace_back(50, 50, 50);
+  const std::vector<bool> keep = LargestClusterFlags(pts, 1.5);
+  ASSERT_EQ(keep.size(), pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(keep[i], pts[i].z() == 0) << i;
+  // Linked across the 8 mm step when the link is longer than the step.
+  const std::vector<bool> linked = LargestClusterFlags(pts, 12.0);
+  EXPECT_EQ(std::count(linked.begin(), linked.end(), true), 1100);
+  EXPECT_TRUE(LargestClusterFlags({}, 1.0).empty());
+  EXPECT_THROW(LargestClusterFlags(pts, 0.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace twinlabel

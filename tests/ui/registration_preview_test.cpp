@@ -1,7 +1,8 @@
 // The Register tab's work without a window (ui/registration_preview.h) on a synthetic STEREO project (right view
 // attached as `twinlabel synth --preset stereo` does): from a working pose 5 mm / 5 deg off the ground truth, the
 // stereo cloud, ICP to it and contour snap give poses that the pose preview turns into keyframes with the right
-// provenance; the stereo ICP pose is within 2 mm of the truth. Refusals say why.
+// provenance; the stereo ICP pose is within 2 mm of the truth and the global one (no pose) within 5 mm / 5 deg.
+// Refusals say why.
 #include "ui/registration_preview.h"
 
 #include <gtest/gtest.h>
@@ -154,8 +155,12 @@ TEST(RegistrationPreview, StereoCloudThenIcpLandsWithin2mmAndIsAcceptedAsRegiste
   EXPECT_EQ(global.provenance, PoseSource::kRegisteredIcp);
   EXPECT_TRUE(global.cam_from_twin->IsValid());
   EXPECT_NE(global.figures.find("RANSAC"), std::string::npos);
-  // Not asserted: on this 4.5 mm-baseline cloud with the dilated region's background the global search is not
-  // reliable (the ghost shows it; the figures are printed above).
+  // The cloud's largest surface, judged on the twin's visible side (was 68 mm off when the search ran on the whole
+  // cloud, background included, with voxels sized by that cloud's extent): near the truth, and said to be trusted.
+  EXPECT_LT(global_error, 5.0);
+  EXPECT_LT(RotationDistance(*global.cam_from_twin, truth) * 180 / M_PI, 5.0);
+  EXPECT_EQ(global.owner, "global");
+  EXPECT_EQ(global.figures.find("NOT trusted"), std::string::npos) << global.figures;
 
   // A cloud of another frame is refused for this one.
   s.SetFrame(4);
