@@ -43,28 +43,31 @@ void ModeChooser(AppState& app, LandmarkState& lm) {
   if (!lm.has_stereo) Hint(("3D-3D unavailable: " + lm.stereo_why).c_str());
 }
 
-// Where the 3D-3D clicks land: the Register tab's cloud of this frame, or what to do to get one.
-void CloudStatus(const AppState& app, const Session& s) {
+// Where the 3D-3D clicks land: the Register tab's cloud of this frame, or what to do to get one (returned, so that
+// the same refusal of the last click is not shown twice).
+std::string CloudStatus(const AppState& app, const Session& s) {
   const FrameCloud* cloud = app.stereo_cloud.get();
   if (cloud && cloud->sequence_id == s.sequence().id && cloud->frame == s.frame()) {
-    ImGui::TextDisabled("stereo cloud of this frame: %zu points (violet in the image)", cloud->points.size());
-    return;
+    Hint(("stereo cloud of this frame: " + std::to_string(cloud->points.size()) + " points (violet dots)").c_str());
+    return "";
   }
   const auto refusal = PickCloudPoint(cloud, s.sequence().id, s.frame(), s.camera().K(), Eigen::Vector2d::Zero());
+  const std::string why = refusal.ok() ? "" : refusal.status().message();
   ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.6f, 0.4f, 1));
-  ImGui::TextWrapped("%s", refusal.ok() ? "" : refusal.status().message().c_str());
+  ImGui::TextWrapped("%s", why.c_str());
   ImGui::PopStyleColor();
+  return why;
 }
 
 void PairTable(AppState& app, LandmarkState& lm, Session& s) {
   const LandmarkSolution* sol = lm.solution ? &*lm.solution : nullptr;
-  const char* unit = LandmarkResidualUnit(lm.mode);
+  const char* residual_header = lm.mode == LandmarkMode::kPoint ? "res. mm" : "res. px";
   int remove = -1;
   if (ImGui::BeginTable("##pairs", 5, ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp)) {
     ImGui::TableSetupColumn("#");
     ImGui::TableSetupColumn("twin (mm)");
     ImGui::TableSetupColumn(lm.mode == LandmarkMode::kPoint ? "cloud (mm)" : "image (px)");
-    ImGui::TableSetupColumn("residual");
+    ImGui::TableSetupColumn(residual_header);
     ImGui::TableSetupColumn("");
     ImGui::TableHeadersRow();
     for (size_t i = 0; i < lm.pairs.size(); ++i) {
@@ -74,15 +77,15 @@ void PairTable(AppState& app, LandmarkState& lm, Session& s) {
       ImGui::TableSetColumnIndex(0);
       ImGui::Text("%zu", i + 1);
       ImGui::TableSetColumnIndex(1);
-      ImGui::Text("%.1f %.1f %.1f", p.point_in_twin.x(), p.point_in_twin.y(), p.point_in_twin.z());
+      ImGui::Text("%.0f %.0f %.0f", p.point_in_twin.x(), p.point_in_twin.y(), p.point_in_twin.z());
       ImGui::TableSetColumnIndex(2);
       if (!p.has_pixel) ImGui::TextDisabled(lm.mode == LandmarkMode::kPoint ? "(click the cloud)" : "(click the image)");
       else if (lm.mode == LandmarkMode::kPoint)
-        ImGui::Text("%.1f %.1f %.1f", p.point_in_cam.x(), p.point_in_cam.y(), p.point_in_cam.z());
-      else ImGui::Text("%.1f %.1f", p.pixel.x(), p.pixel.y());
+        ImGui::Text("%.0f %.0f %.0f", p.point_in_cam.x(), p.point_in_cam.y(), p.point_in_cam.z());
+      else ImGui::Text("%.0f %.0f", p.pixel.x(), p.pixel.y());
       ImGui::TableSetColumnIndex(3);
       if (sol && i < sol->residuals.size() && std::isfinite(sol->residuals[i]))
-        ImGui::TextColored(ResidualColor(sol->residuals[i], lm.mode), "%.2f %s", sol->residuals[i], unit);
+        ImGui::TextColored(ResidualColor(sol->residuals[i], lm.mode), "%.2f", sol->residuals[i]);
       else ImGui::TextDisabled("-");
       ImGui::TableSetColumnIndex(4);
       if (ImGui::SmallButton("x")) remove = static_cast<int>(i);
@@ -98,15 +101,15 @@ void PairTable(AppState& app, LandmarkState& lm, Session& s) {
 
 void Figures(const LandmarkSolution& sol) {
   const char* unit = LandmarkResidualUnit(sol.mode);
-  ImGui::Text("%s %.2f %s, max %.2f %s over %d pairs", sol.mode == LandmarkMode::kPoint ? "FRE" : "RMS reprojection",
+  ImGui::TextWrapped("%s %.2f %s, max %.2f %s over %d pairs", sol.mode == LandmarkMode::kPoint ? "FRE" : "RMS reprojection",
               sol.rms, unit, sol.max_residual, unit, sol.pairs);
   if (!sol.label) {
     Hint("the frame has no keyframe or tracked pose: no TRE or vertex error to show");
     return;
   }
   ImGui::Text("against the frame's label (%s):", sol.label_source.c_str());
-  ImGui::Text("  TRE %.2f mm (max %.2f), targets %.1f px (max %.1f)", sol.tre_mean_mm, sol.tre_max_mm,
-              sol.target_reprojection_mean_px, sol.target_reprojection_max_px);
+  ImGui::TextWrapped("  TRE %.2f mm (max %.2f), targets %.1f px (max %.1f)", sol.tre_mean_mm, sol.tre_max_mm,
+                     sol.target_reprojection_mean_px, sol.target_reprojection_max_px);
   ImGui::Text("  mean mesh-vertex error %.2f mm", sol.mesh_vertex_error_mm);
   if (sol.targets.empty()) return;
   if (ImGui::BeginTable("##targets", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp)) {
@@ -140,14 +143,19 @@ void DrawLandmarkPanel(AppState& app) {
   Session& s = *app.session;
   RefreshLandmarkStereo(lm, s);
   ModeChooser(app, lm);
+  std::string cloud_refusal;
   if (lm.mode == LandmarkMode::kPoint) {
     Hint("Click a twin point, then the same point on the stereo cloud (the nearest cloud point within 4 px). "
          "Three or more pairs give a pose (Kabsch).");
-    CloudStatus(app, s);
+    cloud_refusal = CloudStatus(app, s);
   } else {
     Hint("Click a twin point, then where it is in the image. Four or more pairs give a pose (PnP).");
   }
-  if (!lm.message.empty()) ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "%s", lm.message.c_str());
+  if (!lm.message.empty() && lm.message != cloud_refusal) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.85f, 0.4f, 1));
+    ImGui::TextWrapped("%s", lm.message.c_str());
+    ImGui::PopStyleColor();
+  }
 
   const bool other_frame = !lm.pairs.empty() && (lm.sequence_id != s.sequence().id || lm.frame != s.frame());
   if (other_frame) {
@@ -174,6 +182,13 @@ void DrawLandmarkPanel(AppState& app) {
                                       "under the image"
                                     : "show the proposed pose again as the cyan ghost");
     ImGui::SameLine();
+    if (ImGui::Button("Drop worst pair") && RemoveWorstLandmarkPair(lm, s)) {
+      RefreshLandmarkPreview(app.preview, lm);
+      lm.message = lm.solution ? "dropped the pair with the largest residual" : "dropped the worst pair: too few left";
+    }
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("remove the pair with the largest residual (reddest): a misplaced click or, on the stereo "
+                        "cloud, a patch of wrong depth");
   }
   if (ImGui::Button("Clear pairs")) {
     ClearLandmarkPairs(lm);

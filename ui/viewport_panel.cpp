@@ -70,8 +70,8 @@ void Toolbar(AppState& app, int img_w, int img_h) {
   ImGui::Text("%.0f%%  %dx%d", v.zoom * 100.0f, img_w, img_h);
   if (app.landmarks.active) {
     ImGui::SameLine();
-    ImGui::TextColored(ImVec4(1, 0.8f, 0.2f, 1), "  LANDMARK MODE: click twin, then %s",
-                       app.landmarks.mode == LandmarkMode::kPoint ? "the stereo cloud" : "image");
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.2f, 1), "  LANDMARKS: twin, then %s",
+                       app.landmarks.mode == LandmarkMode::kPoint ? "cloud" : "image");
   }
 }
 
@@ -288,7 +288,7 @@ void DrawLandmarks(AppState& app, ImDrawList* dl, const ImVec2& origin, const Ca
       if (points[i].z() <= 1e-6) continue;
       const Eigen::Vector2d px = pinhole.ProjectPinhole(points[i]);
       dl->AddRectFilled(ScreenFromPixel(v, origin, px.x() - 0.5, px.y() - 0.5),
-                        ScreenFromPixel(v, origin, px.x() + 0.5, px.y() + 0.5), IM_COL32(200, 120, 255, 90));
+                        ScreenFromPixel(v, origin, px.x() + 0.5, px.y() + 0.5), IM_COL32(210, 130, 255, 150));
     }
   }
   if (lm.pairs.empty() || lm.sequence_id != session.sequence().id || lm.frame != session.frame()) return;
