@@ -10,11 +10,16 @@
 #include <cmath>
 #include <filesystem>
 
+#include "ui/cloud_residuals.h"
 #include "ui/panels.h"
 #include "ui/registration_preview.h"
+#include "ui/residual_colors.h"
 
 namespace twinlabel::ui {
 namespace {
+
+// Disparity noise of SGBM with sub-pixel refinement (px): the depth noise of a cloud is z^2 / (f b) times this.
+constexpr double kDisparityNoisePx = 0.25;
 
 struct PanelState {
   std::future<RegistrationOutcome> running;
@@ -23,6 +28,16 @@ struct PanelState {
   std::optional<RegistrationOutcome> last;   // the last finished run (figures, message)
   std::shared_ptr<const FrameCloud> cloud;   // the last stereo cloud
   bool show_points = true;
+  // Residual colour map: the cloud's drawn points coloured by their distance to the twin surface at the preview's
+  // pose (or the working pose), recomputed when the pose, the cloud or the twin's visible structures change.
+  bool color_by_residual = true;
+  // Full scale (red) of the colour map and the "within" distance (mm); 0 = from the cloud's expected depth noise.
+  float residual_scale_mm = 0;
+  std::shared_ptr<const TwinSurfaceIndex> surface;
+  std::string surface_key;
+  std::optional<CloudResidualMap> residuals;
+  const FrameCloud* residual_cloud = nullptr;
+  std::string residual_pose_owner;
   // The stereo view of the session's sequence, loaded once per sequence (and project file).
   std::string stereo_key;
   std::optional<SequenceStereo> stereo;
@@ -86,27 +101,94 @@ void RunButton(AppState& app, PanelState& st, const char* label, RegistrationKin
     ImGui::SetTooltip("%s", why.empty() ? what : why.c_str());
 }
 
-// The cloud's points over the viewport's image (a subsample, coloured near = warm, far = cool).
-void DrawCloudPoints(AppState& app, const FrameCloud& cloud) {
+// Every step-th point of the cloud is drawn (at most about 6000).
+size_t DrawStep(const FrameCloud& cloud) { return std::max<size_t>(1, cloud.points.size() / 6000); }
+
+// Which twin structures are visible, as a key of the surface index.
+std::string SurfaceKey(const PatientTwin& twin) {
+  std::string key = std::to_string(reinterpret_cast<uintptr_t>(&twin)) + ":";
+  for (const TwinStructure& st : twin.structures) key += (st.visible ? '1' : '0');
+  return key;
+}
+
+// Brings the residual map up to date for the drawn points of the cloud at `pose` (owner: "preview" or "working").
+// The depth noise (mm, one sigma) expected of the cloud at its median depth: z^2 / (f b) * disparity noise.
+double ExpectedDepthNoiseMm(const AppState& app, const FrameCloud& cloud) {
+  const double f = app.session->camera().K()(0, 0);
+  if (cloud.baseline_mm <= 0 || f <= 0) return 1.0;
+  return cloud.depth_median * cloud.depth_median / (f * cloud.baseline_mm) * kDisparityNoisePx;
+}
+
+// Red from here: the user's scale, else three sigma of the expected depth noise (at least 2 mm).
+double ResidualScaleMm(const AppState& app, const PanelState& st, const FrameCloud& cloud) {
+  if (st.residual_scale_mm > 0) return st.residual_scale_mm;
+  return std::max(2.0, std::ceil(3 * ExpectedDepthNoiseMm(app, cloud)));
+}
+
+void UpdateResiduals(AppState& app, PanelState& st, const FrameCloud& cloud, const Rigid3& pose, const char* owner) {
+  const PatientTwin& twin = *app.session->twin();
+  const std::string key = SurfaceKey(twin);
+  if (key != st.surface_key) {
+    st.surface_key = key;
+    st.residuals.reset();
+    auto made = TwinSurfaceIndex::Make(twin);
+    st.surface = made.ok() ? *made : nullptr;
+  }
+  if (!st.surface) return;
+  const double within_mm = ResidualScaleMm(app, st, cloud) / 2;
+  if (st.residuals && st.residual_cloud == &cloud && st.residual_pose_owner == owner &&
+      st.residuals->within_mm == within_mm && st.residuals->cam_from_twin.ToMatrix4() == pose.ToMatrix4())
+    return;
+  std::vector<Eigen::Vector3d> drawn;
+  for (size_t i = 0; i < cloud.points.size(); i += DrawStep(cloud)) drawn.push_back(cloud.points[i]);
+  st.residuals = ComputeCloudResiduals(drawn, *st.surface, pose, within_mm);
+  st.residual_cloud = &cloud;
+  st.residual_pose_owner = owner;
+}
+
+// The cloud's points over the viewport's image (a subsample): coloured by their residual when a map is given,
+// else near = warm, far = cool.
+void DrawCloudPoints(AppState& app, const FrameCloud& cloud, const CloudResidualMap* residuals, double scale_mm) {
   const ViewState& v = app.view;
   if (v.canvas_w <= 0 || cloud.points.empty()) return;
   const CameraModel& cam = app.session->camera();
   ImDrawList* dl = ImGui::GetForegroundDrawList();
   dl->PushClipRect(ImVec2(v.canvas_x, v.canvas_y), ImVec2(v.canvas_x + v.canvas_w, v.canvas_y + v.canvas_h), true);
-  const size_t step = std::max<size_t>(1, cloud.points.size() / 6000);
+  const size_t step = DrawStep(cloud);
   const double span = std::max(1e-6, cloud.depth_max - cloud.depth_min);
   const float r = std::clamp(v.zoom * 0.8f, 1.0f, 3.0f);
-  for (size_t i = 0; i < cloud.points.size(); i += step) {
+  for (size_t i = 0, k = 0; i < cloud.points.size(); i += step, ++k) {
     const Eigen::Vector3d& p = cloud.points[i];
     const Eigen::Vector2d px = v.undistort ? cam.ProjectPinhole(p) : cam.Project(p);
     if (!px.allFinite()) continue;
-    const float t = static_cast<float>(std::clamp((p.z() - cloud.depth_min) / span, 0.0, 1.0));
-    const ImU32 color = IM_COL32(static_cast<int>(255 * (1 - t)), static_cast<int>(90 + 120 * t), 255 * t, 220);
+    ImU32 color;
+    if (residuals && k < residuals->distance_mm.size()) {
+      const Eigen::Vector3f c = ResidualColor(residuals->distance_mm[k], scale_mm);
+      color = IM_COL32(static_cast<int>(255 * c.x()), static_cast<int>(255 * c.y()), static_cast<int>(255 * c.z()), 230);
+    } else {
+      const float t = static_cast<float>(std::clamp((p.z() - cloud.depth_min) / span, 0.0, 1.0));
+      color = IM_COL32(static_cast<int>(255 * (1 - t)), static_cast<int>(90 + 120 * t), 255 * t, 220);
+    }
     dl->AddCircleFilled(ImVec2(v.canvas_x + v.pan_x + static_cast<float>((px.x() + 0.5) * v.zoom),
                                v.canvas_y + v.pan_y + static_cast<float>((px.y() + 0.5) * v.zoom)),
                         r, color, 4);
   }
   dl->PopClipRect();
+}
+
+// A horizontal colour bar of the residual ramp with its end labels.
+void ResidualLegend(double scale_mm) {
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const ImVec2 p = ImGui::GetCursorScreenPos();
+  const float w = 120, h = 10;
+  for (int i = 0; i < 24; ++i) {
+    const Eigen::Vector3f c = ResidualColor(scale_mm * (i + 0.5) / 24, scale_mm);
+    dl->AddRectFilled(ImVec2(p.x + w * i / 24, p.y + 2), ImVec2(p.x + w * (i + 1) / 24, p.y + 2 + h),
+                      IM_COL32(static_cast<int>(255 * c.x()), static_cast<int>(255 * c.y()), static_cast<int>(255 * c.z()), 255));
+  }
+  ImGui::Dummy(ImVec2(w, h + 4));
+  ImGui::SameLine();
+  ImGui::TextDisabled("0 - %.1f mm", scale_mm);
 }
 
 void Hint(const char* text) {
@@ -139,7 +221,43 @@ void StereoSection(AppState& app, PanelState& st) {
       ImGui::Text("%zu points, depth %.0f-%.0f mm", st.cloud->points.size(), st.cloud->depth_min, st.cloud->depth_max);
       ImGui::TextDisabled("%d px region, %d outliers removed, %.0f ms", st.cloud->mask_pixels,
                           st.cloud->removed_outliers, st.cloud->ms);
-      if (st.show_points) DrawCloudPoints(app, *st.cloud);
+      const CloudResidualMap* residuals = nullptr;
+      if (st.show_points) {
+        ImGui::Checkbox("colour by distance to the twin", &st.color_by_residual);
+        if (st.color_by_residual) {
+          // At the proposed pose when the preview belongs to this frame, else at the working pose.
+          const bool at_preview = PosePreviewApplies(app.preview, s);
+          if (at_preview || s.has_pose()) {
+            UpdateResiduals(app, st, *st.cloud, at_preview ? app.preview.cam_from_twin : s.pose(),
+                            at_preview ? "preview" : "working");
+            if (st.residuals) residuals = &*st.residuals;
+          }
+          const double scale = ResidualScaleMm(app, st, *st.cloud);
+          if (residuals) {
+            ResidualLegend(scale);
+            ImGui::TextDisabled("red from");
+            ImGui::SameLine();
+            ImGui::SetNextItemWidth(90);
+            float shown = static_cast<float>(scale);
+            if (ImGui::DragFloat("##scale", &shown, 0.1f, 0.5f, 50.0f, "%.1f mm", ImGuiSliderFlags_Logarithmic))
+              st.residual_scale_mm = shown;
+            if (ImGui::IsItemHovered())
+              ImGui::SetTooltip("red from here; by default three times the depth noise expected of this cloud "
+                                "(%.1f mm at %.0f mm depth, %.1f mm baseline). Double-click to type.",
+                                ExpectedDepthNoiseMm(app, *st.cloud), st.cloud->depth_median, st.cloud->baseline_mm);
+            ImGui::SameLine();
+            if (ImGui::SmallButton("auto")) st.residual_scale_mm = 0;
+            char line[160];
+            std::snprintf(line, sizeof(line), "at the %s pose: median %.2f mm, 90 %% %.2f mm, %.0f %% within %.1f mm",
+                          st.residual_pose_owner == "preview" ? "preview" : "working", residuals->median_mm,
+                          residuals->p90_mm, 100 * residuals->within_fraction, residuals->within_mm);
+            Hint(line);
+          } else {
+            ImGui::TextDisabled("no pose to measure the cloud against");
+          }
+        }
+        DrawCloudPoints(app, *st.cloud, residuals, ResidualScaleMm(app, st, *st.cloud));
+      }
     } else {
       ImGui::TextDisabled("cloud of frame %lld (%zu points)", static_cast<long long>(st.cloud->frame),
                           st.cloud->points.size());
