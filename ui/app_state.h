@@ -17,6 +17,7 @@
 #include "ui/frame_fetcher.h"
 #include "ui/landmark_registration_view.h"
 #include "ui/pose_preview.h"
+#include "ui/roi_drawing.h"
 #include "ui/session.h"
 #include "ui/twin_renderer.h"
 
@@ -107,6 +108,8 @@ struct AppState {
   PosePreview preview;
   // The Register tab's last stereo cloud (ui/registration_preview.h), for picking 3D-3D landmarks on it.
   std::shared_ptr<const FrameCloud> stereo_cloud;
+  // A polygon drawn on the frame for the stereo cloud (ui/roi_drawing.h); while drawing, viewport clicks add vertices.
+  RoiState roi;
   std::vector<ExtraPlotSeries> extra_plots;
   std::shared_ptr<LearnedState> learned;  // the Learned tab (ui/learned_preview.h)
 

@@ -94,7 +94,10 @@ void RunButton(AppState& app, PanelState& st, const char* label, RegistrationKin
   if (ImGui::Button(label)) {
     st.busy = true;
     st.busy_kind = kind;
-    st.running = StartRegistration(in);
+    RegistrationInputs run = in;
+    if (kind == RegistrationKind::kStereoCloud && RoiApplies(app.roi, s.sequence().id))
+      run.roi = RoiMask(app.roi, s.camera().width, s.camera().height);
+    st.running = StartRegistration(std::move(run));
   }
   ImGui::EndDisabled();
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
@@ -197,6 +200,33 @@ void Hint(const char* text) {
   ImGui::PopStyleColor();
 }
 
+// The region of interest for the stereo cloud: draw it on the frame (viewport clicks), use it or clear it.
+void RegionRow(AppState& app) {
+  Session& s = *app.session;
+  RoiState& roi = app.roi;
+  const bool here = roi.sequence_id == s.sequence().id;
+  ImGui::SameLine();
+  if (roi.drawing) {
+    if (ImGui::SmallButton("Close region")) CloseRoi(roi);
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Cancel")) ClearRoi(roi);
+    Hint("click the region's vertices on the frame; click the first one (or right click) to close");
+    return;
+  }
+  if (ImGui::SmallButton(roi.closed && here ? "Redraw region" : "Draw region")) {
+    BeginRoi(roi, s.sequence().id);
+    app.landmarks.active = false;  // the viewport's clicks go to the region now
+  }
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("reconstruct the cloud inside a polygon you draw instead of the twin's projected region");
+  if (!roi.closed || !here) return;
+  ImGui::SameLine();
+  ImGui::Checkbox("use##roi", &roi.use);
+  ImGui::SameLine();
+  if (ImGui::SmallButton("Clear##roi")) ClearRoi(roi);
+  ImGui::TextDisabled("region: %zu vertices, %.0f px", roi.vertices.size(), RoiAreaPx(roi));
+}
+
 void StereoSection(AppState& app, PanelState& st) {
   Session& s = *app.session;
   ImGui::Separator();
@@ -212,15 +242,20 @@ void StereoSection(AppState& app, PanelState& st) {
                         st.stereo->stereo.right_from_left ? st.stereo->stereo.right_from_left->translation.norm() : 0.0);
   }
   RunButton(app, st, "Stereo cloud", RegistrationKind::kStereoCloud,
-            "SGBM point cloud of this frame's stereo pair inside the twin's projected region (working pose, dilated)");
+            RoiApplies(app.roi, s.sequence().id)
+                ? "SGBM point cloud of this frame's stereo pair inside the drawn region"
+                : "SGBM point cloud of this frame's stereo pair inside the twin's projected region (working pose, "
+                  "dilated), or inside a region you draw");
+  if (st.stereo) RegionRow(app);
   const bool cloud_here = st.cloud && st.cloud->sequence_id == s.sequence().id && st.cloud->frame == s.frame();
   if (st.cloud) {
     ImGui::SameLine();
     ImGui::Checkbox("points", &st.show_points);
     if (cloud_here) {
       ImGui::Text("%zu points, depth %.0f-%.0f mm", st.cloud->points.size(), st.cloud->depth_min, st.cloud->depth_max);
-      ImGui::TextDisabled("%d px region, %d outliers removed, %.0f ms", st.cloud->mask_pixels,
-                          st.cloud->removed_outliers, st.cloud->ms);
+      ImGui::TextDisabled("%d px %s, %d outliers removed, %.0f ms", st.cloud->mask_pixels,
+                          st.cloud->in_drawn_region ? "drawn region" : "twin region", st.cloud->removed_outliers,
+                          st.cloud->ms);
       const CloudResidualMap* residuals = nullptr;
       if (st.show_points) {
         ImGui::Checkbox("colour by distance to the twin", &st.color_by_residual);

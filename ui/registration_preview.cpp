@@ -55,7 +55,7 @@ void StereoCloudRun(const RegistrationInputs& in, RegistrationOutcome* out) {
   }
   StereoRegistrationOptions o;
   int mask_pixels = 0;
-  auto cloud = ComputeTwinStereoCloud(pair->left, pair->right, st.stereo, *in.twin, in.start, {}, o, nullptr,
+  auto cloud = ComputeTwinStereoCloud(pair->left, pair->right, st.stereo, *in.twin, in.start, in.roi, o, nullptr,
                                       &mask_pixels);
   if (!cloud.ok()) {
     out->status = cloud.status().WithContext("stereo cloud");
@@ -68,6 +68,7 @@ void StereoCloudRun(const RegistrationInputs& in, RegistrationOutcome* out) {
   fc->valid_disparities = cloud->valid_disparities;
   fc->removed_outliers = cloud->removed_outliers;
   fc->mask_pixels = mask_pixels;
+  fc->in_drawn_region = !in.roi.empty();
   fc->baseline_mm = cloud->baseline_mm;
   fc->ms = cloud->time_ms;
   std::vector<double> z;

@@ -32,6 +32,7 @@ struct FrameCloud {
   int valid_disparities = 0;
   int removed_outliers = 0;
   int mask_pixels = 0;
+  bool in_drawn_region = false;  // reconstructed inside the user's region (else the twin's projected region)
   double baseline_mm = 0;
   double depth_min = 0, depth_median = 0, depth_max = 0;
   double ms = 0;
@@ -47,6 +48,8 @@ struct RegistrationInputs {
   CameraModel camera;                         // the sequence's camera (raw, with distortion)
   std::shared_ptr<const PatientTwin> twin;
   std::optional<SequenceStereo> stereo;       // kStereoCloud
+  cv::Mat roi;                                // kStereoCloud: CV_8U raw-left mask drawn by the user (empty: the
+                                              // twin's projected region at `start`, dilated)
   std::shared_ptr<const FrameCloud> cloud;    // kCloudIcp, kGlobal: a cloud of the same frame
 };
 

@@ -68,7 +68,10 @@ void Toolbar(AppState& app, int img_w, int img_h) {
   }
   ImGui::SameLine();
   ImGui::Text("%.0f%%  %dx%d", v.zoom * 100.0f, img_w, img_h);
-  if (app.landmarks.active) {
+  if (app.roi.drawing) {
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(1, 0.55f, 0.15f, 1), "  REGION: click vertices (Backspace, Esc)");
+  } else if (app.landmarks.active) {
     ImGui::SameLine();
     ImGui::TextColored(ImVec4(1, 0.8f, 0.2f, 1), "  LANDMARKS: twin, then %s",
                        app.landmarks.mode == LandmarkMode::kPoint ? "cloud" : "image");
@@ -146,6 +149,25 @@ void DrawStructureLabels(AppState& app, ImDrawList* dl, const ImVec2& origin, co
   }
 }
 
+// The region of interest (raw pixels) in the view's pixels: undistorted when the view is.
+ImVec2 ScreenFromRaw(const AppState& app, const ImVec2& origin, const Eigen::Vector2d& raw) {
+  const Eigen::Vector2d px = PinholePixel(app, raw);
+  return ScreenFromPixel(app.view, origin, px.x(), px.y());
+}
+
+// The region being drawn (vertices, the edge to the cursor) or the closed one of this sequence (dimmed when unused).
+void DrawRoi(AppState& app, ImDrawList* dl, const ImVec2& origin) {
+  const RoiState& roi = app.roi;
+  if (roi.vertices.empty() || roi.sequence_id != app.session->sequence().id) return;
+  const ImU32 color = roi.drawing || roi.use ? IM_COL32(255, 140, 40, 255) : IM_COL32(255, 140, 40, 110);
+  std::vector<ImVec2> pts;
+  for (const auto& v : roi.vertices) pts.push_back(ScreenFromRaw(app, origin, v));
+  dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color, roi.closed ? ImDrawFlags_Closed : 0, 2.0f);
+  if (!roi.drawing) return;
+  dl->AddLine(pts.back(), ImGui::GetIO().MousePos, IM_COL32(255, 140, 40, 140), 1.0f);
+  for (size_t i = 0; i < pts.size(); ++i) dl->AddCircleFilled(pts[i], i == 0 ? 6.0f : 3.5f, color);
+}
+
 void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pinhole) {
   ImGuiIO& io = ImGui::GetIO();
   Session& session = *app.session;
@@ -171,6 +193,18 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
     v.pan_y = my - (my - v.pan_y) * new_zoom / v.zoom;
     v.zoom = new_zoom;
     v.fit_pending = false;
+  }
+  // Drawing a region of interest (the Register tab): left click adds a vertex (on the first one: closes), right
+  // click closes, Backspace drops the last vertex, Esc cancels. Nothing else reacts to the mouse meanwhile.
+  if (app.roi.drawing) {
+    RoiState& roi = app.roi;
+    const CameraModel& cam = session.camera();
+    if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Left))
+      AddRoiVertex(roi, RawFromPinholePixel(cam, mouse_px), 6.0 / std::max(0.05f, v.zoom));
+    if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Right)) CloseRoi(roi);
+    if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Backspace))) UndoRoiVertex(roi);
+    if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape))) ClearRoi(roi);
+    return;
   }
   if (!twin || !session.has_pose()) return;
 
@@ -386,6 +420,7 @@ void DrawViewportPanel(AppState& app) {
   DrawPosePreviewGhost(app, dl, p0, p1, pinhole);
   if (v.show_labels) DrawStructureLabels(app, dl, origin, pinhole);
   DrawLandmarks(app, dl, origin, pinhole);
+  DrawRoi(app, dl, origin);
   if (!app.frame_error.empty())
     dl->AddText(ImVec2(origin.x + 8, origin.y + size.y - 22), IM_COL32(255, 110, 110, 255), app.frame_error.c_str());
   if (app.drag.kind != DragState::Kind::kNone && app.drag.kind != DragState::Kind::kPan)

@@ -81,6 +81,7 @@ void OpenProject(AppState& app, const std::string& path) {
   app.open_error.clear();
   app.landmarks = LandmarkState();
   app.stereo_cloud.reset();  // of the previous project (sequence ids and frames repeat between projects)
+  app.roi = RoiState();
   app.timeline = TimelineState();
   app.view.fit_pending = true;
   if (auto zoom = app.session->UiState("zoom")) {

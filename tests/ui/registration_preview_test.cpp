@@ -16,6 +16,7 @@
 #include "labelling/pose_exchange.h"
 #include "labelling/project_setup.h"
 #include "ui/pose_preview.h"
+#include "ui/roi_drawing.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -116,6 +117,37 @@ TEST(RegistrationPreview, StereoCloudThenIcpLandsWithin2mmAndIsAcceptedAsRegiste
   EXPECT_GT(cloud.cloud->points.size(), 5000u);
   EXPECT_NEAR(cloud.cloud->baseline_mm, 4.5, 0.01);
   EXPECT_GT(cloud.cloud->depth_min, 100.0);
+  EXPECT_FALSE(cloud.cloud->in_drawn_region);
+
+  // A region drawn by the user replaces the twin's projected region: here a box around the left half of the twin.
+  {
+    const CameraModel& cam = s.camera();
+    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    for (const auto& q : cloud.cloud->points) {
+      const Eigen::Vector2d px = cam.Project(q);
+      x0 = std::min(x0, px.x()), x1 = std::max(x1, px.x()), y0 = std::min(y0, px.y()), y1 = std::max(y1, px.y());
+    }
+    const double xm = 0.5 * (x0 + x1);
+    RoiState roi;
+    BeginRoi(roi, s.sequence().id);
+    for (const Eigen::Vector2d v : {Eigen::Vector2d(x0, y0), Eigen::Vector2d(xm, y0), Eigen::Vector2d(xm, y1),
+                                    Eigen::Vector2d(x0, y1)})
+      AddRoiVertex(roi, v, 1.0);
+    ASSERT_TRUE(CloseRoi(roi));
+    RegistrationInputs in = MakeRegistrationInputs(s, RegistrationKind::kStereoCloud, *stereo, nullptr);
+    in.roi = RoiMask(roi, cam.width, cam.height);
+    RegistrationOutcome half = StartRegistration(in).get();
+    ASSERT_TRUE(half.status.ok()) << half.status.message();
+    ASSERT_TRUE(half.cloud);
+    EXPECT_TRUE(half.cloud->in_drawn_region);
+    EXPECT_EQ(half.cloud->mask_pixels, cv::countNonZero(in.roi));
+    EXPECT_GT(half.cloud->points.size(), 1000u);
+    EXPECT_LT(half.cloud->points.size(), cloud.cloud->points.size());
+    size_t outside = 0;
+    for (const auto& q : half.cloud->points)
+      if (cam.Project(q).x() > xm + 2) ++outside;  // rectification resamples: a pixel or two of slack
+    EXPECT_LT(outside, half.cloud->points.size() / 100) << outside << " of " << half.cloud->points.size();
+  }
 
   RegistrationOutcome icp =
       StartRegistration(MakeRegistrationInputs(s, RegistrationKind::kCloudIcp, *stereo, cloud.cloud)).get();
