@@ -4,7 +4,7 @@
 // identical points; Open3D runs in bench/open3d_icp.py under /usr/bin/python3, once single-threaded and once with
 // OpenMP's default threads. Goal (issue 10): >= 1.5x faster, RMSE within 1 %.
 // Usage: bench_icp [--iterations N (30)] [--max-distance MM (5)] [--repeats R (7)] [--seed S] [--script PATH]
-//        [--keep DIR (write the clouds and results there)]
+//        [--keep DIR (write the clouds and results there)] [--ours-only (no Open3D, one thread: for profilers)]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -90,6 +90,7 @@ Open3dRun RunOpen3d(const std::string& script, const fs::path& dir, double max_d
 
 int main(int argc, char** argv) {
   int iterations = 30, repeats = 7;
+  bool ours_only = false;  // profiling (valgrind, perf): our ICP on one thread only, no Open3D
   double max_d = 5.0;
   uint32_t seed = 7;
   std::string script = std::string(TWINLABEL_BENCH_DIR) + "/open3d_icp.py", keep;
@@ -101,6 +102,7 @@ int main(int argc, char** argv) {
     else if (v && !std::strcmp(argv[i], "--seed")) seed = static_cast<uint32_t>(std::atoi(argv[++i]));
     else if (v && !std::strcmp(argv[i], "--script")) script = argv[++i];
     else if (v && !std::strcmp(argv[i], "--keep")) keep = argv[++i];
+    else if (!std::strcmp(argv[i], "--ours-only")) ours_only = true;
     else {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
       return 2;
@@ -135,6 +137,7 @@ int main(int argc, char** argv) {
     std::printf("\n[%s]\n", fixed ? "fixed iterations" : "default convergence");
     // Each side once on one thread and once with its default threads (ours: a pool of all cores), compared in pairs.
     for (int threads : {1, 0}) {
+      if (ours_only && threads != 1) continue;
       const char* label = threads == 1 ? "1 thread" : "default threads";
       tl::IcpOptions o;
       o.method = tl::IcpMethod::kPointToPlane;
@@ -165,6 +168,7 @@ int main(int argc, char** argv) {
                   our_ms, cpu, ours.iterations, ours.rmse, ours.fitness,
                   tl::RotationDistance(ours.target_from_source, truth) * 180 / M_PI,
                   tl::TranslationDistance(ours.target_from_source, truth));
+      if (ours_only) continue;
       const Open3dRun o3d = RunOpen3d(script, dir, max_d, iterations, repeats, fixed, threads);
       if (!o3d.ok) {
         std::printf("  open3d (%s): failed to run %s with /usr/bin/python3 (python3-open3d installed?)\n", label,

@@ -64,11 +64,15 @@ Rigid3 SolvePlane(const std::vector<Eigen::Vector3d>& src, const std::vector<Eig
                   const std::vector<Pair>& pairs, const ChunkRunner& for_chunks) {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
-  std::vector<Mat6> As(kChunks, Mat6::Zero());
-  std::vector<Vec6> bs(kChunks, Vec6::Zero());
+  // Per chunk the 21 distinct entries of the symmetric J J^T (upper triangle, row by row) and J r, spelled out:
+  // Eigen's rankUpdate took a quarter of the whole registration here.
+  struct Sums {
+    double a[21] = {};
+    double b[6] = {};
+  };
+  std::vector<Sums> sums(kChunks);
   for_chunks(pairs.size(), [&](int c, int64_t begin, int64_t end) {
-    Mat6 A = Mat6::Zero();
-    Vec6 b = Vec6::Zero();
+    Sums acc;
     for (int64_t k = begin; k < end; ++k) {
       const Pair& pr = pairs[static_cast<size_t>(k)];
       const Eigen::Vector3d& p = src[pr.s];
@@ -80,19 +84,26 @@ Rigid3 SolvePlane(const std::vector<Eigen::Vector3d>& src, const std::vector<Eig
         if (n.norm() < 1e-9) continue;
         n.normalize();
       }
-      Vec6 J;
-      J.head<3>() = p.cross(n);
-      J.tail<3>() = n;
+      const Eigen::Vector3d pxn = p.cross(n);
+      const double J[6] = {pxn.x(), pxn.y(), pxn.z(), n.x(), n.y(), n.z()};
       const double r = (p - q).dot(n);
-      A.selfadjointView<Eigen::Upper>().rankUpdate(J);
-      b -= J * r;
+      int e = 0;
+      for (int i = 0; i < 6; ++i) {
+        for (int j = i; j < 6; ++j) acc.a[e++] += J[i] * J[j];
+        acc.b[i] -= J[i] * r;
+      }
     }
-    As[c] = A;
-    bs[c] = b;
+    sums[c] = acc;
   });
   Mat6 A = Mat6::Zero();
   Vec6 b = Vec6::Zero();
-  for (int c = 0; c < kChunks; ++c) A += As[c], b += bs[c];
+  for (int c = 0; c < kChunks; ++c) {
+    int e = 0;
+    for (int i = 0; i < 6; ++i) {
+      for (int j = i; j < 6; ++j) A(i, j) += sums[c].a[e++];
+      b(i) += sums[c].b[i];
+    }
+  }
   const Vec6 x = A.selfadjointView<Eigen::Upper>().ldlt().solve(b);
   const Eigen::Vector3d w = x.head<3>();
   const double angle = w.norm();
