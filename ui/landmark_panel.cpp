@@ -142,6 +142,7 @@ void DrawLandmarkPanel(AppState& app) {
   }
   Session& s = *app.session;
   RefreshLandmarkStereo(lm, s);
+  RefreshLandmarkLabel(lm, s);
   ModeChooser(app, lm);
   std::string cloud_refusal;
   if (lm.mode == LandmarkMode::kPoint) {

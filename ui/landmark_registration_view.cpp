@@ -21,18 +21,22 @@ Eigen::Vector2d Pinhole(const Eigen::Matrix3d& K, const Eigen::Vector3d& p_in_ca
   return {K(0, 0) * p_in_cam.x() / p_in_cam.z() + K(0, 2), K(1, 1) * p_in_cam.y() / p_in_cam.z() + K(1, 2)};
 }
 
-// The mesh the vertex error is taken over: the parenchyma, else every structure's vertices in one mesh.
-TriangleMesh VertexErrorMesh(const PatientTwin& twin) {
+// Mean vertex error over the parenchyma, else over every structure's vertices.
+double VertexError(const PatientTwin& twin, const Rigid3& a, const Rigid3& b) {
   const int parenchyma = twin.FindRole(StructureRole::kParenchyma);
   if (parenchyma >= 0 && !twin.structures[static_cast<size_t>(parenchyma)].mesh.positions.empty())
-    return twin.structures[static_cast<size_t>(parenchyma)].mesh;
+    return MeanVertexError(twin.structures[static_cast<size_t>(parenchyma)].mesh, a, b);
   TriangleMesh all;
   for (const TwinStructure& st : twin.structures)
     all.positions.insert(all.positions.end(), st.mesh.positions.begin(), st.mesh.positions.end());
-  return all;
+  return all.positions.empty() ? 0.0 : MeanVertexError(all, a, b);
 }
 
 void CompareWithLabel(LandmarkSolution& sol, const PatientTwin& twin, const Eigen::Matrix3d& K) {
+  sol.targets.clear();
+  sol.tre_mean_mm = sol.tre_max_mm = 0;
+  sol.target_reprojection_mean_px = sol.target_reprojection_max_px = 0;
+  sol.mesh_vertex_error_mm = 0;
   if (!sol.label) return;
   sol.targets = LandmarkTargets(twin);
   std::vector<Eigen::Vector3d> points;
@@ -51,8 +55,7 @@ void CompareWithLabel(LandmarkSolution& sol, const PatientTwin& twin, const Eige
   const PointErrors rep = SummariseErrors(reprojection);
   sol.target_reprojection_mean_px = rep.mean;
   sol.target_reprojection_max_px = rep.max;
-  const TriangleMesh mesh = VertexErrorMesh(twin);
-  sol.mesh_vertex_error_mm = mesh.positions.empty() ? 0.0 : MeanVertexError(mesh, sol.cam_from_twin, *sol.label);
+  sol.mesh_vertex_error_mm = VertexError(twin, sol.cam_from_twin, *sol.label);
 }
 
 std::string Figures(const LandmarkSolution& sol) {
@@ -197,7 +200,10 @@ Status CompleteLandmarkPair(LandmarkState& lm, const Session& session, const Eig
   if (lm.sequence_id != session.sequence().id || lm.frame != session.frame())
     return Status::Error("the pairs were picked on frame " + std::to_string(lm.frame) +
                          ": go back there or clear them");
-  if (!pixel.allFinite()) return Status::Error("the click is outside the image");
+  const CameraModel& cam = session.camera();
+  if (!pixel.allFinite() || pixel.x() < -0.5 || pixel.y() < -0.5 || pixel.x() > cam.width - 0.5 ||
+      pixel.y() > cam.height - 0.5)
+    return Status::Error("the click is outside the image");
   LandmarkPair& pair = lm.pairs.back();
   if (lm.mode == LandmarkMode::kPoint) {
     auto pick = PickCloudPoint(cloud, session.sequence().id, session.frame(), session.camera().K(), pixel);
@@ -304,6 +310,21 @@ void ResolveLandmarks(LandmarkState& lm, const Session& session) {
   auto solved = SolveLandmarks(lm, session);
   if (solved.ok()) lm.solution = std::move(*solved);
   else lm.solve_error = solved.status().message();
+}
+
+bool RefreshLandmarkLabel(LandmarkState& lm, const Session& session) {
+  if (!lm.solution || !session.twin() || !session.has_camera()) return false;
+  LandmarkSolution& sol = *lm.solution;
+  std::string source;
+  const std::optional<Rigid3> label = FrameLabel(session, sol.frame, &source);
+  const bool same = label.has_value() == sol.label.has_value() &&
+                    (!label || (label->IsApprox(*sol.label, 1e-12, 1e-9) && source == sol.label_source));
+  if (same) return false;
+  sol.label = label;
+  sol.label_source = label ? source : "";
+  CompareWithLabel(sol, *session.twin(), session.camera().K());
+  sol.figures = Figures(sol);
+  return true;
 }
 
 void RefreshLandmarkPreview(PosePreview& preview, const LandmarkState& lm) {

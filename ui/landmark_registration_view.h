@@ -148,6 +148,10 @@ int CompleteLandmarkPairs(const LandmarkState& lm);
 StatusOr<LandmarkSolution> SolveLandmarks(const LandmarkState& lm, const Session& session);
 // SolveLandmarks into lm.solution / lm.solve_error.
 void ResolveLandmarks(LandmarkState& lm, const Session& session);
+// Recomputes the figures against the label when the label of the solution's frame changed since (a keyframe was
+// accepted, set or removed, or the frame was re-tracked); true when it did. Cheap when nothing changed: call it once
+// per UI frame.
+bool RefreshLandmarkLabel(LandmarkState& lm, const Session& session);
 // Shows lm.solution as the pose preview (owner "landmarks", for the pairs' frame), or clears the landmark preview
 // when there is none; another owner's preview is left alone when there is nothing to show.
 void RefreshLandmarkPreview(PosePreview& preview, const LandmarkState& lm);

@@ -102,8 +102,18 @@ TEST(LandmarkRegistrationView, PixelPairsOfAKnownPoseGiveItBackAndBecomeAKeyfram
   ASSERT_EQ(s.keyframes().count(3), 1u);
   EXPECT_EQ(s.keyframes().at(3).source, kLandmarkProvenance);
   EXPECT_TRUE(s.keyframes().at(3).cam_from_twin.IsApprox(truth, 1e-6, 1e-4));
+  // The accepted keyframe is now the frame's label; the figures follow it, and follow the undo back.
+  EXPECT_TRUE(RefreshLandmarkLabel(lm, s));
+  EXPECT_EQ(lm.solution->label_source, PoseSourceName(kLandmarkProvenance));
+  EXPECT_FALSE(RefreshLandmarkLabel(lm, s));
   ASSERT_TRUE(s.Undo().ok());
   EXPECT_EQ(s.keyframes().count(3), 0u);
+  EXPECT_TRUE(RefreshLandmarkLabel(lm, s));
+  EXPECT_EQ(lm.solution->label_source, "fused");
+  // A click outside the image is refused.
+  ASSERT_TRUE(BeginLandmarkPair(lm, s, points[0]).ok());
+  EXPECT_FALSE(CompleteLandmarkPair(lm, s, Eigen::Vector2d(-20, 40), nullptr).ok());
+  lm.pairs.pop_back();
 
   // A misplaced click is the pair with the largest residual, coloured towards red.
   lm.pairs[2].pixel += Eigen::Vector2d(16, -12);
