@@ -1,7 +1,9 @@
 #include "tracking/contour_snap.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 
@@ -155,40 +157,89 @@ double Huber(double e, double k) {
   return a <= k ? 0.5 * e * e : k * (a - 0.5 * k);
 }
 
+// The rotation's least constrained axis and its standard deviation, from the normal matrix H (left perturbation:
+// translation first, then rotation) with the translation marginalised (Schur complement).
+void SetRotationConditioning(const Eigen::Matrix<double, 6, 6>& H, double weighted_sq, double weights,
+                             ContourSnapResult* result) {
+  const Eigen::Matrix3d Htt = H.topLeftCorner<3, 3>(), Htr = H.topRightCorner<3, 3>(), Hrr = H.bottomRightCorner<3, 3>();
+  const Eigen::Matrix3d S = Hrr - Htr.transpose() * Htt.ldlt().solve(Htr);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(S);
+  const double variance = weights > 6 ? weighted_sq / (weights - 6) : 1.0;  // px^2 per unit weight
+  const double weakest = std::max(es.eigenvalues()(0), 1e-12);
+  result->weakest_rotation_sigma_deg = std::sqrt(variance / weakest) * 180 / M_PI;
+  result->weakest_rotation_axis = es.eigenvectors().col(0).normalized();
+}
+
+// The contour of the twin at `pose` in every view matched to image edges within `range` px along its normals.
+// Returns the contour samples taken (all views).
+int FindMatches(std::vector<SnapView>& views, const Rigid3& pose, double range, const ContourSnapOptions& options,
+                std::vector<Match>* matches) {
+  matches->clear();
+  int sampled = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    SnapView& view = views[v];
+    const Rigid3 view_from_twin = view.view_from_ref * pose;
+    view.twin_view->Render(view_from_twin);
+    const std::vector<ContourPoint> contour = SampleContour(*view.twin_view, options.samples);
+    sampled += static_cast<int>(contour.size());
+    // The twin is brighter or darker than its surround along most of its rim: the polarity with the larger
+    // total contrast is kept for the view and round, so texture edges of the other sign are not taken.
+    std::vector<EdgeSearch> found(contour.size());
+    std::vector<Eigen::Vector2d> pixels(contour.size());
+    double positive = 0, negative = 0;
+    for (size_t i = 0; i < contour.size(); ++i) {
+      pixels[i] = view.camera.Project(view_from_twin * contour[i].p_in_twin);
+      if (!pixels[i].allFinite()) continue;
+      found[i] = SearchEdge(view.grey, view.gx, view.gy, pixels[i], contour[i].normal, range,
+                            options.contrast_window_px, options);
+      positive += found[i].positive_score;
+      negative += found[i].negative_score;
+    }
+    for (size_t i = 0; i < contour.size(); ++i) {
+      const double offset = positive >= negative ? found[i].best_positive : found[i].best_negative;
+      if (!pixels[i].allFinite() || !std::isfinite(offset)) continue;
+      matches->push_back({v, contour[i].p_in_twin, contour[i].normal, pixels[i] + offset * contour[i].normal});
+    }
+  }
+  return sampled;
+}
+
+// How badly the silhouette at `pose` misses the image edges: the mean robust cost over all contour samples of the
+// edge distance within `range` px, a sample without an edge there costing as much as one at the range's end.
+// Lower is better; the same measure for every candidate pose of a snap.
+double EdgeMisfit(std::vector<SnapView>& views, const Rigid3& pose, double range, const ContourSnapOptions& options) {
+  std::vector<Match> matches;
+  const int sampled = FindMatches(views, pose, range, options, &matches);
+  if (sampled == 0) return std::numeric_limits<double>::infinity();
+  double cost = static_cast<double>(sampled - static_cast<int>(matches.size())) * Huber(range, options.huber_px);
+  for (const Match& m : matches) {
+    const Eigen::Vector2d u = views[m.view].camera.Project(views[m.view].view_from_ref * (pose * m.p_in_twin));
+    cost += Huber(m.normal.dot(u - m.target), options.huber_px);
+  }
+  return cost / sampled;
+}
+
+// The rotation vector (rad, reference camera frame) that turns the start's rotation into the pose's (pose = Exp *
+// start for the rotation part, as the left perturbations of the snap).
+Eigen::Vector3d RotationFromStart(const Rigid3& pose, const Rigid3& start) {
+  const Eigen::AngleAxisd aa(pose.rotation * start.rotation.inverse());
+  return aa.angle() * aa.axis();
+}
+
+// One snap from init_ref_from_twin. Rounds whose search half-length exceeds rotation_max_search_px move the
+// translation only (infinity: the rotation moves in every round; 0: in none): wide searches take wrong edges, and a
+// rotation fitted to them lands in another basin where the silhouette still fits.
 StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3& init_ref_from_twin,
-                                      const ContourSnapOptions& options) {
+                                      const ContourSnapOptions& options,
+                                      double rotation_max_search_px = std::numeric_limits<double>::infinity()) {
   ContourSnapResult result;
   Rigid3 pose = init_ref_from_twin;  // reference (left) camera from twin
   const int rounds = static_cast<int>(std::max<size_t>(options.search_px.size(), 1));
   for (int round = 0; round < rounds; ++round) {
     const double range = options.search_px[static_cast<size_t>(std::min<int>(round, options.search_px.size() - 1))];
+    const bool rotate = range <= rotation_max_search_px;
     std::vector<Match> matches;
-    int sampled = 0;
-    for (size_t v = 0; v < views.size(); ++v) {
-      SnapView& view = views[v];
-      const Rigid3 view_from_twin = view.view_from_ref * pose;
-      view.twin_view->Render(view_from_twin);
-      const std::vector<ContourPoint> contour = SampleContour(*view.twin_view, options.samples);
-      sampled += static_cast<int>(contour.size());
-      // The twin is brighter or darker than its surround along most of its rim: the polarity with the larger
-      // total contrast is kept for the view and round, so texture edges of the other sign are not taken.
-      std::vector<EdgeSearch> found(contour.size());
-      std::vector<Eigen::Vector2d> pixels(contour.size());
-      double positive = 0, negative = 0;
-      for (size_t i = 0; i < contour.size(); ++i) {
-        pixels[i] = view.camera.Project(view_from_twin * contour[i].p_in_twin);
-        if (!pixels[i].allFinite()) continue;
-        found[i] = SearchEdge(view.grey, view.gx, view.gy, pixels[i], contour[i].normal, range,
-                              options.contrast_window_px, options);
-        positive += found[i].positive_score;
-        negative += found[i].negative_score;
-      }
-      for (size_t i = 0; i < contour.size(); ++i) {
-        const double offset = positive >= negative ? found[i].best_positive : found[i].best_negative;
-        if (!pixels[i].allFinite() || !std::isfinite(offset)) continue;
-        matches.push_back({v, contour[i].p_in_twin, contour[i].normal, pixels[i] + offset * contour[i].normal});
-      }
-    }
+    const int sampled = FindMatches(views, pose, range, options, &matches);
     if (sampled < 12)
       return Status::Error(round == 0 ? "the twin's silhouette is not in the image at the initial pose"
                                       : "the twin left the image while snapping");
@@ -212,8 +263,11 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
     residuals(pose, &r);
     if (round == 0) result.rms_before_px = rms(r);
     const Rigid3 round_start = pose;
+    Eigen::Matrix<double, 6, 6> last_H = Eigen::Matrix<double, 6, 6>::Zero();
+    double last_weighted_sq = 0, last_weights = 0;
     for (int it = 0; it < options.gauss_newton_iterations; ++it) {
       Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+      double weighted_sq = 0, weights = 0;
       Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
       double cost = 0;
       for (size_t i = 0; i < matches.size(); ++i) {
@@ -238,16 +292,33 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
         H += w * J.transpose() * J;
         g += w * J.transpose() * e;
         cost += Huber(e, options.huber_px);
+        weighted_sq += w * e * e;
+        weights += w;
       }
+      last_H = H;
+      last_weighted_sq = weighted_sq;
+      last_weights = weights;
+      // In the translation-first snaps, a prior toward the start's rotation weighted like the matched residuals: it
+      // shows only in the directions the edges barely fix (where the snap would otherwise turn on a few wrong
+      // matches). The plain snap has none, so a candidate that fits the edges freely is always among the choices.
+      const double prior = options.rotation_prior_deg > 0 && std::isfinite(rotation_max_search_px)
+                               ? weights / std::pow(options.rotation_prior_deg * M_PI / 180, 2) : 0.0;
+      const Eigen::Vector3d turned = RotationFromStart(pose, init_ref_from_twin);
+      cost += 0.5 * prior * turned.squaredNorm();
+      g.tail<3>() += prior * turned;
+      H.bottomRightCorner<3, 3>() += prior * Eigen::Matrix3d::Identity();
       Eigen::Matrix<double, 6, 6> A = H;
       for (int d = 0; d < 6; ++d) A(d, d) += options.damping * H(d, d) + 1e-9;
-      const Eigen::Matrix<double, 6, 1> delta = -A.ldlt().solve(g);
+      Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
+      if (rotate) delta = -A.ldlt().solve(g);
+      else delta.head<3>() = -A.topLeftCorner<3, 3>().ldlt().solve(g.head<3>());
       if (!delta.allFinite()) break;
       const Rigid3 candidate = Rigid3::Exp(delta) * pose;
       std::vector<double> rc;
       residuals(candidate, &rc);
       double new_cost = 0;
       for (double e : rc) new_cost += Huber(e, options.huber_px);
+      new_cost += 0.5 * prior * RotationFromStart(candidate, init_ref_from_twin).squaredNorm();
       if (new_cost > cost) break;  // no further descent with these matches
       pose = candidate;
       r = rc;
@@ -255,14 +326,45 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
     }
     result.rms_px = rms(r);
     result.rounds = round + 1;
+    SetRotationConditioning(last_H, last_weighted_sq, last_weights, &result);
     if (TranslationDistance(pose, round_start) < options.min_translation_step &&
-        RotationDistance(pose, round_start) < options.min_rotation_step && round + 1 >= 2) {
+        RotationDistance(pose, round_start) < options.min_rotation_step && round + 1 >= 2 &&
+        (rotate || rotation_max_search_px <= 0)) {
       result.converged = true;
       break;
     }
   }
   result.cam_from_twin = pose;
   return result;
+}
+
+// The snap of options.search_px and, for each options.translation_first_px, the same with the rotation held in the
+// rounds searching wider than that. Each is scored by EdgeMisfit at the last round's search range; of those within
+// options.misfit_tolerance of the best, the one that turned least from the start wins: the edges did not ask for
+// the larger turn.
+StatusOr<ContourSnapResult> SnapCandidates(std::vector<SnapView>& views, const Rigid3& init,
+                                           const ContourSnapOptions& options) {
+  auto plain = SnapViews(views, init, options);
+  if (options.translation_first_px.empty()) return plain;
+  const double range = options.search_px.back();
+  std::vector<ContourSnapResult> candidates;
+  if (plain.ok()) candidates.push_back(*plain);
+  for (double hold_px : options.translation_first_px) {
+    auto held = SnapViews(views, init, options, hold_px);
+    if (held.ok()) candidates.push_back(*held);
+  }
+  if (candidates.empty()) return plain;
+  double best_misfit = std::numeric_limits<double>::infinity();
+  for (ContourSnapResult& c : candidates) {
+    c.edge_misfit = EdgeMisfit(views, c.cam_from_twin, range, options);
+    best_misfit = std::min(best_misfit, c.edge_misfit);
+  }
+  const ContourSnapResult* chosen = nullptr;
+  for (const ContourSnapResult& c : candidates) {
+    if (c.edge_misfit > best_misfit * (1 + options.misfit_tolerance)) continue;
+    if (!chosen || RotationDistance(c.cam_from_twin, init) < RotationDistance(chosen->cam_from_twin, init)) chosen = &c;
+  }
+  return *chosen;
 }
 
 }  // namespace
@@ -273,7 +375,7 @@ StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel&
   if (twin.structures.empty()) return Status::Error("the twin has no structures");
   std::vector<SnapView> views(1);
   if (Status s = PrepareView(image, camera, Rigid3::Identity(), twin, options, "image", &views[0]); !s.ok()) return s;
-  return SnapViews(views, init_cam_from_twin, options);
+  return SnapCandidates(views, init_cam_from_twin, options);
 }
 
 StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat& right,
@@ -289,7 +391,7 @@ StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat
                              &views[1]);
       !s.ok())
     return s;
-  return SnapViews(views, init_cam_from_twin, options);
+  return SnapCandidates(views, init_cam_from_twin, options);
 }
 
 }  // namespace twinlabel

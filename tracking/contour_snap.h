@@ -31,10 +31,20 @@ struct ContourSnapOptions {
   double min_translation_step = 0.01;
   double min_rotation_step = 1e-4;
   std::vector<int> structures;       // structures whose silhouette is used; empty = all visible
+  // For each value, also snap with the rotation held in the rounds searching wider than it (px; 0 = in every round,
+  // a translation-only snap): wide searches take wrong edges, and a rotation fitted to them can end in another basin
+  // where the silhouette fits almost as well (a nearly symmetric organ). Of the snaps whose edge misfit is within
+  // misfit_tolerance (relative) of the best, the one that turned least from the start is kept. Empty = one snap.
+  std::vector<double> translation_first_px = {10, 6, 0};
+  double misfit_tolerance = 0.1;
+  // Prior on the rotation in the translation-first snaps: a turn from the start of this many degrees costs as much
+  // as half a pixel squared per matched point (0 = none). Along directions the edges fix it barely moves the answer;
+  // along a direction they barely fix (a near-symmetric organ's silhouette) it keeps the start.
+  double rotation_prior_deg = 5.0;
   bool Check() const {
     return samples >= 12 && contrast_window_px >= 1 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
            min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && gauss_newton_iterations >= 1 &&
-           damping >= 0;
+           damping >= 0 && misfit_tolerance >= 0 && rotation_prior_deg >= 0;
   }
 };
 
@@ -46,6 +56,15 @@ struct ContourSnapResult {
   double rms_before_px = 0;  // RMS distance along the normals to the matched edges, first round, before moving
   double rms_px = 0;       // the same after the last round
   bool converged = false;
+  // Mean robust edge cost per contour sample at the last search range (px-like units; unmatched samples count as
+  // at the range's end), by which candidate snaps were compared; 0 when only one snap ran.
+  double edge_misfit = 0;
+  // How well the edges fix the rotation: the standard deviation (deg) of the rotation along its least constrained
+  // axis (camera frame, unit), from the Gauss-Newton normal matrix of the last round with the translation
+  // marginalised and the residuals' own scale. A nearly symmetric organ's silhouette leaves the rotation about the
+  // view axis weak.
+  double weakest_rotation_sigma_deg = 0;
+  Eigen::Vector3d weakest_rotation_axis = Eigen::Vector3d::Zero();
 };
 
 // Snaps the twin to the edges of `image` (8-bit grey or BGR, the camera's size, raw geometry) from init.

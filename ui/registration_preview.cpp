@@ -38,7 +38,9 @@ void ContourSnapRun(const RegistrationInputs& in, RegistrationOutcome* out) {
   out->provenance = PoseSource::kManual;  // a refinement of the expert's alignment (the Snap of manual alignment)
   out->owner = "contour snap";
   out->figures = Format("edge RMS %.2f -> %.2f px, %.0f rounds", r->rms_before_px, r->rms_px, r->rounds) +
-                 Format(", %.0f of %.0f points matched", r->matched, r->sampled) + (r->converged ? "" : ", not converged");
+                 Format(", %.0f of %.0f points matched", r->matched, r->sampled) + (r->converged ? "" : ", not converged") +
+                 Format("\nrotation +-%.1f deg about its least constrained axis (from the edges)",
+                        r->weakest_rotation_sigma_deg);
 }
 
 void StereoCloudRun(const RegistrationInputs& in, RegistrationOutcome* out) {

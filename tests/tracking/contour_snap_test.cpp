@@ -140,6 +140,69 @@ TEST(ContourSnap, StereoPairUsesBothViews) {
   EXPECT_FALSE(SnapContourStereo(left.bgr, left.bgr, mono_calibration, twin, scene.frames[10].cam_from_twin).ok());
 }
 
+// From 5 mm / 5 deg offsets on several scenes (seeds, frames; the seed-4 stereo scene's left view is the one where
+// the snap once matched the edges with the rotation 6-16 deg off): the rotation after the snap is never worse than
+// the start by more than the start's own 5 deg, and the snap says when the rotation is weakly constrained.
+TEST(ContourSnap, RotationOverSeveralSeedsNeverFarWorseThanTheStart) {
+  const Offset offsets[] = {{5, {1, 0, 0}, Eigen::Vector3d(5, 0, 0)},
+                            {5, {0, 1, 1}, Eigen::Vector3d(0, -3, 4)},
+                            {5, {1, 1, 0}, Eigen::Vector3d(3, -4, 0)},
+                            {5, {0, 0, 1}, Eigen::Vector3d(-4, 0, -3)}};
+  struct Scene {
+    SynthPreset preset;
+    uint32_t seed;
+    int frame;
+  };
+  const Scene scenes[] = {{SynthPreset::kStereo, 4, 3}, {SynthPreset::kStereo, 4, 9}, {SynthPreset::kSmooth, 1, 5},
+                          {SynthPreset::kSmooth, 2, 20}, {SynthPreset::kSmooth, 3, 12}, {SynthPreset::kSmooth, 6, 30}};
+  double worst_after = 0, worst_single = 0, sum_before = 0, sum_after = 0, sum_single = 0;
+  int n = 0;
+  for (const Scene& sc : scenes) {
+    SynthSceneOptions so;
+    so.preset = sc.preset;
+    so.num_frames = 40;
+    so.seed = sc.seed;
+    const SynthScene scene = MakeSynthScene(so);
+    SynthRenderer renderer(scene);
+    const PatientTwin& twin = scene.kidney.twin;
+    const SynthFrame image = renderer.Render(sc.frame);
+    const Rigid3 truth = scene.frames[static_cast<size_t>(sc.frame)].cam_from_twin;
+    for (const Offset& o : offsets) {
+      const Rigid3 init = Apply(truth, o);
+      auto r = SnapContour(image.bgr, scene.camera, twin, init);
+      ASSERT_TRUE(r.ok()) << r.status().message();
+      // The single snap of the search schedule alone (no translation-first candidates), for comparison.
+      ContourSnapOptions single_options;
+      single_options.translation_first_px.clear();
+      auto single = SnapContour(image.bgr, scene.camera, twin, init, single_options);
+      ASSERT_TRUE(single.ok()) << single.status().message();
+      const double before = RotationDistance(init, truth) * 180 / M_PI;
+      const double after = RotationDistance(r->cam_from_twin, truth) * 180 / M_PI;
+      const double after_single = RotationDistance(single->cam_from_twin, truth) * 180 / M_PI;
+      const Eigen::Vector3d ray = truth.translation.normalized();
+      std::printf("[ contour snap rotation ] %s seed %u frame %2d: rotation %.2f -> %.2f deg (single snap %.2f), "
+                  "translation %.2f -> %.2f mm, edge RMS %.2f -> %.2f px; weakest rotation sigma %.2f deg, |axis . "
+                  "view ray| %.2f\n",
+                  sc.preset == SynthPreset::kStereo ? "stereo" : "smooth", sc.seed, sc.frame, before, after, after_single,
+                  TranslationDistance(init, truth), TranslationDistance(r->cam_from_twin, truth), r->rms_before_px,
+                  r->rms_px, r->weakest_rotation_sigma_deg, std::abs(r->weakest_rotation_axis.dot(ray)));
+      EXPECT_LT(after, 2 * before) << "seed " << sc.seed << " frame " << sc.frame;
+      EXPECT_GT(r->weakest_rotation_sigma_deg, 0.0);
+      worst_after = std::max(worst_after, after);
+      worst_single = std::max(worst_single, after_single);
+      sum_before += before;
+      sum_after += after;
+      sum_single += after_single;
+      ++n;
+    }
+  }
+  std::printf("[ contour snap rotation ] %d starts: mean rotation error %.2f -> %.2f deg, worst %.2f deg (single snap: "
+              "mean %.2f, worst %.2f deg)\n",
+              n, sum_before / n, sum_after / n, worst_after, sum_single / n, worst_single);
+  EXPECT_LT(sum_after / n, sum_before / n);
+  EXPECT_LT(sum_after / n, sum_single / n);
+}
+
 TEST(ContourSnap, RefusesBadInputAndAnOutOfViewTwin) {
   TrackingSceneOptions so;
   so.frames = 1;

@@ -202,8 +202,9 @@ TEST(RegistrationPreview, StereoCloudThenIcpLandsWithin2mmAndIsAcceptedAsRegiste
 }
 
 TEST(RegistrationPreview, ContourSnapImprovesTheRoughPoseAndMonoSequencesRefuseStereo) {
-  // Contour snap is not reliable everywhere: on the seed-4 640x512 scene's frame 3 it matches the edges (13 -> 2.4 px)
-  // with a wrong rotation (5.5 -> 7.5 mm); this is the scene and frame its own test converges on.
+  // Contour snap is not equally good everywhere: on the seed-4 640x512 scene's frame 3 a single snap matched the edges
+  // with the rotation 16-18 deg off; the translation-first candidates keep it within 1.6-6.5 deg there
+  // (tracking/contour_snap_test). This is the scene and frame its own test converges on.
   StereoProject p = MakeStereoProject("ui_reg_mono", false, true);
   auto session = Session::Open(p.path);
   ASSERT_TRUE(session.ok()) << session.status().message();
@@ -229,6 +230,7 @@ TEST(RegistrationPreview, ContourSnapImprovesTheRoughPoseAndMonoSequencesRefuseS
   std::printf("[ gui contour snap ] %.0f ms: mean vertex error %.2f -> %.2f mm; %s\n", snap.ms, before, after,
               snap.figures.c_str());
   EXPECT_LT(after, 0.5 * before);
+  EXPECT_NE(snap.figures.find("least constrained axis"), std::string::npos) << snap.figures;
   PosePreview preview;
   ShowPosePreviewAt(preview, snap.sequence_id, snap.frame, *snap.cam_from_twin, snap.owner, snap.provenance);
   ASSERT_TRUE(UsePosePreviewAsStart(preview, s).ok());
