@@ -142,7 +142,9 @@ void DrawLandmarkPanel(AppState& app) {
   }
   Session& s = *app.session;
   RefreshLandmarkStereo(lm, s);
-  RefreshLandmarkLabel(lm, s);
+  if (RefreshLandmarkLabel(lm, s) && lm.solution)
+    lm.message = lm.solution->label ? "the frame's label changed (now " + lm.solution->label_source + ")"
+                                    : "the frame has no label any more";
   ModeChooser(app, lm);
   std::string cloud_refusal;
   if (lm.mode == LandmarkMode::kPoint) {
