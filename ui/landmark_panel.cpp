@@ -9,12 +9,13 @@
 
 #include "ui/panels.h"
 #include "ui/registration_preview.h"
+#include "ui/residual_colors.h"
 
 namespace twinlabel::ui {
 namespace {
 
-ImVec4 ResidualColor(double residual, LandmarkMode mode) {
-  const Eigen::Vector3f c = LandmarkResidualColor(residual, LandmarkResidualScale(mode));
+ImVec4 ResidualImColor(double residual, LandmarkMode mode) {
+  const Eigen::Vector3f c = ResidualColor(residual, LandmarkResidualScale(mode));
   return ImVec4(c.x(), c.y(), c.z(), 1);
 }
 
@@ -85,7 +86,7 @@ void PairTable(AppState& app, LandmarkState& lm, Session& s) {
       else ImGui::Text("%.0f %.0f", p.pixel.x(), p.pixel.y());
       ImGui::TableSetColumnIndex(3);
       if (sol && i < sol->residuals.size() && std::isfinite(sol->residuals[i]))
-        ImGui::TextColored(ResidualColor(sol->residuals[i], lm.mode), "%.2f", sol->residuals[i]);
+        ImGui::TextColored(ResidualImColor(sol->residuals[i], lm.mode), "%.2f", sol->residuals[i]);
       else ImGui::TextDisabled("-");
       ImGui::TableSetColumnIndex(4);
       if (ImGui::SmallButton("x")) remove = static_cast<int>(i);

@@ -82,13 +82,6 @@ const char* LandmarkResidualUnit(LandmarkMode mode) { return mode == LandmarkMod
 
 double LandmarkResidualScale(LandmarkMode mode) { return mode == LandmarkMode::kPoint ? 4.0 : 8.0; }
 
-Eigen::Vector3f LandmarkResidualColor(double residual, double scale) {
-  if (!std::isfinite(residual)) return {0.6f, 0.6f, 0.6f};
-  const float t = static_cast<float>(std::clamp(residual / std::max(scale, 1e-9), 0.0, 1.0));
-  // Green -> yellow over the first half, yellow -> red over the second: the middle stays bright.
-  return t < 0.5f ? Eigen::Vector3f(2 * t, 0.85f, 0.15f) : Eigen::Vector3f(1.0f, 0.85f * (2 - 2 * t), 0.15f);
-}
-
 std::vector<LandmarkTargetError> LandmarkTargets(const PatientTwin& twin) {
   std::vector<LandmarkTargetError> out;
   for (const TwinStructure& st : twin.structures) {

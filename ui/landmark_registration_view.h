@@ -98,8 +98,6 @@ struct LandmarkState {
 const char* LandmarkResidualUnit(LandmarkMode mode);
 // The residual at which the colour map is fully red: 8 px (2D-3D) or 4 mm (3D-3D); 0 is green.
 double LandmarkResidualScale(LandmarkMode mode);
-// Green (0) -> yellow -> red (>= scale), RGB 0-1; grey for a NaN residual.
-Eigen::Vector3f LandmarkResidualColor(double residual, double scale);
 
 // Targets for TRE: the centroid of each non-empty structure of the twin (tumour, vessels, parenchyma ...).
 std::vector<LandmarkTargetError> LandmarkTargets(const PatientTwin& twin);

@@ -11,6 +11,7 @@
 #include "ui/panels.h"
 #include "ui/registration_preview.h"
 #include "ui/view_crop.h"
+#include "ui/residual_colors.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -282,7 +283,7 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
 }
 
 ImU32 ResidualColor32(double residual, double scale, int alpha = 255) {
-  const Eigen::Vector3f c = LandmarkResidualColor(residual, scale);
+  const Eigen::Vector3f c = ResidualColor(residual, scale);
   return IM_COL32(static_cast<int>(c.x() * 255), static_cast<int>(c.y() * 255), static_cast<int>(c.z() * 255), alpha);
 }
 

@@ -18,6 +18,7 @@
 #include "ui/manipulation.h"
 #include "ui/registration_preview.h"
 #include "ui/view_crop.h"
+#include "ui/residual_colors.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -123,7 +124,7 @@ TEST(LandmarkRegistrationView, PixelPairsOfAKnownPoseGiveItBackAndBecomeAKeyfram
   EXPECT_EQ(std::max_element(r.begin(), r.end()) - r.begin(), 2);
   std::printf("[ landmarks pixel ] misplaced click 20 px: residual %.2f px, RMS %.2f px\n", r[2], lm.solution->rms);
   EXPECT_GT(r[2], 4.0);
-  const Eigen::Vector3f worst = LandmarkResidualColor(r[2], LandmarkResidualScale(LandmarkMode::kPixel));
+  const Eigen::Vector3f worst = ResidualColor(r[2], LandmarkResidualScale(LandmarkMode::kPixel));
   EXPECT_GT(worst.x(), worst.y());
 
   // Dropping the worst pair removes the misplaced one and gives the truth back.
@@ -233,8 +234,8 @@ TEST(LandmarkRegistrationView, PickCloudPointTakesTheNearestProjectionAndRefuses
 }
 
 TEST(LandmarkRegistrationView, ResidualColoursRunFromGreenToRed) {
-  const Eigen::Vector3f zero = LandmarkResidualColor(0, 8), high = LandmarkResidualColor(20, 8);
-  const Eigen::Vector3f mid = LandmarkResidualColor(4, 8), nan = LandmarkResidualColor(std::nan(""), 8);
+  const Eigen::Vector3f zero = ResidualColor(0, 8), high = ResidualColor(20, 8);
+  const Eigen::Vector3f mid = ResidualColor(4, 8), nan = ResidualColor(std::nan(""), 8);
   EXPECT_GT(zero.y(), 0.7f);
   EXPECT_LT(zero.x(), 0.1f);
   EXPECT_GT(high.x(), 0.9f);
