@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <cstdint>
 #include <functional>
@@ -30,6 +31,10 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<
 constexpr int kChunks = 16;
 // Clouds smaller than this are registered on the calling thread (the hand-off would cost more than it saves).
 constexpr size_t kParallelMinPoints = 4096;
+// Once the pose settles only a few points need a search: below this many the hand-off to the pool costs more than
+// the searches, and the iteration stays on the calling thread.
+constexpr size_t kParallelMinSearches = 1024;
+constexpr size_t kParallelMinPairs = 50000;
 // Smallest margin (mm) beyond a point's last nearest distance searched for its second nearest target.
 constexpr double kCertificateMarginMm = 0.25;
 
@@ -125,28 +130,61 @@ uint32_t Morton3(uint32_t x, uint32_t y, uint32_t z) {
   return spread(x) | (spread(y) << 1) | (spread(z) << 2);
 }
 
-// The points' indices in Z-order over their bounding box (1024 cells a side; ties keep the input order).
-std::vector<uint32_t> SpatialOrder(const std::vector<Eigen::Vector3d>& points) {
+// The points' indices in Z-order over their bounding box (1024 cells a side; ties keep the input order), into
+// *order (keys, sorted: buffers of the sort).
+void SpatialOrder(const std::vector<Eigen::Vector3d>& points, std::vector<uint64_t>* keys, std::vector<uint64_t>* sorted,
+                  std::vector<uint32_t>* order) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const auto& p : points)
     if (p.allFinite()) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   const Eigen::Vector3d scale = (1023.0 / (hi - lo).array().max(1e-12)).matrix();
-  std::vector<std::pair<uint32_t, uint32_t>> keyed(points.size());
+  keys->resize(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3d c = (points[i] - lo).cwiseProduct(scale);
     auto cell = [](double v) { return v >= 0 ? static_cast<uint32_t>(std::min(v, 1023.0)) : 0u; };  // NaN: 0
-    keyed[i] = {Morton3(cell(c.x()), cell(c.y()), cell(c.z())), static_cast<uint32_t>(i)};
+    (*keys)[i] = (static_cast<uint64_t>(Morton3(cell(c.x()), cell(c.y()), cell(c.z()))) << 32) | i;
   }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<uint32_t> order(points.size());
-  for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
-  return order;
+  // Stable LSD radix sort on the 30-bit code, 10 bits a pass (a comparison sort took 2 ms of a 20 ms registration).
+  std::vector<uint64_t>& tmp = *sorted;
+  tmp.resize(keys->size());
+  for (int shift = 32; shift < 62; shift += 10) {
+    std::array<uint32_t, 1025> start{};
+    for (uint64_t k : *keys) ++start[((k >> shift) & 1023) + 1];
+    for (int b = 0; b < 1024; ++b) start[b + 1] += start[b];
+    for (uint64_t k : *keys) tmp[start[(k >> shift) & 1023]++] = k;
+    keys->swap(tmp);
+  }
+  order->resize(points.size());
+  for (size_t i = 0; i < keys->size(); ++i) (*order)[i] = static_cast<uint32_t>((*keys)[i]);
 }
 
-std::vector<Eigen::Vector3d> Permuted(const std::vector<Eigen::Vector3d>& v, const std::vector<uint32_t>& order) {
-  std::vector<Eigen::Vector3d> out(order.size());
-  for (size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
-  return out;
+void Permute(const std::vector<Eigen::Vector3d>& v, const std::vector<uint32_t>& order, std::vector<Eigen::Vector3d>* out) {
+  out->resize(order.size());
+  for (size_t i = 0; i < order.size(); ++i) (*out)[i] = v[order[i]];
+}
+
+// Each source point's nearest target, kept with where it was searched from (q), its distance d1 there and a lower
+// bound d2 on the distance of the second nearest (see the correspondence search).
+struct Nearest {
+  Eigen::Vector3d q;
+  double d1 = 0, d2 = 0;
+  uint32_t index = std::numeric_limits<uint32_t>::max();
+};
+
+// The buffers of one registration, kept per thread from call to call: fresh multi-megabyte vectors are page-faulted
+// in on every call, which took a fifth of a registration's time in bench_icp.
+struct Scratch {
+  std::vector<uint64_t> keys, sorted;
+  std::vector<uint32_t> target_order, source_order;
+  std::vector<Eigen::Vector3d> dst, src, n_dst, n_src, moved, moved_normals;
+  std::vector<Nearest> nearest;
+  std::vector<Pair> pairs;
+  std::vector<std::vector<Pair>> chunk_pairs;
+};
+
+Scratch& ThreadScratch() {
+  thread_local Scratch scratch;
+  return scratch;
 }
 
 ThreadPool& SharedPool() {
@@ -198,10 +236,14 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
 
   // Both clouds in Morton order: consecutive queries then walk the same tree cells over nearby target points, which
   // keeps the search in cache (the input order of a sampled or reconstructed cloud is often random).
-  const std::vector<uint32_t> target_order = SpatialOrder(target), source_order = SpatialOrder(source);
-  const std::vector<Eigen::Vector3d> dst = Permuted(target, target_order), src = Permuted(source, source_order);
-  const std::vector<Eigen::Vector3d> n_dst = planar ? Permuted(target_normals, target_order) : std::vector<Eigen::Vector3d>{};
-  const std::vector<Eigen::Vector3d> n_src = symmetric ? Permuted(source_normals, source_order) : std::vector<Eigen::Vector3d>{};
+  Scratch& scratch = ThreadScratch();
+  SpatialOrder(target, &scratch.keys, &scratch.sorted, &scratch.target_order);
+  SpatialOrder(source, &scratch.keys, &scratch.sorted, &scratch.source_order);
+  Permute(target, scratch.target_order, &scratch.dst);
+  Permute(source, scratch.source_order, &scratch.src);
+  if (planar) Permute(target_normals, scratch.target_order, &scratch.n_dst);
+  if (symmetric) Permute(source_normals, scratch.source_order, &scratch.n_src);
+  const std::vector<Eigen::Vector3d>&dst = scratch.dst, &src = scratch.src, &n_dst = scratch.n_dst, &n_src = scratch.n_src;
   CloudAdaptor adaptor{dst};
   KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   tree.buildIndex();
@@ -223,36 +265,48 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
     }
     if (pool->NumThreads() < 2) pool = nullptr;
   }
-  auto for_chunks = [&](size_t count, const std::function<void(int, int64_t, int64_t)>& fn) {
-    if (pool) {
-      ParallelForChunks(*pool, 0, static_cast<int64_t>(count), kChunks, fn);
+  // Runs fn over the kChunks ranges of [0, count): on the pool in one task per thread (each taking a run of whole
+  // chunks) when `parallel`, else in order on this thread. The ranges, and so the sums, are the same either way.
+  auto run_chunks = [&](size_t count, bool parallel, const std::function<void(int, int64_t, int64_t)>& fn) {
+    const auto ranges = ChunkRanges(0, static_cast<int64_t>(count), kChunks);
+    auto run = [&](int64_t first, int64_t last) {
+      for (int64_t c = first; c < last; ++c) fn(static_cast<int>(c), ranges[c].first, ranges[c].second);
+    };
+    if (pool && parallel) {
+      ParallelForChunks(*pool, 0, static_cast<int64_t>(ranges.size()), pool->NumThreads(),
+                        [&](int, int64_t first, int64_t last) { run(first, last); });
     } else {
-      const auto ranges = ChunkRanges(0, static_cast<int64_t>(count), kChunks);
-      for (size_t c = 0; c < ranges.size(); ++c) fn(static_cast<int>(c), ranges[c].first, ranges[c].second);
+      run(0, static_cast<int64_t>(ranges.size()));
     }
+  };
+  // The normal equations are cheap (a few hundred ns per pair): on the pool only for very large clouds.
+  auto for_chunks = [&](size_t count, const std::function<void(int, int64_t, int64_t)>& fn) {
+    run_chunks(count, count >= kParallelMinPairs, fn);
   };
 
   IcpResult result;
   result.target_from_source = init;
-  std::vector<Eigen::Vector3d> moved(src.size()), moved_normals;
-  std::vector<Pair> pairs;
-  std::vector<std::vector<Pair>> chunk_pairs(kChunks);
+  std::vector<Eigen::Vector3d>& moved = scratch.moved;
+  std::vector<Eigen::Vector3d>& moved_normals = scratch.moved_normals;
+  std::vector<Pair>& pairs = scratch.pairs;
+  std::vector<std::vector<Pair>>& chunk_pairs = scratch.chunk_pairs;
+  moved.resize(src.size());
+  chunk_pairs.resize(kChunks);
   // Each point's nearest target is kept with where it was searched from (q), its distance d1 there and a lower
   // bound d2 on the distance of the second nearest. A point that has since moved by e with d1 + e < d2 - e still has
   // the same nearest target (every other one is at least d2 - e away, this one at most d1 + e), so its search is
   // skipped. Once ICP settles, most points move by micrometres and the search runs only near Voronoi boundaries.
   // The pairs are exactly the nearest neighbours either way (up to ties).
-  struct Nearest {
-    Eigen::Vector3d q;
-    double d1 = 0, d2 = 0;
-    uint32_t index = std::numeric_limits<uint32_t>::max();
-  };
-  std::vector<Nearest> nearest(src.size());
+  std::vector<Nearest>& nearest = scratch.nearest;
+  nearest.assign(src.size(), Nearest());
+  size_t last_searches = src.size();
   auto correspond = [&](double max_d) {
     const Eigen::Matrix3d R = result.target_from_source.RotationMatrix();
     const Eigen::Vector3d t = result.target_from_source.translation;
     const double max_d2 = max_d * max_d;
-    for_chunks(src.size(), [&](int c, int64_t begin, int64_t end) {
+    std::array<size_t, kChunks> searched{};
+    // As many searches as the last time are expected: on the pool while that is worth it.
+    run_chunks(src.size(), last_searches >= kParallelMinSearches, [&](int c, int64_t begin, int64_t end) {
       std::vector<Pair>& out = chunk_pairs[c];
       out.clear();
       for (int64_t k = begin; k < end; ++k) {
@@ -272,6 +326,7 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
           if (known) r = std::min(max_d, (moved[i] - dst[nn.index]).norm() + std::max(3 * e, kCertificateMarginMm));
           d2[1] = r * r;
           tree.findNeighbors(found, moved[i].data(), nanoflann::SearchParams());
+          ++searched[c];
           if (found.size() == 0) {
             nn.index = std::numeric_limits<uint32_t>::max();
             continue;
@@ -285,6 +340,8 @@ StatusOr<IcpResult> RegisterIcp(const std::vector<Eigen::Vector3d>& source, cons
         if (d2 <= max_d2) out.push_back({i, nn.index, d2});
       }
     });
+    last_searches = 0;
+    for (size_t n : searched) last_searches += n;
     pairs.clear();
     for (const auto& cp : chunk_pairs) pairs.insert(pairs.end(), cp.begin(), cp.end());
     if (options.trim_fraction < 1.0 && pairs.size() > 10) {
