@@ -303,8 +303,9 @@ void StereoSection(AppState& app, PanelState& st) {
             "the cyan ghost (provenance registered_icp)");
   ImGui::SameLine();
   RunButton(app, st, "Global", RegistrationKind::kGlobal,
-            "no initial pose: FPFH features + RANSAC of the twin onto the cloud, then ICP (registered_icp); on a narrow-"
-            "baseline cloud it can land far off: check the ghost");
+            "no initial pose: FPFH features + RANSAC of the twin onto the cloud's largest surface, each hypothesis "
+            "refined by ICP and judged on the twin's camera-facing side (registered_icp); a doubtful answer is "
+            "labelled NOT trusted: check the ghost");
 }
 
 }  // namespace
