@@ -32,6 +32,19 @@ struct IcpOptions {
   }
 };
 
+// The ICP that registers a one-view cloud (stereo, camera frame) onto a twin surface: point-to-plane within 4 mm,
+// at most 60 iterations per scale, the worst 20 % of the pairs trimmed (background, stereo mismatches), coarse to
+// fine. Shared by the stereo registration and the refinement of global hypotheses.
+inline IcpOptions CloudToSurfaceIcpOptions() {
+  IcpOptions o;
+  o.method = IcpMethod::kPointToPlane;
+  o.max_correspondence_mm = 4.0;
+  o.max_iterations = 60;
+  o.trim_fraction = 0.8;
+  o.multi_scale = true;
+  return o;
+}
+
 struct IcpResult {
   Rigid3 target_from_source;
   double rmse = 0;          // RMS distance of the inlier pairs at the final pose (mm)

@@ -37,15 +37,7 @@ struct StereoRegistrationOptions {
     return cloud.Check() && icp.Check() && mask_dilate_px >= 0 && twin_samples >= 100 && min_points >= 3 &&
            depth_margin >= 1.0 && icp_voxel_mm >= 0;
   }
-  static IcpOptions DefaultIcp() {
-    IcpOptions o;
-    o.method = IcpMethod::kPointToPlane;
-    o.max_correspondence_mm = 4.0;
-    o.max_iterations = 60;
-    o.trim_fraction = 0.8;
-    o.multi_scale = true;
-    return o;
-  }
+  static IcpOptions DefaultIcp() { return CloudToSurfaceIcpOptions(); }
 };
 
 struct StereoRegistrationResult {

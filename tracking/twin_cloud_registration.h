@@ -37,15 +37,7 @@ struct TwinCloudGlobalOptions {
   double min_visible_fitness = 0.6;
   double min_margin = 0.15;
   bool Check() const;
-  static IcpOptions DefaultRefine() {
-    IcpOptions o;
-    o.method = IcpMethod::kPointToPlane;
-    o.max_correspondence_mm = 4.0;
-    o.max_iterations = 60;
-    o.trim_fraction = 0.8;
-    o.multi_scale = true;
-    return o;
-  }
+  static IcpOptions DefaultRefine() { return CloudToSurfaceIcpOptions(); }
 };
 
 struct TwinCloudGlobalResult {

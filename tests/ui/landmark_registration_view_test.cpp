@@ -19,19 +19,14 @@
 #include "ui/registration_preview.h"
 #include "ui/view_crop.h"
 #include "ui/residual_colors.h"
+#include "tests/ui/ui_fixtures.h"
 
 namespace twinlabel::ui {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::unique_ptr<Session> OpenSynth(testing::SynthProject& p) {
-  const std::string path = p.store->path();
-  p.store.reset();
-  auto session = Session::Open(path);
-  EXPECT_TRUE(session.ok()) << session.status().message();
-  return session.ok() ? std::move(session).value() : nullptr;
-}
+using testing::OpenSynth;
 
 const TriangleMesh& Parenchyma(const PatientTwin& twin) {
   return twin.structures.at(static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))).mesh;
@@ -245,50 +240,8 @@ TEST(LandmarkRegistrationView, ResidualColoursRunFromGreenToRed) {
   EXPECT_FLOAT_EQ(nan.x(), nan.y());
 }
 
-// A synthetic stereo scene as a project (right view attached as `twinlabel synth --preset stereo` does) with GT
-// keyframes at frames 0 and 6.
-struct StereoProject {
-  fs::path dir;
-  std::string path;
-  PoseTrack gt;
-};
-
-StereoProject MakeStereoProject(const std::string& name) {
-  StereoProject p;
-  p.dir = fs::temp_directory_path() / ("twinlabel_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p.dir);
-  SynthSceneOptions so;
-  so.preset = SynthPreset::kStereo;
-  so.num_frames = 8;
-  so.width = 640;
-  so.height = 512;
-  so.seed = 4;
-  const SynthScene scene = MakeSynthScene(so);
-  auto written = WriteSynthScene((p.dir / "scene").string(), scene);
-  if (!written.ok()) throw std::runtime_error(written.status().message());
-  p.path = (p.dir / "project.twinlabel").string();
-  auto store = ProjectStore::Create(p.path);
-  if (!store.ok()) throw std::runtime_error(store.status().message());
-  AddSequenceOptions add;
-  add.video_path = written->video_path;
-  add.calibration_path = written->calibration_path;
-  add.twin_path = written->twin_path;
-  auto seq = AddSequenceFromFiles(**store, add);
-  if (!seq.ok()) throw std::runtime_error(seq.status().message());
-  AttachStereoOptions stereo;
-  stereo.right_video_path = written->right_video_path;
-  auto attached = AttachStereoFromFiles(**store, seq->sequence.id, stereo);
-  if (!attached.ok()) throw std::runtime_error(attached.status().message());
-  p.gt = scene.GroundTruth();
-  KeyframeImportOptions kio;
-  kio.frames = {0, 6};
-  auto imported = ImportKeyframesFromTrack(**store, seq->sequence, p.gt, kio, "gt");
-  if (!imported.ok()) throw std::runtime_error(imported.status().message());
-  return p;
-}
-
 TEST(LandmarkRegistrationView, PointPairsPickedOnTheStereoCloudLandWithinAFewMm) {
-  StereoProject p = MakeStereoProject("ui_lmk_stereo");
+  testing::StereoProject p = testing::MakeStereoProject("ui_lmk_stereo", {.frames = 8});
   auto opened = Session::Open(p.path);
   ASSERT_TRUE(opened.ok()) << opened.status().message();
   Session& s = **opened;

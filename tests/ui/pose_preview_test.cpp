@@ -6,17 +6,12 @@
 #include <gtest/gtest.h>
 
 #include "tests/labelling/export_fixture.h"
+#include "tests/ui/ui_fixtures.h"
 
 namespace twinlabel::ui {
 namespace {
 
-std::unique_ptr<Session> OpenSynth(testing::SynthProject& p) {
-  const std::string path = p.store->path();
-  p.store.reset();
-  auto session = Session::Open(path);
-  EXPECT_TRUE(session.ok()) << session.status().message();
-  return session.ok() ? std::move(session).value() : nullptr;
-}
+using testing::OpenSynth;
 
 Rigid3 Moved(const Rigid3& pose, double dx_mm, double angle_rad) {
   Rigid3 out = pose;

@@ -17,63 +17,16 @@
 #include "labelling/project_setup.h"
 #include "ui/pose_preview.h"
 #include "ui/roi_drawing.h"
+#include "tests/ui/ui_fixtures.h"
 
 namespace twinlabel::ui {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct StereoProject {
-  fs::path dir;
-  std::string path;
-  PoseTrack gt;
-  PatientTwin twin;
-};
-
-// A stereo synthetic scene as a project with a GT keyframe every 6 frames; `attach` adds the right view.
-// seed 4, 640x512, 12 frames by default; seed 5 with the generator's default size and 40 frames is the scene
-// tracking/contour_snap_test converges on.
-StereoProject MakeStereoProject(const std::string& name, bool attach, bool snap_scene = false) {
-  StereoProject p;
-  p.dir = fs::temp_directory_path() / ("twinlabel_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p.dir);
-  SynthSceneOptions so;
-  so.preset = SynthPreset::kStereo;
-  if (snap_scene) {
-    so.num_frames = 40;
-    so.seed = 5;
-  } else {
-    so.num_frames = 12;
-    so.width = 640;
-    so.height = 512;
-    so.seed = 4;
-  }
-  const SynthScene scene = MakeSynthScene(so);
-  auto written = WriteSynthScene((p.dir / "scene").string(), scene);
-  if (!written.ok()) throw std::runtime_error(written.status().message());
-  p.path = (p.dir / "project.twinlabel").string();
-  auto store = ProjectStore::Create(p.path);
-  if (!store.ok()) throw std::runtime_error(store.status().message());
-  AddSequenceOptions add;
-  add.video_path = written->video_path;
-  add.calibration_path = written->calibration_path;
-  add.twin_path = written->twin_path;
-  auto seq = AddSequenceFromFiles(**store, add);
-  if (!seq.ok()) throw std::runtime_error(seq.status().message());
-  if (attach) {
-    AttachStereoOptions stereo;
-    stereo.right_video_path = written->right_video_path;
-    auto attached = AttachStereoFromFiles(**store, seq->sequence.id, stereo);
-    if (!attached.ok()) throw std::runtime_error(attached.status().message());
-  }
-  p.gt = scene.GroundTruth();
-  KeyframeImportOptions kio;
-  kio.frames = {0, 6};
-  auto imported = ImportKeyframesFromTrack(**store, seq->sequence, p.gt, kio, "gt");
-  if (!imported.ok()) throw std::runtime_error(imported.status().message());
-  p.twin = scene.kidney.twin;
-  return p;
-}
+using testing::MakeStereoProject;
+using testing::StereoProject;
+using testing::StereoProjectOptions;
 
 double MeanVertexErrorMm(const PatientTwin& twin, const Rigid3& a, const Rigid3& b) {
   const TriangleMesh& m = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
@@ -92,7 +45,7 @@ Rigid3 RoughStart(Session& s, const Rigid3& truth, const Eigen::Vector3d& axis =
 }
 
 TEST(RegistrationPreview, StereoCloudThenIcpLandsWithin2mmAndIsAcceptedAsRegisteredIcp) {
-  StereoProject p = MakeStereoProject("ui_reg_stereo", true);
+  StereoProject p = MakeStereoProject("ui_reg_stereo");
   auto session = Session::Open(p.path);
   ASSERT_TRUE(session.ok()) << session.status().message();
   Session& s = **session;
@@ -205,7 +158,7 @@ TEST(RegistrationPreview, ContourSnapImprovesTheRoughPoseAndMonoSequencesRefuseS
   // Contour snap is not equally good everywhere: on the seed-4 640x512 scene's frame 3 a single snap matched the edges
   // with the rotation 16-18 deg off; the translation-first candidates keep it within 1.6-6.5 deg there
   // (tracking/contour_snap_test). This is the scene and frame its own test converges on.
-  StereoProject p = MakeStereoProject("ui_reg_mono", false, true);
+  StereoProject p = MakeStereoProject("ui_reg_mono", {.frames = 40, .width = 0, .height = 0, .seed = 5, .attach = false});
   auto session = Session::Open(p.path);
   ASSERT_TRUE(session.ok()) << session.status().message();
   Session& s = **session;
