@@ -92,6 +92,12 @@ int RunSnap(const SnapArgs& a) {
   doc["matched"] = r->matched;
   doc["sampled"] = r->sampled;
   doc["converged"] = r->converged;
+  // How well the edges fix the rotation (the snap's figures in the GUI): the standard deviation about the least
+  // constrained axis (camera frame), and the edge misfit the candidate snaps were compared by.
+  doc["weakest_rotation_sigma_deg"] = r->weakest_rotation_sigma_deg;
+  doc["weakest_rotation_axis"] = {r->weakest_rotation_axis.x(), r->weakest_rotation_axis.y(),
+                                  r->weakest_rotation_axis.z()};
+  doc["edge_misfit"] = r->edge_misfit;
   doc["moved_mm"] = TranslationDistance(r->cam_from_twin, start->first);
   doc["rotated_deg"] = RotationDistance(r->cam_from_twin, start->first) * 180.0 / M_PI;
   doc["time_ms"] = ms;

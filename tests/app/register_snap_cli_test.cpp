@@ -3,6 +3,8 @@
 // row-interlaced video made from the stereo scene.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
@@ -76,6 +78,12 @@ TEST_F(RegisterSnapCli, ConvergesFromA5mm5degOffsetAndWritesTheKeyframe) {
   EXPECT_LT(doc["rms_px"].get<double>(), doc["rms_before_px"].get<double>());
   EXPECT_EQ(doc["start"], "init");
   EXPECT_EQ(doc["written"], false);
+  // The rotation's conditioning: a positive spread about a unit axis.
+  EXPECT_GT(doc["weakest_rotation_sigma_deg"].get<double>(), 0.0);
+  const auto axis = doc["weakest_rotation_axis"].get<std::vector<double>>();
+  ASSERT_EQ(axis.size(), 3u);
+  EXPECT_NEAR(std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]), 1.0, 1e-9);
+  EXPECT_GT(doc["edge_misfit"].get<double>(), 0.0);
   {
     auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
     ASSERT_TRUE(store.ok());
