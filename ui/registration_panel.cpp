@@ -36,7 +36,7 @@ struct PanelState {
   std::shared_ptr<const TwinSurfaceIndex> surface;
   std::string surface_key;
   std::optional<CloudResidualMap> residuals;
-  const FrameCloud* residual_cloud = nullptr;
+  std::shared_ptr<const FrameCloud> residual_cloud;  // held: a new cloud at a freed one's address is not "the same"
   std::string residual_pose_owner;
   // The stereo view of the session's sequence, loaded once per sequence (and project file).
   std::string stereo_key;
@@ -107,14 +107,14 @@ void RunButton(AppState& app, PanelState& st, const char* label, RegistrationKin
 // Every step-th point of the cloud is drawn (at most about 6000).
 size_t DrawStep(const FrameCloud& cloud) { return std::max<size_t>(1, cloud.points.size() / 6000); }
 
-// Which twin structures are visible, as a key of the surface index.
-std::string SurfaceKey(const PatientTwin& twin) {
-  std::string key = std::to_string(reinterpret_cast<uintptr_t>(&twin)) + ":";
+// The project, sequence and twin, and which structures are visible, as the key of the surface index.
+std::string SurfaceKey(Session& s, const PatientTwin& twin) {
+  std::string key = s.store().path() + "#" + std::to_string(s.sequence().id) + "#" +
+                    std::to_string(reinterpret_cast<uintptr_t>(&twin)) + ":";
   for (const TwinStructure& st : twin.structures) key += (st.visible ? '1' : '0');
   return key;
 }
 
-// Brings the residual map up to date for the drawn points of the cloud at `pose` (owner: "preview" or "working").
 // The depth noise (mm, one sigma) expected of the cloud at its median depth: z^2 / (f b) * disparity noise.
 double ExpectedDepthNoiseMm(const AppState& app, const FrameCloud& cloud) {
   const double f = app.session->camera().K()(0, 0);
@@ -128,9 +128,12 @@ double ResidualScaleMm(const AppState& app, const PanelState& st, const FrameClo
   return std::max(2.0, std::ceil(3 * ExpectedDepthNoiseMm(app, cloud)));
 }
 
-void UpdateResiduals(AppState& app, PanelState& st, const FrameCloud& cloud, const Rigid3& pose, const char* owner) {
+// Brings the residual map up to date for the drawn points of the cloud at `pose` (owner: "preview" or "working").
+void UpdateResiduals(AppState& app, PanelState& st, const std::shared_ptr<const FrameCloud>& cloud_ptr,
+                     const Rigid3& pose, const char* owner) {
+  const FrameCloud& cloud = *cloud_ptr;
   const PatientTwin& twin = *app.session->twin();
-  const std::string key = SurfaceKey(twin);
+  const std::string key = SurfaceKey(*app.session, twin);
   if (key != st.surface_key) {
     st.surface_key = key;
     st.residuals.reset();
@@ -139,13 +142,13 @@ void UpdateResiduals(AppState& app, PanelState& st, const FrameCloud& cloud, con
   }
   if (!st.surface) return;
   const double within_mm = ResidualScaleMm(app, st, cloud) / 2;
-  if (st.residuals && st.residual_cloud == &cloud && st.residual_pose_owner == owner &&
+  if (st.residuals && st.residual_cloud == cloud_ptr && st.residual_pose_owner == owner &&
       st.residuals->within_mm == within_mm && st.residuals->cam_from_twin.ToMatrix4() == pose.ToMatrix4())
     return;
   std::vector<Eigen::Vector3d> drawn;
   for (size_t i = 0; i < cloud.points.size(); i += DrawStep(cloud)) drawn.push_back(cloud.points[i]);
   st.residuals = ComputeCloudResiduals(drawn, *st.surface, pose, within_mm);
-  st.residual_cloud = &cloud;
+  st.residual_cloud = cloud_ptr;
   st.residual_pose_owner = owner;
 }
 
@@ -263,7 +266,7 @@ void StereoSection(AppState& app, PanelState& st) {
           // At the proposed pose when the preview belongs to this frame, else at the working pose.
           const bool at_preview = PosePreviewApplies(app.preview, s);
           if (at_preview || s.has_pose()) {
-            UpdateResiduals(app, st, *st.cloud, at_preview ? app.preview.cam_from_twin : s.pose(),
+            UpdateResiduals(app, st, st.cloud, at_preview ? app.preview.cam_from_twin : s.pose(),
                             at_preview ? "preview" : "working");
             if (st.residuals) residuals = &*st.residuals;
           }
