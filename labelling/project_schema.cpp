@@ -214,10 +214,31 @@ CREATE TABLE sequence_stereo (
 
 void MigrateV2ToV3(sqlite3* db) { sqlite::Exec(db, kSchemaV3Delta); }
 
+// Version 4: tracking states and reviews that survive re-detection. frame_poses.reacquired marks the poses that
+// re-acquisition found after a loss (descriptor matching against the view database, not frame-to-frame tracking);
+// track_gaps holds the spans tracking wrote NO pose for, with why (the organ could not be seen, or was not found
+// again), so a loss is a stored state rather than an absence; anomalies.reviewed_digest is a digest of the poses
+// under a flag when it was reviewed, so that a re-check keeps the review while those poses are unchanged.
+constexpr const char* kSchemaV4Delta = R"sql(
+ALTER TABLE frame_poses ADD COLUMN reacquired INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE anomalies ADD COLUMN reviewed_digest TEXT NOT NULL DEFAULT '';
+
+CREATE TABLE track_gaps (
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  first_frame INTEGER NOT NULL CHECK (first_frame >= 0),
+  last_frame INTEGER NOT NULL CHECK (last_frame >= first_frame),
+  reason TEXT NOT NULL,
+  PRIMARY KEY (sequence_id, first_frame)
+) WITHOUT ROWID;
+)sql";
+
+void MigrateV3ToV4(sqlite3* db) { sqlite::Exec(db, kSchemaV4Delta); }
+
 const Migration kMigrations[] = {
     {0, "v0 -> v1: quaternion pose columns, twins, per-frame poses, anomalies, audit log", MigrateV0ToV1},
     {1, "v1 -> v2: forward/backward disagreement per frame, track arrivals at keyframes", MigrateV1ToV2},
     {2, "v2 -> v3: right view and stereo calibration of stereo sequences", MigrateV2ToV3},
+    {3, "v3 -> v4: re-acquired poses, tracking gaps, review digests of anomaly flags", MigrateV3ToV4},
 };
 
 }  // namespace
@@ -226,6 +247,7 @@ void CreateCurrent(sqlite3* db) {
   sqlite::Exec(db, kSchemaV1);
   sqlite::Exec(db, kSchemaV2Delta);
   sqlite::Exec(db, kSchemaV3Delta);
+  sqlite::Exec(db, kSchemaV4Delta);
   FillPoseSources(db);
 }
 

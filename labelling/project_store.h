@@ -126,6 +126,13 @@ class ProjectStore {
   // those whose from_keyframe is still the neighbouring keyframe).
   StatusOr<std::vector<TrackArrival>> ReadTrackArrivals(int64_t sequence_id) const;
 
+  // Tracking gaps (see TrackGap): deletes the stored gaps that overlap [first, last] and inserts `gaps` (each
+  // within the range), in one transaction with one audit row. The tracking job writes them with a task's poses.
+  Status ReplaceTrackGaps(int64_t sequence_id, int64_t first, int64_t last, const std::vector<TrackGap>& gaps);
+  // Gaps overlapping [first, last], ordered by first frame.
+  StatusOr<std::vector<TrackGap>> ReadTrackGaps(int64_t sequence_id, int64_t first = 0,
+                                                int64_t last = std::numeric_limits<int64_t>::max()) const;
+
   // Anomaly flags. ReplaceAnomalies drops the sequence's OPEN flags and adds `anomalies` (reviewed flags stay),
   // in one transaction; returns the new ids.
   StatusOr<std::vector<int64_t>> ReplaceAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);

@@ -204,8 +204,8 @@ Status ProjectStore::WriteFramePoses(int64_t sequence_id, const std::vector<Fram
     const SequenceRecord seq = LoadSequence(sequence_id);
     sqlite::Statement put(db_,
                           "INSERT OR REPLACE INTO frame_poses (sequence_id, frame, qw, qx, qy, qz, tx, ty, tz, source, "
-                          "inliers, inlier_ratio, reprojection_px, visible_fraction, confidence, disagreement_mm) "
-                          "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+                          "inliers, inlier_ratio, reprojection_px, visible_fraction, confidence, disagreement_mm, "
+                          "reacquired) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     std::vector<int64_t> by_source(kNumPoseSources, 0);
     int64_t first = std::numeric_limits<int64_t>::max(), last = -1;
     for (const FramePose& p : poses) {
@@ -217,7 +217,7 @@ Status ProjectStore::WriteFramePoses(int64_t sequence_id, const std::vector<Fram
       if (p.quality.inliers >= 0) put.BindInt(11, p.quality.inliers); else put.BindNull(11);
       put.BindReal(12, p.quality.inlier_ratio).BindReal(13, p.quality.reprojection_px);
       put.BindReal(14, p.quality.visible_fraction).BindReal(15, p.quality.confidence);
-      put.BindReal(16, p.quality.disagreement_mm);
+      put.BindReal(16, p.quality.disagreement_mm).BindInt(17, p.quality.reacquired ? 1 : 0);
       put.Run();
       ++by_source[static_cast<int>(p.source)];
       first = std::min(first, p.frame);
@@ -242,7 +242,7 @@ StatusOr<std::vector<FramePose>> ProjectStore::ReadFramePoses(int64_t sequence_i
   std::lock_guard lock(mutex_);
   return Guarded("read frame poses", [&]() -> StatusOr<std::vector<FramePose>> {
     sqlite::Statement get(db_, "SELECT frame, qw, qx, qy, qz, tx, ty, tz, source, inliers, inlier_ratio, "
-                               "reprojection_px, visible_fraction, confidence, disagreement_mm FROM frame_poses "
+                               "reprojection_px, visible_fraction, confidence, disagreement_mm, reacquired FROM frame_poses "
                                "WHERE sequence_id = ? AND frame BETWEEN ? AND ? ORDER BY frame");
     get.BindInt(1, sequence_id).BindInt(2, first).BindInt(3, last);
     std::vector<FramePose> out;
@@ -265,6 +265,7 @@ StatusOr<std::vector<FramePose>> ProjectStore::ReadFramePoses(int64_t sequence_i
       p.quality.visible_fraction = get.Real(12);
       p.quality.confidence = get.Real(13);
       p.quality.disagreement_mm = get.Real(14);
+      p.quality.reacquired = get.Int(15) != 0;
     }
     return out;
   });

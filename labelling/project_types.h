@@ -121,6 +121,9 @@ struct PoseQuality {
   double confidence = std::numeric_limits<double>::quiet_NaN();       // 0..1
   // Fused frames: forward vs backward track after drift correction (mm at the twin's radius); NaN otherwise.
   double disagreement_mm = std::numeric_limits<double>::quiet_NaN();
+  // The pose was found by re-acquisition after a loss (matching against the view database), not tracked from the
+  // previous frame.
+  bool reacquired = false;
 };
 
 // A computed (tracked, fused, registered, imported ...) pose of one frame.
@@ -141,6 +144,15 @@ struct TrackArrival {
   double residual_mm = 0.0;
 };
 
+// A span of frames tracking gave no pose, inclusive, with why: "no_content" (black or blank frames: nothing to
+// see), "not_found" (the organ was lost and not re-acquired: out of view, occluded, smoke) or "unreached" (the
+// span lies beyond where an open-end track stopped).
+struct TrackGap {
+  int64_t first = 0;
+  int64_t last = 0;
+  std::string reason;
+};
+
 // A flagged frame range of a sequence (see labelling/anomaly_detection.h for the types).
 struct AnomalyRecord {
   int64_t id = 0;            // assigned by the store
@@ -155,6 +167,8 @@ struct AnomalyRecord {
   std::string author;        // who last reviewed (or who ran the check)
   std::string created_at;
   std::string modified_at;
+  // Digest of the poses under the flag when it was last reviewed (empty: never reviewed, or not recorded).
+  std::string reviewed_digest;
 };
 
 // One row of the append-only audit log. before/after are JSON documents ("null" when absent).

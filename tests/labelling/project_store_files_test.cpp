@@ -100,8 +100,11 @@ TEST(ProjectFile, MigratesVersion1ForwardKeepingPoses) {
     p.quality.confidence = 0.9;
     ASSERT_TRUE((*store)->WriteFramePoses(seq, {p}).ok());
   }
-  // Back to the v1 layout: no disagreement column, no arrivals table (and no v3 stereo table).
+  // Back to the v1 layout: no disagreement column, no arrivals table (and no v3 stereo table, no v4 gaps table,
+  // re-acquired column or review digest).
   RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE track_arrivals; DROP TABLE sequence_stereo;"
+                "DROP TABLE track_gaps; ALTER TABLE frame_poses DROP COLUMN reacquired;"
+                "ALTER TABLE anomalies DROP COLUMN reviewed_digest;"
                 "ALTER TABLE frame_poses DROP COLUMN disagreement_mm; PRAGMA user_version = 1;");
   auto store = ProjectStore::Open(path);
   ASSERT_TRUE(store.ok()) << store.status().message();
