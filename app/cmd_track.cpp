@@ -49,6 +49,18 @@ void ShowProgress(const Job& job, const std::atomic<bool>& done) {
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
 }
 
+// Shares of the run tasks' frames: tracked (forward, backward or fused), re-acquired, interpolated, lost.
+nlohmann::json Coverage(const TrackJobResult& r) {
+  const int64_t lost = r.num_lost_no_content + r.num_lost_not_found + r.num_lost_unreached;
+  const int64_t tracked = r.num_forward + r.num_backward + r.num_fused - r.num_reacquired;
+  const double total = static_cast<double>(tracked + r.num_reacquired + r.num_interpolated + lost);
+  auto share = [&](int64_t n) { return total > 0 ? static_cast<double>(n) / total : 0.0; };
+  return {{"tracked", share(tracked)},
+          {"reacquired", share(r.num_reacquired)},
+          {"interpolated", share(r.num_interpolated)},
+          {"lost", share(lost)}};
+}
+
 int RunTrack(const TrackCliOptions& o) {
   TrackJobOptions options;
   options.sequence = o.sequence;
@@ -98,6 +110,7 @@ int RunTrack(const TrackCliOptions& o) {
                         {"frames_written", r.frames_written},
                         {"seconds", r.seconds}};
     if (!r.message.empty()) t["message"] = r.message;
+    if (r.frames_lost > 0) t["frames_lost"] = r.frames_lost;
     tasks.push_back(t);
     if (r.failed) std::cerr << "twinlabel: task " << r.task.first << "-" << r.task.last << " failed: " << r.message
                             << std::endl;
@@ -113,6 +126,14 @@ int RunTrack(const TrackCliOptions& o) {
                               {"tracked_forward", result->num_forward},
                               {"tracked_backward", result->num_backward},
                               {"interpolated", result->num_interpolated},
+                              {"reacquired", result->num_reacquired},
+                              {"reacquisitions", result->reacquisitions},
+                              {"reacquire_attempts", result->reacquire_attempts},
+                              {"reacquire_ms_per_attempt", result->reacquire_ms_per_attempt},
+                              {"lost", {{"no_content", result->num_lost_no_content},
+                                        {"not_found", result->num_lost_not_found},
+                                        {"unreached", result->num_lost_unreached}}},
+                              {"coverage", Coverage(*result)},
                               {"mean_confidence", result->mean_confidence},
                               {"seconds", result->seconds},
                               {"frames_per_second", result->frames_per_second},

@@ -166,6 +166,9 @@ nlohmann::json PoseTrackToJson(const PoseTrack& track) {
   nlohmann::json frames = nlohmann::json::array();
   for (const PoseTrackFrame& f : track.frames) frames.push_back(FrameToJson(f));
   doc["frames"] = std::move(frames);
+  if (track.extra.is_object())
+    for (auto it = track.extra.begin(); it != track.extra.end(); ++it)
+      if (!doc.contains(it.key())) doc[it.key()] = it.value();
   return doc;
 }
 
@@ -182,6 +185,7 @@ Status WritePoseTrack(const std::string& path, const PoseTrack& track) {
     PoseTrack head;
     head.camera = track.camera;
     head.fps = track.fps;
+    head.extra = track.extra;
     const std::string text = PoseTrackToJson(head).dump(1);
     const std::string empty = "\n \"frames\": []";  // a top-level key: the only line that starts like this
     const size_t at = text.find(empty);

@@ -33,6 +33,20 @@ bool ParseInt(const std::string& text, int64_t* out) {
 
 }  // namespace
 
+const char* FrameStateName(const FramePose& pose) {
+  switch (pose.source) {
+    case PoseSource::kTrackedForward:
+    case PoseSource::kTrackedBackward:
+    case PoseSource::kFused: return pose.quality.reacquired ? "reacquired" : "tracked";
+    case PoseSource::kInterpolated: return "interpolated";
+    case PoseSource::kRegisteredIcp:
+    case PoseSource::kRegisteredLearned: return "registered";
+    case PoseSource::kImported: return "imported";
+    case PoseSource::kManual: return "keyframe";
+  }
+  return "tracked";
+}
+
 std::optional<PoseSelection> PoseSelectionFromName(const std::string& name) {
   if (name == "all") return PoseSelection::kAll;
   if (name == "keyframes") return PoseSelection::kKeyframes;
@@ -52,7 +66,9 @@ StatusOr<PoseTrack> ExportPoseTrack(const ProjectStore& store, const SequenceRec
       PoseTrackFrame& f = frames[p.frame];
       f.index = p.frame;
       f.cam_from_twin = p.cam_from_twin;
-      f.extra = {{"source", PoseSourceName(p.source)}, {"quality", QualityToJson(p.quality)}};
+      f.extra = {{"source", PoseSourceName(p.source)},
+                 {"quality", QualityToJson(p.quality)},
+                 {"state", FrameStateName(p)}};
     }
   }
   if (selection != PoseSelection::kTracked) {
@@ -63,7 +79,8 @@ StatusOr<PoseTrack> ExportPoseTrack(const ProjectStore& store, const SequenceRec
       f.index = k.frame;
       f.cam_from_twin = k.cam_from_twin;
       f.extra = {{"source", PoseSourceName(k.source)}, {"quality", nlohmann::json::object()},
-                 {"keyframe", true},                   {"author", k.author}};
+                 {"keyframe", true},                   {"author", k.author},
+                 {"state", "keyframe"}};
       if (!k.note.empty()) f.extra["note"] = k.note;
       if (k.phase != SurgicalPhase::kNone) f.extra["phase"] = SurgicalPhaseName(k.phase);
     }
@@ -71,6 +88,14 @@ StatusOr<PoseTrack> ExportPoseTrack(const ProjectStore& store, const SequenceRec
   PoseTrack track;
   track.camera = *camera;
   track.fps = sequence.fps;
+  if (selection != PoseSelection::kKeyframes) {
+    // The frames tracking gave no pose, so that a reader can tell a loss from a frame never tracked.
+    StatusOr<std::vector<TrackGap>> gaps = store.ReadTrackGaps(sequence.id);
+    if (!gaps.ok()) return gaps.status();
+    nlohmann::json list = nlohmann::json::array();
+    for (const TrackGap& g : *gaps) list.push_back({{"first", g.first}, {"last", g.last}, {"reason", g.reason}});
+    track.extra["gaps"] = std::move(list);
+  }
   track.frames.reserve(frames.size());
   for (auto& [index, frame] : frames) track.frames.push_back(std::move(frame));
   return track;

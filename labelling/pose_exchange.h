@@ -11,6 +11,11 @@
 
 namespace twinlabel {
 
+// The tracking state of a stored frame pose: "tracked" (frame-to-frame, either direction or fused), "reacquired"
+// (found again by re-acquisition after a loss), "interpolated", "registered", "imported" or "keyframe". Frames in a
+// tracking gap have no pose: exports list them under "gaps".
+const char* FrameStateName(const FramePose& pose);
+
 // Which poses an export holds.
 enum class PoseSelection {
   kAll,        // keyframes, and computed poses on the other frames

@@ -31,7 +31,27 @@ std::string SettingsDigest(const PropagationOptions& o) {
     << t.use_descriptors << "," << t.orb_features << "," << t.pnp.ransac_threshold_px << ","
     << t.view.raster_scale << "," << t.view.erode_px << "," << o.min_confidence << "," << o.max_lost_frames << ","
     << o.fusion.drift_correction << "," << o.fusion.interpolate_gaps;
+  const ViewDatabaseOptions& d = o.database;
+  s << ",reacquire-v1," << o.reacquire << "," << o.mask_static_overlay << "," << o.fusion.max_interpolated_frames
+    << "," << o.content.black_dark_fraction << "," << o.content.blank_contrast << "," << o.content.dark_level << ","
+    << d.orb_features << "," << d.max_views << "," << d.min_view_spacing << "," << d.min_view_confidence << ","
+    << d.shortlist << "," << d.match_ratio << "," << d.min_inliers << "," << d.min_inlier_share << ","
+    << d.max_median_px << "," << d.min_spread << "," << d.pnp.ransac_threshold_px << "," << o.overlay.still_share
+    << "," << o.overlay.min_edge;
   return s.str();
+}
+
+// Re-acquisition figures of the passes of one task.
+struct PassFigures {
+  int64_t reacquisitions = 0;
+  int64_t attempts = 0;
+  double ms = 0.0;
+};
+
+void AddPassFigures(const PropagationResult& pass, PassFigures& figures) {
+  figures.reacquisitions += pass.relocalisations;
+  figures.attempts += pass.reacquire_attempts;
+  figures.ms += pass.reacquire_ms;
 }
 
 // Frames processed by a task (both directions count for intervals): the unit of progress.
@@ -106,7 +126,12 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
   result.sequence_id = sequence->id;
   result.sequence_name = sequence->name;
   result.tasks_planned = static_cast<int>(tasks.size());
-  const std::string digest = SettingsDigest(options.propagation);
+  PropagationOptions propagation = options.propagation;
+  if (options.max_interpolation_s >= 0 && sequence->fps > 0) {
+    propagation.fusion.max_interpolated_frames =
+        static_cast<int>(std::floor(options.max_interpolation_s * sequence->fps + 1e-9));
+  }
+  const std::string digest = SettingsDigest(propagation);
   std::vector<std::string> signatures(tasks.size());
   std::vector<bool> to_run(tasks.size(), true);
   int64_t total_work = 0;
@@ -171,11 +196,16 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
         };
         std::vector<PropagatedPose> poses;
         std::vector<TrackArrival> arrivals;
+        std::vector<TrackGapSpan> gaps;
+        PassFigures stats;
         if (t.kind == TrackTaskKind::kInterval) {
           IntervalTrackingResult r = TrackInterval(frames, t.key0, pose_of(t.key0), t.key1, pose_of(t.key1), camera,
-                                                   twin, options.propagation, hooks);
+                                                   twin, propagation, hooks);
           if (!r.status.ok()) throw std::runtime_error(r.status.message());
           poses = std::move(r.fusion.poses);
+          gaps = r.fusion.gaps;
+          AddPassFigures(r.forward, stats);
+          AddPassFigures(r.backward, stats);
           arrivals = ArrivalsOfInterval(t.key0, pose_of(t.key0), t.key1, pose_of(t.key1), r.forward.poses,
                                         r.backward.poses, twin.Centroid(),
                                         std::max(1.0, 0.5 * twin.Bounds().Diagonal()));
@@ -185,10 +215,13 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
           const bool after = t.kind == TrackTaskKind::kAfter;
           const int64_t key = after ? t.key0 : t.key1;
           const int64_t end = after ? t.last : t.first;
-          StatusOr<std::vector<PropagatedPose>> r =
-              TrackOpenEnd(frames, key, pose_of(key), end, camera, twin, options.propagation, hooks);
+          StatusOr<OpenEndResult> r =
+              TrackOpenEnd(frames, key, pose_of(key), end, camera, twin, propagation, hooks);
           if (!r.ok()) throw std::runtime_error(r.status().message());
-          poses = std::move(*r);
+          poses = std::move(r->poses);
+          gaps = std::move(r->gaps);
+          AddPassFigures(r->track, stats);
+          if (!r->track.completed) report.message += "stopped: " + r->track.stop_reason + "; ";
         }
         if (job) job->Advance(TaskWork(t) - reported);
         std::vector<FramePose> rows;
@@ -199,6 +232,11 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
         const int64_t clear_first = std::max(t.first, options.from);
         const int64_t clear_last = std::min(t.last, options.to);
         const bool whole = t.first >= options.from && t.last <= options.to;
+        std::vector<TrackGap> gap_rows;
+        for (const TrackGapSpan& g : gaps) {
+          const int64_t a = std::max(g.first, clear_first), b = std::min(g.last, clear_last);
+          if (a <= b) gap_rows.push_back(TrackGap{a, b, GapReasonName(g.reason)});
+        }
         std::lock_guard<std::mutex> lock(write_mutex);
         Status written = store.RunInTransaction([&]() -> Status {
           for (PoseSource s : {PoseSource::kTrackedForward, PoseSource::kTrackedBackward, PoseSource::kFused,
@@ -212,12 +250,26 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
           if (!arrivals.empty()) {
             if (Status s = store.WriteTrackArrivals(sequence->id, arrivals); !s.ok()) return s;
           }
+          if (clear_first <= clear_last) {
+            if (Status s = store.ReplaceTrackGaps(sequence->id, clear_first, clear_last, gap_rows); !s.ok()) return s;
+          }
           if (whole) return store.SetSetting(TrackSignatureKey(sequence->id, t), signatures[i]);
           return Status::Ok();
         });
         if (!written.ok()) throw std::runtime_error(written.message());
         report.frames_written = static_cast<int64_t>(rows.size());
+        result.reacquisitions += stats.reacquisitions;
+        result.reacquire_attempts += stats.attempts;
+        result.reacquire_ms_per_attempt += stats.ms;  // a sum until the end of the run
+        for (const TrackGap& g : gap_rows) {
+          const int64_t n = g.last - g.first + 1;
+          report.frames_lost += n;
+          if (g.reason == "no_content") result.num_lost_no_content += n;
+          else if (g.reason == "unreached") result.num_lost_unreached += n;
+          else result.num_lost_not_found += n;
+        }
         for (const FramePose& r : rows) {
+          if (r.quality.reacquired) ++result.num_reacquired;
           switch (r.source) {
             case PoseSource::kTrackedForward: ++result.num_forward; break;
             case PoseSource::kTrackedBackward: ++result.num_backward; break;
@@ -252,6 +304,9 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
     result.frames_written += r.frames_written;
   }
   if (result.frames_written > 0) result.mean_confidence /= static_cast<double>(result.frames_written);
+  result.reacquire_ms_per_attempt =
+      result.reacquire_attempts > 0 ? result.reacquire_ms_per_attempt / static_cast<double>(result.reacquire_attempts)
+                                    : 0.0;
   result.tasks = std::move(reports);
   result.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
   result.frames_per_second = result.seconds > 0 ? static_cast<double>(covered) / result.seconds : 0.0;

@@ -29,6 +29,10 @@ struct TrackJobOptions {
   int threads = 1;
   // Re-track tasks even when their stored signature says they are up to date.
   bool force = false;
+  // Longest run of frames (seconds of the sequence's video) that fusion may bridge by interpolation between two
+  // tracked poses; it sets propagation.fusion.max_interpolated_frames from the sequence's frame rate. < 0: keep the
+  // propagation options' frame count.
+  double max_interpolation_s = 0.25;
   PropagationOptions propagation;
   bool Check() const;
 };
@@ -40,6 +44,7 @@ struct TrackTaskReport {
   bool failed = false;
   std::string message;   // failure, or why a direction stopped early
   int64_t frames_written = 0;
+  int64_t frames_lost = 0;  // frames of the task left without a pose (its gaps)
   double seconds = 0.0;
 };
 
@@ -53,6 +58,13 @@ struct TrackJobResult {
   int64_t frames_written = 0;
   // Written poses by provenance: tracked_forward, tracked_backward, fused, interpolated.
   int64_t num_forward = 0, num_backward = 0, num_fused = 0, num_interpolated = 0;
+  // Coverage of the run tasks' frames: posed by re-acquisition (the frame where the twin was found again), left
+  // without a pose by reason (no content: black or blank; not found; unreached), and re-acquisition events.
+  int64_t num_reacquired = 0;
+  int64_t num_lost_no_content = 0, num_lost_not_found = 0, num_lost_unreached = 0;
+  int64_t reacquisitions = 0;        // poses found again after a loss, over both directions
+  int64_t reacquire_attempts = 0;    // view-database searches
+  double reacquire_ms_per_attempt = 0.0;
   double mean_confidence = 0.0;  // over written poses
   double seconds = 0.0;
   double frames_per_second = 0.0;  // video frames covered by the run tasks per wall second

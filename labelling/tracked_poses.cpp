@@ -23,6 +23,7 @@ PoseQuality PoseQualityFromFrameQuality(const FrameQuality& quality) {
   q.visible_fraction = quality.visible_fraction;
   q.confidence = quality.confidence;
   if (quality.disagreement_mm >= 0) q.disagreement_mm = quality.disagreement_mm;
+  q.reacquired = quality.relocalised;
   return q;
 }
 

@@ -63,8 +63,23 @@ cv::Point2f FeatureTracker::ProjectRaw(const Rigid3& pose, const Eigen::Vector3d
   return cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
 }
 
+void FeatureTracker::SetExcluded(const cv::Mat& mask) {
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.cols != camera_.width || mask.rows != camera_.height))
+    throw std::invalid_argument("FeatureTracker::SetExcluded: a mask of the image's size is needed");
+  excluded_ = mask;
+  if (mask.empty()) return;
+  std::vector<Feature> kept;
+  for (const Feature& f : features_) {
+    const int x = std::clamp(static_cast<int>(std::lround(f.pixel.x)), 0, mask.cols - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(f.pixel.y)), 0, mask.rows - 1);
+    if (!mask.at<uint8_t>(y, x)) kept.push_back(f);
+  }
+  features_ = std::move(kept);
+}
+
 cv::Mat FeatureTracker::DetectionMask(const cv::Mat& gray) const {
   cv::Mat mask = view_.FeatureMask();
+  if (!excluded_.empty()) mask.setTo(cv::Scalar(0), excluded_);
   if (options_.min_intensity <= 0) return mask;
   cv::Mat dark;
   cv::threshold(gray, dark, options_.min_intensity - 1, 255, cv::THRESH_BINARY_INV);
@@ -143,19 +158,24 @@ void FeatureTracker::MakeAnchor(const cv::Mat& gray, Anchor& anchor) {
   }
 }
 
-FrameQuality FeatureTracker::Quality(int features, int inliers, double median_px, const Rigid3& pose) const {
+FrameQuality TrackingQuality(int features, int inliers, double median_px, double visible_fraction,
+                             const FeatureTrackerOptions& options) {
   FrameQuality q;
   q.features = features;
   q.inliers = inliers;
   q.inlier_ratio = features > 0 ? static_cast<double>(q.inliers) / features : 0.0;
   q.median_reprojection_px = median_px;
-  q.visible_fraction = view_.InViewFraction(pose);
-  const double c_count = std::min(1.0, static_cast<double>(q.inliers) / options_.good_inliers);
+  q.visible_fraction = visible_fraction;
+  const double c_count = std::min(1.0, static_cast<double>(q.inliers) / options.good_inliers);
   const double c_ratio = std::min(1.0, q.inlier_ratio / 0.7);
-  const double c_error = std::min(1.0, options_.good_reprojection_px / std::max(q.median_reprojection_px, 1e-9));
-  const double c_visible = std::min(1.0, q.visible_fraction / options_.good_visible_fraction);
+  const double c_error = std::min(1.0, options.good_reprojection_px / std::max(q.median_reprojection_px, 1e-9));
+  const double c_visible = std::min(1.0, q.visible_fraction / options.good_visible_fraction);
   q.confidence = std::clamp(c_count * c_ratio * c_error * c_visible, 0.0, 1.0);
   return q;
+}
+
+FrameQuality FeatureTracker::Quality(int features, int inliers, double median_px, const Rigid3& pose) const {
+  return TrackingQuality(features, inliers, median_px, view_.InViewFraction(pose), options_);
 }
 
 Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) {

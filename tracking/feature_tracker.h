@@ -79,6 +79,11 @@ struct FeatureTrackerOptions {
   bool Check() const;
 };
 
+// The quality figures and confidence of a pose from `features` correspondences of which `inliers` fit with a median
+// error of `median_px`, with `visible_fraction` of the twin in view (the tracker's confidence model).
+FrameQuality TrackingQuality(int features, int inliers, double median_px, double visible_fraction,
+                             const FeatureTrackerOptions& options);
+
 // Tracks one direction. Start at a frame with a known pose, then Step through consecutive frames (any
 // direction: the tracker only sees a stream of images).
 class FeatureTracker {
@@ -94,6 +99,10 @@ class FeatureTracker {
   // After a failure: finds the twin by descriptor matching around the last good pose; on success tracking
   // resumes from this image.
   StatusOr<TrackedPose> Relocalise(const cv::Mat& image, int64_t index);
+
+  // Pixels (0/255 CV_8U mask of the image's size, or empty) where no feature may be: a burned-in overlay. Features
+  // already inside it are dropped.
+  void SetExcluded(const cv::Mat& mask);
 
   const Rigid3& pose() const { return pose_; }
   size_t NumFeatures() const { return features_.size(); }
@@ -146,6 +155,7 @@ class FeatureTracker {
   int frames_since_refresh_ = 0;
   size_t detected_count_ = 0;  // features right after the last detection
   int frames_since_anchor_ = 0;
+  cv::Mat excluded_;  // see SetExcluded
   Anchor key_anchor_;
   Anchor recent_anchor_;
   bool started_ = false;

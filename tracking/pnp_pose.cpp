@@ -210,3 +210,42 @@ StatusOr<PnpResult> SolvePnpPose(const std::vector<Eigen::Vector3d>& points_in_t
 }
 
 }  // namespace twinlabel
+
+namespace twinlabel {
+
+StatusOr<PnpResult> SolvePnpPoseWithoutPrior(const std::vector<Eigen::Vector3d>& points_in_twin,
+                                             const std::vector<Eigen::Vector2d>& pixels, const Eigen::Matrix3d& K,
+                                             const PnpOptions& options) {
+  if (!options.Check()) throw std::invalid_argument("SolvePnpPoseWithoutPrior: invalid PnpOptions");
+  if (points_in_twin.size() != pixels.size()) throw std::invalid_argument("SolvePnpPoseWithoutPrior: size mismatch");
+  const int n = static_cast<int>(points_in_twin.size());
+  if (n < std::max(options.min_inliers, 6)) {
+    return Status::Error("too few correspondences for a pose (" + std::to_string(n) + ")");
+  }
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> image;
+  for (int i = 0; i < n; ++i) {
+    object.emplace_back(static_cast<float>(points_in_twin[i].x()), static_cast<float>(points_in_twin[i].y()),
+                        static_cast<float>(points_in_twin[i].z()));
+    image.emplace_back(static_cast<float>(pixels[i].x()), static_cast<float>(pixels[i].y()));
+  }
+  cv::Mat camera_matrix;
+  cv::eigen2cv(K, camera_matrix);
+  cv::Mat rvec, tvec;
+  std::vector<int> ransac_inliers;
+  const bool ok = cv::solvePnPRansac(object, image, camera_matrix, cv::noArray(), rvec, tvec, false,
+                                     options.ransac_iterations, static_cast<float>(options.ransac_threshold_px),
+                                     options.ransac_confidence, ransac_inliers, cv::SOLVEPNP_EPNP);
+  if (!ok || !cv::checkRange(rvec) || !cv::checkRange(tvec) ||
+      static_cast<int>(ransac_inliers.size()) < options.min_inliers) {
+    return Status::Error("no pose explains " + std::to_string(options.min_inliers) + " of the " + std::to_string(n) +
+                         " matches");
+  }
+  const Rigid3 start = PoseFromCv(rvec, tvec);
+  if (!start.IsValid() || start.translation.z() <= 0) return Status::Error("the pose found is behind the camera");
+  PnpOptions refine = options;
+  refine.prior_inlier_fraction_to_skip_ransac = 1e-9;  // the RANSAC pose is the prior: refine it, do not restart
+  return SolvePnpPose(points_in_twin, pixels, K, start, refine);
+}
+
+}  // namespace twinlabel

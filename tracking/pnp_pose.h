@@ -42,4 +42,10 @@ StatusOr<PnpResult> SolvePnpPose(const std::vector<Eigen::Vector3d>& points_in_t
                                  const std::vector<Eigen::Vector2d>& pixels, const Eigen::Matrix3d& K,
                                  const Rigid3& prior_cam_from_twin, const PnpOptions& options = {});
 
+// Estimates cam_from_twin with no prior pose (re-acquisition after a loss): EPnP RANSAC over all the
+// correspondences, then the same LM refinement as SolvePnpPose. Fails when too few correspondences agree.
+StatusOr<PnpResult> SolvePnpPoseWithoutPrior(const std::vector<Eigen::Vector3d>& points_in_twin,
+                                             const std::vector<Eigen::Vector2d>& pixels, const Eigen::Matrix3d& K,
+                                             const PnpOptions& options = {});
+
 }  // namespace twinlabel

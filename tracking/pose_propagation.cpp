@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <map>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -91,18 +93,64 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0;
+         max_cached_frames >= 1 && max_tracking_width >= 0 && content.Check() && database.Check() && overlay.Check();
 }
+
+TrackingMemory::TrackingMemory(const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options)
+    : database_(TrackingFrames(camera, options.max_tracking_width).camera(), twin, options.database),
+      overlay_(TrackingFrames(camera, options.max_tracking_width).camera().width,
+               TrackingFrames(camera, options.max_tracking_width).camera().height, options.overlay) {}
+
+namespace {
+
+// After a loss: local relocalisation around the last pose while the loss is short, then the view database with no
+// prior. A verified database pose restarts the tracker there.
+StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int64_t index, int lost_run,
+                              TrackingMemory* memory, const cv::Mat& excluded, const PropagationOptions& options,
+                              PropagationResult& result) {
+  std::string why;
+  if (lost_run <= options.max_lost_frames) {
+    StatusOr<TrackedPose> local = tracker.Relocalise(image, index);
+    if (local.ok() && local->quality.confidence >= options.min_confidence) return local;
+    why = local.ok() ? "relocalised with confidence " + std::to_string(local->quality.confidence)
+                     : local.status().message();
+  }
+  if (!memory) return Status::Error(why.empty() ? "lost" : why);
+  const auto t0 = std::chrono::steady_clock::now();
+  StatusOr<Reacquisition> found = memory->database().Reacquire(image, excluded);
+  result.reacquire_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ++result.reacquire_attempts;
+  if (!found.ok()) return Status::Error("frame " + std::to_string(index) + ": " + found.status().message());
+  if (Status started = tracker.Start(image, found->cam_from_twin); !started.ok())
+    return Status::Error("frame " + std::to_string(index) + ": re-acquired but " + started.message());
+  tracker.SetExcluded(excluded);
+  TrackedPose out;
+  out.index = index;
+  out.cam_from_twin = found->cam_from_twin;
+  out.quality = TrackingQuality(found->matches, found->inliers, found->median_px, found->visible_fraction,
+                                options.tracker);
+  out.quality.relocalised = true;
+  ++result.reacquisitions;
+  return out;
+}
+
+}  // namespace
 
 PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t end, const Rigid3& start_pose,
                             const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options,
-                            const PropagationHooks& hooks) {
+                            const PropagationHooks& hooks, TrackingMemory* memory) {
   if (!options.Check()) throw std::invalid_argument("Propagate: invalid PropagationOptions");
   PropagationResult result;
   if (start == end) {
     result.completed = true;
     return result;
   }
+  std::unique_ptr<TrackingMemory> own_memory;
+  if (options.reacquire && !memory) {
+    own_memory = std::make_unique<TrackingMemory>(camera, twin, options);
+    memory = own_memory.get();
+  }
+  if (!options.reacquire) memory = nullptr;
   const TrackingFrames prepare(camera, options.max_tracking_width);
   StatusOr<cv::Mat> first = frames(start);
   if (!first.ok()) {
@@ -110,9 +158,20 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     return result;
   }
   FeatureTracker tracker(prepare.camera(), twin, options.tracker);
-  if (Status started = tracker.Start(prepare.Prepare(*first), start_pose); !started.ok()) {
+  const cv::Mat first_image = prepare.Prepare(*first);
+  cv::Mat excluded;  // the learned overlay mask in use
+  if (memory && options.mask_static_overlay) {
+    excluded = memory->overlay().Mask();
+    tracker.SetExcluded(excluded);
+  }
+  if (Status started = tracker.Start(first_image, start_pose); !started.ok()) {
     result.stop_reason = "frame " + std::to_string(start) + ": " + started.message();
     return result;
+  }
+  if (memory) {
+    memory->overlay().Break();
+    if (options.mask_static_overlay) memory->overlay().Add(first_image);
+    memory->database().AddView(first_image, start_pose, start, /*keyframe=*/true, excluded);
   }
   const int64_t step = end > start ? 1 : -1;
   bool tracking = true;
@@ -130,18 +189,42 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
       return result;
     }
     const cv::Mat tracked_image = prepare.Prepare(*image);
-    StatusOr<TrackedPose> pose = tracking ? tracker.Step(tracked_image, i) : tracker.Relocalise(tracked_image, i);
+    bool has_content = true;
+    if (memory) {
+      const FrameContent content = MeasureFrameContent(tracked_image, options.content);
+      has_content = ClassifyFrameContent(content, options.content) == FrameContentClass::kContent;
+      if (!has_content) {
+        memory->overlay().Break();
+      } else if (options.mask_static_overlay) {
+        memory->overlay().Add(tracked_image);
+        if (memory->overlay().Mask().data != excluded.data) {
+          excluded = memory->overlay().Mask();
+          tracker.SetExcluded(excluded);
+        }
+      }
+    }
+    StatusOr<TrackedPose> pose = Status::Error("frame " + std::to_string(i) + ": no content (black or blank)");
+    if (has_content) {
+      pose = tracking ? tracker.Step(tracked_image, i)
+                      : Recover(tracker, tracked_image, i, lost_run + 1, memory, excluded, options, result);
+    }
     if (pose.ok()) pose->quality.median_reprojection_px *= prepare.factor();
-    if (pose.ok() && pose->quality.confidence >= options.min_confidence) {
+    // A verified re-acquisition is accepted whatever its confidence; tracked steps must reach min_confidence.
+    const bool accepted =
+        pose.ok() && (pose->quality.confidence >= options.min_confidence || (memory && pose->quality.relocalised));
+    if (accepted) {
       if (pose->quality.relocalised) ++result.relocalisations;
       result.poses.push_back(*pose);
       tracking = true;
       lost_run = 0;
+      if (memory && !pose->quality.relocalised && memory->database().WantsView(i, pose->quality.confidence))
+        memory->database().AddView(tracked_image, pose->cam_from_twin, i, /*keyframe=*/false, excluded);
     } else {
       ++result.lost_frames;
       ++lost_run;
       tracking = false;
-      if (lost_run > options.max_lost_frames) {
+      result.lost.push_back({i, has_content ? GapReason::kNotFound : GapReason::kNoContent});
+      if (!memory && lost_run > options.max_lost_frames) {
         result.stop_reason = pose.ok() ? "frame " + std::to_string(i) + ": confidence " +
                                              std::to_string(pose->quality.confidence) + " below threshold"
                                        : pose.status().message();
@@ -175,11 +258,13 @@ IntervalTrackingResult TrackInterval(const FrameSource& frames, int64_t k0, cons
   int64_t forward_done = 0;
   PropagationHooks forward_hooks = hooks;
   if (hooks.progress) forward_hooks.progress = [&](int64_t n) { forward_done = n; hooks.progress(n); };
-  result.forward = Propagate(forward_source, k0, k1, pose0, camera, twin, options, forward_hooks);
+  std::unique_ptr<TrackingMemory> memory;
+  if (options.reacquire) memory = std::make_unique<TrackingMemory>(camera, twin, options);
+  result.forward = Propagate(forward_source, k0, k1, pose0, camera, twin, options, forward_hooks, memory.get());
   PropagationHooks backward_hooks = hooks;
   if (hooks.progress) backward_hooks.progress = [&](int64_t n) { hooks.progress(forward_done + n); };
   if (!result.forward.cancelled) {
-    result.backward = Propagate(backward_source, k1, k0, pose1, camera, twin, options, backward_hooks);
+    result.backward = Propagate(backward_source, k1, k0, pose1, camera, twin, options, backward_hooks, memory.get());
   } else {
     result.backward.cancelled = true;
   }
@@ -194,25 +279,30 @@ IntervalTrackingResult TrackInterval(const FrameSource& frames, int64_t k0, cons
   tracks.pose1 = pose1;
   tracks.forward = result.forward.poses;
   tracks.backward = result.backward.poses;
+  for (const PropagationResult* pass : {&result.forward, &result.backward})
+    for (const LostFrame& l : pass->lost)
+      if (l.reason == GapReason::kNoContent) tracks.no_content.push_back(l.index);
   result.fusion = FuseInterval(tracks, options.fusion);
   return result;
 }
 
-StatusOr<std::vector<PropagatedPose>> TrackOpenEnd(const FrameSource& frames, int64_t key, const Rigid3& pose,
-                                                   int64_t end, const CameraModel& camera, const PatientTwin& twin,
-                                                   const PropagationOptions& options, const PropagationHooks& hooks) {
-  if (end == key) return std::vector<PropagatedPose>{};
-  PropagationResult track;
+StatusOr<OpenEndResult> TrackOpenEnd(const FrameSource& frames, int64_t key, const Rigid3& pose, int64_t end,
+                                     const CameraModel& camera, const PatientTwin& twin,
+                                     const PropagationOptions& options, const PropagationHooks& hooks) {
+  OpenEndResult out;
+  if (end == key) return out;
   if (end > key) {
-    track = Propagate(frames, key, end, pose, camera, twin, options, hooks);
+    out.track = Propagate(frames, key, end, pose, camera, twin, options, hooks);
   } else {
     const TrackingFrames prepare(camera, options.max_tracking_width);
     ReverseFrameCache cache(frames, prepare, end, key, options.max_cached_frames);
     const FrameSource backward_source = [&](int64_t index) { return cache.Get(index); };
-    track = Propagate(backward_source, key, end, pose, camera, twin, options, hooks);
+    out.track = Propagate(backward_source, key, end, pose, camera, twin, options, hooks);
   }
-  if (track.cancelled) return Status::Error("cancelled");
-  return OpenEndPoses(track.poses, end > key);
+  if (out.track.cancelled) return Status::Error("cancelled");
+  out.poses = OpenEndPoses(out.track.poses, end > key);
+  out.gaps = OpenEndGaps(out.track.poses, out.track.lost, std::min(key + 1, end), std::max(key - 1, end));
+  return out;
 }
 
 }  // namespace twinlabel

@@ -13,8 +13,11 @@
 #include "core/status.h"
 #include "core/twin.h"
 #include "tracking/feature_tracker.h"
+#include "tracking/frame_content.h"
+#include "tracking/static_overlay.h"
 #include "tracking/track_fusion.h"
 #include "tracking/track_types.h"
+#include "tracking/view_database.h"
 
 namespace twinlabel {
 
@@ -27,8 +30,18 @@ struct PropagationOptions {
   FusionOptions fusion;  // its pivot and radius are replaced by the twin's centroid and half bounding-box diagonal
   // Frames whose confidence falls below this are not given a pose and count as lost.
   double min_confidence = 0.3;
-  // Consecutive lost frames (relocalisation tried on each) after which a direction stops.
+  // Re-acquisition: a direction never gives up. Frames without content (black, blank) get no pose; after a loss,
+  // every frame with content is searched for the twin (local relocalisation around the last pose during the first
+  // max_lost_frames lost frames, and the view database with no prior on every one) until it is found again and
+  // verified. Off: a direction stops after max_lost_frames consecutive lost frames (the earlier behaviour).
+  bool reacquire = true;
+  // Consecutive lost frames with local relocalisation (and, without re-acquisition, after which a direction stops).
   int max_lost_frames = 15;
+  // Learn a burned-in overlay (static pixels on strong edges) and keep features and matches off it.
+  bool mask_static_overlay = true;
+  FrameContentOptions content;
+  ViewDatabaseOptions database;
+  StaticOverlayOptions overlay;
   // Grey frames kept in memory for the backward pass of an interval; longer ranges are re-decoded in chunks.
   int max_cached_frames = 400;
   // Videos wider than this are tracked at half size (or a quarter, ...): the image-sized work (pyramids, twin
@@ -47,18 +60,38 @@ struct PropagationHooks {
 
 struct PropagationResult {
   std::vector<TrackedPose> poses;  // in the order tracked (start excluded)
+  std::vector<LostFrame> lost;     // frames without a pose, in the order stepped, with why
   bool completed = false;          // reached `end`
   bool cancelled = false;
   std::string stop_reason;         // why it stopped early
   int lost_frames = 0;             // frames without a pose before it stopped or completed
-  int relocalisations = 0;
+  int relocalisations = 0;         // poses found again after a loss (local relocalisation or the view database)
+  int reacquisitions = 0;          // of which by the view database
+  double reacquire_ms = 0.0;       // time spent searching for the twin after losses (view database)
+  int reacquire_attempts = 0;
+};
+
+// What the passes over one stretch of video share: the view database that re-acquisition matches against and
+// the learned overlay mask. TrackInterval gives one to both its directions, so the backward pass can re-acquire
+// from views the forward pass stored.
+class TrackingMemory {
+ public:
+  // `camera` is the video's camera; views are kept at the tracking size (see max_tracking_width).
+  TrackingMemory(const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options);
+  ViewDatabase& database() { return database_; }
+  StaticOverlay& overlay() { return overlay_; }
+
+ private:
+  ViewDatabase database_;
+  StaticOverlay overlay_;
 };
 
 // Tracks from frame `start` (pose known) to `end` inclusive, one frame at a time towards `end` (either
 // direction). Frames are requested from `frames` in stepping order.
+// With re-acquisition on, `memory` (made here when null) holds the views it adds and matches against.
 PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t end, const Rigid3& start_pose,
                             const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options,
-                            const PropagationHooks& hooks = {});
+                            const PropagationHooks& hooks = {}, TrackingMemory* memory = nullptr);
 
 struct IntervalTrackingResult {
   PropagationResult forward;
@@ -73,9 +106,15 @@ IntervalTrackingResult TrackInterval(const FrameSource& frames, int64_t k0, cons
                                      const Rigid3& pose1, const CameraModel& camera, const PatientTwin& twin,
                                      const PropagationOptions& options, const PropagationHooks& hooks = {});
 
+struct OpenEndResult {
+  std::vector<PropagatedPose> poses;  // increasing frame order
+  std::vector<TrackGapSpan> gaps;     // frames of the open end without a pose
+  PropagationResult track;
+};
+
 // Tracks from keyframe `key` to `end` (before the first keyframe: end < key; after the last: end > key), one
-// direction only, stopping when quality falls below the threshold; poses as tracked_forward/backward.
-StatusOr<std::vector<PropagatedPose>> TrackOpenEnd(const FrameSource& frames, int64_t key, const Rigid3& pose,
+// direction only; poses as tracked_forward/backward, the frames it gave no pose as gaps.
+StatusOr<OpenEndResult> TrackOpenEnd(const FrameSource& frames, int64_t key, const Rigid3& pose,
                                                    int64_t end, const CameraModel& camera, const PatientTwin& twin,
                                                    const PropagationOptions& options,
                                                    const PropagationHooks& hooks = {});

@@ -51,7 +51,8 @@ PreparedTrack PrepareTrack(const std::vector<TrackedPose>& track, int64_t near_k
 }  // namespace
 
 bool FusionOptions::Check() const {
-  return max_correction_mm >= 0 && max_correction_rad >= 0 && interpolated_confidence >= 0 &&
+  return max_correction_mm >= 0 && max_correction_rad >= 0 && max_interpolated_frames >= -1 &&
+         interpolated_confidence >= 0 &&
          interpolated_confidence <= 1 && disagreement_scale_mm > 0 && twin_radius_mm > 0 && pivot_in_twin.allFinite();
 }
 
@@ -119,13 +120,21 @@ IntervalFusionResult FuseInterval(const IntervalTracks& tracks, const FusionOpti
     slots[static_cast<size_t>(i - tracks.k0 - 1)] = out;
   }
 
-  if (options.interpolate_gaps) {
-    // Each run of empty slots is bridged between the pose before it (or k0) and the pose after it (or k1).
-    size_t i = 0;
-    while (i < slots.size()) {
-      if (slots[i]) { ++i; continue; }
-      size_t j = i;
-      while (j < slots.size() && !slots[j]) ++j;
+  std::vector<char> blank(slots.size(), 0);
+  for (int64_t f : tracks.no_content)
+    if (f > tracks.k0 && f < tracks.k1) blank[static_cast<size_t>(f - tracks.k0 - 1)] = 1;
+  std::vector<LostFrame> lost;
+  // Each run of empty slots is bridged between the pose before it (or k0) and the pose after it (or k1) when it is
+  // short and every frame in it has content; otherwise its frames are lost.
+  size_t i = 0;
+  while (i < slots.size()) {
+    if (slots[i]) { ++i; continue; }
+    size_t j = i;
+    bool has_blank = false;
+    while (j < slots.size() && !slots[j]) has_blank |= blank[j++] != 0;
+    const bool short_run = options.max_interpolated_frames < 0 ||
+                           static_cast<int64_t>(j - i) <= static_cast<int64_t>(options.max_interpolated_frames);
+    if (options.interpolate_gaps && short_run && !has_blank) {
       const int64_t left_index = tracks.k0 + static_cast<int64_t>(i);  // frame before the gap
       const int64_t right_index = tracks.k0 + static_cast<int64_t>(j) + 1;  // frame after the gap
       const Rigid3 left = i == 0 ? tracks.pose0 : slots[i - 1]->cam_from_twin;
@@ -141,9 +150,14 @@ IntervalFusionResult FuseInterval(const IntervalTracks& tracks, const FusionOpti
         slots[g] = out;
         ++result.num_interpolated;
       }
-      i = j;
+    } else {
+      for (size_t g = i; g < j; ++g)
+        lost.push_back({tracks.k0 + static_cast<int64_t>(g) + 1, blank[g] ? GapReason::kNoContent : GapReason::kNotFound});
     }
+    i = j;
   }
+  result.num_lost = static_cast<int>(lost.size());
+  result.gaps = GapSpans(lost);
   for (auto& slot : slots) {
     if (slot) result.poses.push_back(*slot);
   }
@@ -163,6 +177,21 @@ std::vector<PropagatedPose> OpenEndPoses(const std::vector<TrackedPose>& track, 
   }
   std::sort(out.begin(), out.end(), [](const PropagatedPose& a, const PropagatedPose& b) { return a.index < b.index; });
   return out;
+}
+
+std::vector<TrackGapSpan> OpenEndGaps(const std::vector<TrackedPose>& track, const std::vector<LostFrame>& lost,
+                                      int64_t first, int64_t last) {
+  std::map<int64_t, GapReason> reason;
+  for (int64_t f = first; f <= last; ++f) reason[f] = GapReason::kUnreached;
+  for (const TrackedPose& p : track) reason.erase(p.index);
+  for (const LostFrame& l : lost) {
+    auto it = reason.find(l.index);
+    if (it != reason.end()) it->second = l.reason;
+  }
+  std::vector<LostFrame> frames;
+  frames.reserve(reason.size());
+  for (const auto& [index, r] : reason) frames.push_back({index, r});
+  return GapSpans(frames);
 }
 
 }  // namespace twinlabel

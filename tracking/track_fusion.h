@@ -18,6 +18,10 @@ struct FusionOptions {
   double max_correction_rad = 0.35;
   // Fill frames that neither direction reached by SE(3) interpolation between the nearest poses on both sides.
   bool interpolate_gaps = true;
+  // Runs of at most this many frames with content that neither direction posed are interpolated (0.25 s at 60 fps:
+  // a blur burst, a brief occlusion); longer runs, and any run holding a frame with no content (black, blank),
+  // stay without a pose and become gaps. -1: no limit (still never across frames without content).
+  int max_interpolated_frames = 15;
   // Confidence given to interpolated poses.
   double interpolated_confidence = 0.1;
   // Forward/backward disagreement (mm at the twin's radius) that halves a fused frame's confidence.
@@ -45,6 +49,8 @@ struct IntervalTracks {
   Rigid3 pose1;
   std::vector<TrackedPose> forward;
   std::vector<TrackedPose> backward;
+  // Frames either direction found without content (black or blank): they never get a pose.
+  std::vector<int64_t> no_content;
 };
 
 struct IntervalFusionResult {
@@ -58,14 +64,23 @@ struct IntervalFusionResult {
   int num_forward_only = 0;
   int num_backward_only = 0;
   int num_interpolated = 0;
+  // Frames strictly between k0 and k1 left without a pose, as spans with their reason; num_lost counts them.
+  std::vector<TrackGapSpan> gaps;
+  int num_lost = 0;
 };
 
 // Fuses the tracks of one interval. Frames with both tracks are `fused`, frames with one are `tracked_forward`
-// or `tracked_backward`, frames with none are `interpolated` (when enabled) between their nearest neighbours.
+// or `tracked_backward`; a short run with neither is `interpolated` (when enabled) between its neighbours, unless it
+// holds a frame without content; what is left is a gap.
 IntervalFusionResult FuseInterval(const IntervalTracks& tracks, const FusionOptions& options);
 
 // Poses of an open end (before the first or after the last keyframe): the one track as it is, with provenance
 // tracked_forward (forward = true) or tracked_backward. Never extrapolated past where tracking stopped.
 std::vector<PropagatedPose> OpenEndPoses(const std::vector<TrackedPose>& track, bool forward);
+
+// The gaps of an open end covering frames first..last: the track's lost frames with their reasons, and the frames
+// it never reached (it stopped early) as `unreached`.
+std::vector<TrackGapSpan> OpenEndGaps(const std::vector<TrackedPose>& track, const std::vector<LostFrame>& lost,
+                                      int64_t first, int64_t last);
 
 }  // namespace twinlabel

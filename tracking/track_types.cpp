@@ -21,4 +21,25 @@ std::optional<PoseProvenance> ProvenanceFromName(const std::string& name) {
   return std::nullopt;
 }
 
+const char* GapReasonName(GapReason reason) {
+  switch (reason) {
+    case GapReason::kNoContent: return "no_content";
+    case GapReason::kNotFound: return "not_found";
+    case GapReason::kUnreached: return "unreached";
+  }
+  return "not_found";
+}
+
+std::vector<TrackGapSpan> GapSpans(const std::vector<LostFrame>& frames) {
+  std::vector<TrackGapSpan> out;
+  for (const LostFrame& f : frames) {
+    if (!out.empty() && out.back().reason == f.reason && out.back().last + 1 == f.index) {
+      out.back().last = f.index;
+    } else {
+      out.push_back({f.index, f.index, f.reason});
+    }
+  }
+  return out;
+}
+
 }  // namespace twinlabel

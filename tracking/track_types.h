@@ -36,6 +36,29 @@ struct TrackedPose {
   FrameQuality quality;
 };
 
+// Why a frame got no pose: nothing to see in the image (black or blank: scope out, lens covered), the twin was
+// lost and not found again (out of view, occluded, smoke, too blurred to match), or tracking never got there (an
+// open end beyond where its direction stopped).
+enum class GapReason { kNoContent, kNotFound, kUnreached };
+// "no_content", "not_found", "unreached".
+const char* GapReasonName(GapReason reason);
+
+// A frame a tracking direction gave no pose, and why.
+struct LostFrame {
+  int64_t index = 0;
+  GapReason reason = GapReason::kNotFound;
+};
+
+// Frames first..last (inclusive) without a pose, for one reason.
+struct TrackGapSpan {
+  int64_t first = 0;
+  int64_t last = 0;
+  GapReason reason = GapReason::kNotFound;
+};
+
+// Maximal spans of equal reason from frames in increasing order (consecutive frames of one reason join).
+std::vector<TrackGapSpan> GapSpans(const std::vector<LostFrame>& frames);
+
 // A propagated pose ready to store: pose, provenance and quality (confidence 0..1).
 struct PropagatedPose {
   int64_t index = 0;

@@ -24,6 +24,7 @@ void DrawHelpOverlay(AppState& app) {
       {"Home / End", "first / last frame"},
       {"PageUp / PageDown", "previous / next keyframe"},
       {"N / Shift+N", "next / previous open anomaly flag (Review tab)"},
+      {"G / Shift+G", "next / previous tracking gap (frames left without a pose)"},
       {"K", "toggle a keyframe at this frame with the current pose"},
       {"Ctrl+Z / Ctrl+Shift+Z", "undo / redo (a whole drag is one step)"},
       {"F", "fit the image in the viewport"},

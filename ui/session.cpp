@@ -187,8 +187,24 @@ Status Session::Reload() {
   for (KeyframeRecord& k : *keyframes) keyframes_[k.frame] = std::move(k);
   frame_poses_.clear();
   for (FramePose& p : *poses) frame_poses_[p.frame] = std::move(p);
+  auto gaps = store_->ReadTrackGaps(sequence_.id);
+  if (!gaps.ok()) return gaps.status();
+  gaps_ = std::move(*gaps);
   RefreshWorkingPose();
   return ReloadAnomalies();
+}
+
+std::optional<int64_t> Session::NextGap(int64_t frame) const {
+  for (const TrackGap& g : gaps_)
+    if (g.first > frame) return g.first;
+  return std::nullopt;
+}
+
+std::optional<int64_t> Session::PrevGap(int64_t frame) const {
+  std::optional<int64_t> out;
+  for (const TrackGap& g : gaps_)
+    if (g.first < frame) out = g.first;
+  return out;
 }
 
 StatusOr<bool> Session::ReloadIfChangedElsewhere() {

@@ -66,6 +66,11 @@ class Session {
   StatusOr<bool> ReloadIfChangedElsewhere();
   const std::map<int64_t, KeyframeRecord>& keyframes() const { return keyframes_; }
   const std::map<int64_t, FramePose>& frame_poses() const { return frame_poses_; }
+  // Spans tracking left without a pose (black or blank frames, the twin lost), ordered by first frame.
+  const std::vector<TrackGap>& gaps() const { return gaps_; }
+  // The first frame of the next (previous) gap after (before) `frame`.
+  std::optional<int64_t> NextGap(int64_t frame) const;
+  std::optional<int64_t> PrevGap(int64_t frame) const;
   // Keyframe pose, else stored frame pose of a frame.
   std::optional<Rigid3> StoredPose(int64_t frame) const;
 
@@ -135,6 +140,7 @@ class Session {
   std::vector<LoadProblem> problems_;
   std::map<int64_t, KeyframeRecord> keyframes_;
   std::map<int64_t, FramePose> frame_poses_;
+  std::vector<TrackGap> gaps_;
   std::string video_path_;
   Eigen::Vector3d twin_centroid_ = Eigen::Vector3d::Zero();
   std::vector<AnomalyRecord> anomalies_;

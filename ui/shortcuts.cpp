@@ -85,7 +85,16 @@ void HandleShortcuts(AppState& app) {
       app.Flash("no open flags (Review tab: Run check)");
     }
   }
-    if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
+  if (Pressed(GLFW_KEY_G)) {
+    const std::optional<int64_t> gap = shift ? s.PrevGap(f) : s.NextGap(f);
+    if (gap) {
+      GoToFrame(app, *gap);
+      app.Flash("tracking gap at frame " + std::to_string(*gap));
+    } else {
+      app.Flash("no tracking gap " + std::string(shift ? "before" : "after") + " this frame");
+    }
+  }
+  if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
   if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;
   for (int i = 0; i < 9; ++i) {
     if (!Pressed(GLFW_KEY_1 + i, false) || i >= static_cast<int>(app.styles.size())) continue;

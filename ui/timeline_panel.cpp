@@ -34,6 +34,12 @@ void Transport(AppState& app) {
   ImGui::SameLine();
   if (ImGui::Button("K>")) if (auto k = s.NextKeyframe(f)) GoToFrame(app, *k);
   ImGui::SameLine();
+  if (ImGui::Button("<G")) if (auto g = s.PrevGap(f)) GoToFrame(app, *g);
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("previous tracking gap (Shift+G)");
+  ImGui::SameLine();
+  if (ImGui::Button("G>")) if (auto g = s.NextGap(f)) GoToFrame(app, *g);
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("next tracking gap: frames left without a pose (G)");
+  ImGui::SameLine();
   if (ImGui::Button(">|")) GoToFrame(app, n - 1);
   ImGui::SameLine();
   ImGui::SetNextItemWidth(110);
@@ -100,6 +106,19 @@ void DrawTimelinePanel(AppState& app) {
     else if (auto p = poses.lower_bound(a); p != poses.end() && p->first <= b) color = ProvenanceColor(p->second.source);
     if (color) dl->AddRectFilled(ImVec2(origin.x + px, cov_y0), ImVec2(origin.x + px + 1, cov_y1), color);
   }
+  // Tracking gaps over the coverage lane: black for frames without content (scope out), red where the twin was
+  // lost and not found again; re-acquired frames as yellow ticks.
+  for (const TrackGap& g : s.gaps()) {
+    if (g.last < t.view_first || g.first > t.view_last) continue;
+    const float x0 = x_of(static_cast<double>(g.first)), x1 = std::max(x_of(g.last + 1.0), x0 + 1.0f);
+    const ImU32 color = g.reason == "no_content" ? IM_COL32(8, 8, 8, 255) : IM_COL32(215, 45, 45, 255);
+    dl->AddRectFilled(ImVec2(x0, cov_y0), ImVec2(x1, cov_y1), color);
+  }
+  for (auto p = poses.lower_bound(t.view_first); p != poses.end() && p->first <= t.view_last; ++p) {
+    if (!p->second.quality.reacquired) continue;
+    const float x = x_of(p->first + 0.5);
+    dl->AddLine(ImVec2(x, cov_y0 - 3), ImVec2(x, cov_y1), IM_COL32(250, 220, 40, 255), 2.0f);
+  }
   // Keyframe markers (diamonds).
   const float mk_y = cov_y1 + marker_h * 0.5f + 2;
   for (auto it = keys.lower_bound(t.view_first); it != keys.end() && it->first <= t.view_last; ++it) {
@@ -128,8 +147,12 @@ void DrawTimelinePanel(AppState& app) {
   }
   if (hovered) {
     const int64_t f = std::clamp<int64_t>(frame_of(io.MousePos.x), 0, n - 1);
-    ImGui::SetTooltip("frame %lld  %s%s", static_cast<long long>(f), FormatTime(f / s.fps()).c_str(),
-                      keys.count(f) ? "  (keyframe)" : "");
+    const char* state = "";
+    for (const TrackGap& g : s.gaps())
+      if (f >= g.first && f <= g.last) state = g.reason == "no_content" ? "  (no content: no pose)" : "  (lost: no pose)";
+    if (auto p = poses.find(f); p != poses.end() && p->second.quality.reacquired) state = "  (re-acquired)";
+    ImGui::SetTooltip("frame %lld  %s%s%s", static_cast<long long>(f), FormatTime(f / s.fps()).c_str(),
+                      keys.count(f) ? "  (keyframe)" : "", state);
     if (io.MouseWheel != 0) {
       const double factor = io.MouseWheel > 0 ? 0.8 : 1.25;
       const double new_span = std::clamp(span * factor, 10.0, static_cast<double>(n));

@@ -127,7 +127,17 @@ TEST(FusionTracking, GapsAreInterpolatedAndProvenanceIsKept) {
   tracks.forward.resize(50);  // frames 1..50
   tracks.backward = DriftingTrack(100, 0, zero, 0.7, 6);
   tracks.backward.resize(30);  // frames 99..70
-  const IntervalFusionResult fused = FuseInterval(tracks, Options());
+  // 19 frames, longer than the default limit (15: 0.25 s at 60 fps): a gap of frames the twin was not found in.
+  const IntervalFusionResult limited = FuseInterval(tracks, Options());
+  EXPECT_EQ(limited.num_interpolated, 0);
+  EXPECT_EQ(limited.num_lost, 19);
+  ASSERT_EQ(limited.gaps.size(), 1u);
+  EXPECT_EQ(limited.gaps[0].first, 51);
+  EXPECT_EQ(limited.gaps[0].last, 69);
+  EXPECT_EQ(limited.gaps[0].reason, GapReason::kNotFound);
+  FusionOptions longer = Options();
+  longer.max_interpolated_frames = 20;
+  const IntervalFusionResult fused = FuseInterval(tracks, longer);
   EXPECT_FALSE(fused.forward_reached);
   EXPECT_FALSE(fused.backward_reached);
   EXPECT_EQ(fused.num_forward_only, 50);

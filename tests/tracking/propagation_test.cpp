@@ -123,7 +123,8 @@ TEST(Propagation, OccludedFramesAreAccurateOrFlagged) {
   double seconds = 0;
   const IntervalTrackingResult r = RunInterval(scene, 0, 150, &seconds);
   ASSERT_TRUE(r.status.ok()) << r.status.message();
-  ASSERT_EQ(r.fusion.poses.size(), 149u);
+  // Every frame is posed or, when the twin could not be found again soon enough, part of a gap.
+  ASSERT_EQ(static_cast<int>(r.fusion.poses.size()) + r.fusion.num_lost, 149);
   int flagged = 0;
   std::vector<PropagatedPose> occluded;
   for (const PropagatedPose& p : r.fusion.poses) {
@@ -166,26 +167,33 @@ TEST(Propagation, OpenEndTracksBackwardOnlyAndStopsWhereTheVideoGoesBlank) {
   o.seed = 9;
   TrackingScene scene = MakeTrackingScene(o);
   // Backward from keyframe 60 to frame 0: one direction, tracked_backward.
-  StatusOr<std::vector<PropagatedPose>> before =
+  StatusOr<OpenEndResult> before_result =
       TrackOpenEnd(SceneFrames(scene), 60, scene.gt[60], 0, scene.camera, scene.twin, PropagationOptions());
-  ASSERT_TRUE(before.ok()) << before.status().message();
+  ASSERT_TRUE(before_result.ok()) << before_result.status().message();
+  const std::vector<PropagatedPose>* before = &before_result->poses;
   ASSERT_EQ(before->size(), 60u);
   EXPECT_EQ(before->front().index, 0);
   EXPECT_EQ(before->back().index, 59);
+  EXPECT_TRUE(before_result->gaps.empty());
   for (const PropagatedPose& p : *before) EXPECT_EQ(p.provenance, PoseProvenance::kTrackedBackward);
   EXPECT_LE(Measure(scene, *before).mean_mm, 2.0);
 
   // Forward from keyframe 20 into frames that carry no image: it must stop, not invent poses.
   for (size_t i = 70; i < scene.frames.size(); ++i) scene.frames[i].setTo(cv::Scalar(90));
-  StatusOr<std::vector<PropagatedPose>> after =
+  StatusOr<OpenEndResult> after_result =
       TrackOpenEnd(SceneFrames(scene), 20, scene.gt[20], 100, scene.camera, scene.twin, PropagationOptions());
-  ASSERT_TRUE(after.ok()) << after.status().message();
+  ASSERT_TRUE(after_result.ok()) << after_result.status().message();
+  const std::vector<PropagatedPose>* after = &after_result->poses;
   ASSERT_FALSE(after->empty());
   EXPECT_GE(after->back().index, 60);
   for (const PropagatedPose& p : *after) {
     EXPECT_LT(p.index, 70) << "a pose was invented for a blank frame";
     EXPECT_EQ(p.provenance, PoseProvenance::kTrackedForward);
   }
+  // The blank frames are a gap without content.
+  ASSERT_FALSE(after_result->gaps.empty());
+  EXPECT_EQ(after_result->gaps.back().last, 100);
+  EXPECT_EQ(after_result->gaps.back().reason, GapReason::kNoContent);
 }
 
 TEST(Propagation, StartFailsWhenTheTwinIsOutsideTheImage) {
