@@ -61,6 +61,7 @@ FrameContent MeasureFrameContent(const cv::Mat& image, const FrameContentOptions
     return 255.0;
   };
   c.contrast = percentile(0.95) - percentile(0.05);
+  c.spread = percentile(0.90) - percentile(0.10);
   if (grey.rows >= 3 && grey.cols >= 3) {
     cv::Mat laplacian;
     cv::Laplacian(grey, laplacian, CV_16S, 1);
@@ -80,7 +81,7 @@ const char* FrameContentClassName(FrameContentClass c) {
 
 FrameContentClass ClassifyFrameContent(const FrameContent& content, const FrameContentOptions& options) {
   if (content.dark_fraction >= options.black_dark_fraction) return FrameContentClass::kBlack;
-  if (content.contrast <= options.blank_contrast) return FrameContentClass::kBlank;
+  if (content.spread <= options.blank_contrast) return FrameContentClass::kBlank;
   return FrameContentClass::kContent;
 }
 

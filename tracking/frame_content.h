@@ -13,6 +13,7 @@ struct FrameContent {
   double dark_fraction = 0.0;    // share of pixels at or below `dark_level`
   double bright_fraction = 0.0;  // share of pixels at or above `bright_level`
   double contrast = 0.0;         // 95th minus 5th percentile of the grey levels
+  double spread = 0.0;           // 90th minus 10th percentile (blind to a burned-in overlay of a few % of the image)
   double sharpness = 0.0;        // mean absolute Laplacian of the reduced image (falls with blur and haze)
 };
 
@@ -21,9 +22,10 @@ struct FrameContentOptions {
   int work_width = 160;
   int dark_level = 16;
   int bright_level = 245;
-  // Nothing to see: almost every pixel dark (scope out, black frame) ...
-  double black_dark_fraction = 0.97;
-  // ... or a near-uniform image at any level (lens against tissue or gauze, white balance card, blank feed).
+  // Nothing to see: almost every pixel dark (scope out, black frame; a burned-in console may cover the rest) ...
+  double black_dark_fraction = 0.9;
+  // ... or a near-uniform image at any level (lens against tissue or gauze, white balance card, blank feed): the
+  // 10-90 % percentile spread at most this.
   double blank_contrast = 12.0;
   bool Check() const;
 };

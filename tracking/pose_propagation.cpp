@@ -93,7 +93,8 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0 && content.Check() && database.Check() && overlay.Check();
+         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && content.Check() &&
+         database.Check() && overlay.Check();
 }
 
 TrackingMemory::TrackingMemory(const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options)
@@ -103,10 +104,12 @@ TrackingMemory::TrackingMemory(const CameraModel& camera, const PatientTwin& twi
 
 namespace {
 
-// After a loss: local relocalisation around the last pose while the loss is short, then the view database with no
-// prior. A verified database pose restarts the tracker there.
+// After a loss: local relocalisation around the last pose while the loss is short (lost_run frames so far), then
+// the view database with no prior, less often as the loss goes on (content_run: lost frames with content so far).
+// A verified database pose restarts the tracker there.
 StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int64_t index, int lost_run,
-                              TrackingMemory* memory, const cv::Mat& excluded, const PropagationOptions& options,
+                              int content_run, TrackingMemory* memory, const cv::Mat& excluded,
+                              const PropagationOptions& options,
                               PropagationResult& result) {
   std::string why;
   if (lost_run <= options.max_lost_frames) {
@@ -116,6 +119,9 @@ StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int
                      : local.status().message();
   }
   if (!memory) return Status::Error(why.empty() ? "lost" : why);
+  const int stride = content_run <= 10 ? 1 : std::min(content_run <= 40 ? 2 : options.max_reacquire_stride,
+                                                      options.max_reacquire_stride);
+  if (content_run % stride != 0) return Status::Error("frame " + std::to_string(index) + ": not searched (long loss)");
   const auto t0 = std::chrono::steady_clock::now();
   StatusOr<Reacquisition> found = memory->database().Reacquire(image, excluded);
   result.reacquire_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -175,7 +181,8 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
   }
   const int64_t step = end > start ? 1 : -1;
   bool tracking = true;
-  int lost_run = 0;
+  int lost_run = 0;     // consecutive frames without a pose
+  int content_run = 0;  // of which with content
   int64_t done = 0;
   for (int64_t i = start + step;; i += step) {
     if (hooks.cancel && hooks.cancel->load()) {
@@ -206,7 +213,8 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     StatusOr<TrackedPose> pose = Status::Error("frame " + std::to_string(i) + ": no content (black or blank)");
     if (has_content) {
       pose = tracking ? tracker.Step(tracked_image, i)
-                      : Recover(tracker, tracked_image, i, lost_run + 1, memory, excluded, options, result);
+                      : Recover(tracker, tracked_image, i, lost_run + 1, content_run + 1, memory, excluded, options,
+                                result);
     }
     if (pose.ok()) pose->quality.median_reprojection_px *= prepare.factor();
     // A verified re-acquisition is accepted whatever its confidence; tracked steps must reach min_confidence.
@@ -217,11 +225,13 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
       result.poses.push_back(*pose);
       tracking = true;
       lost_run = 0;
+      content_run = 0;
       if (memory && !pose->quality.relocalised && memory->database().WantsView(i, pose->quality.confidence))
         memory->database().AddView(tracked_image, pose->cam_from_twin, i, /*keyframe=*/false, excluded);
     } else {
       ++result.lost_frames;
       ++lost_run;
+      if (has_content) ++content_run;
       tracking = false;
       result.lost.push_back({i, has_content ? GapReason::kNotFound : GapReason::kNoContent});
       if (!memory && lost_run > options.max_lost_frames) {

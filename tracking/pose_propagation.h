@@ -37,6 +37,10 @@ struct PropagationOptions {
   bool reacquire = true;
   // Consecutive lost frames with local relocalisation (and, without re-acquisition, after which a direction stops).
   int max_lost_frames = 15;
+  // Long losses (dense smoke, the organ out of view) are searched less often: every frame for the first 10 lost
+  // frames with content, every 2nd up to 40, then every `max_reacquire_stride`-th (1: every frame). A frame skipped
+  // stays lost; the other direction of an interval usually covers it.
+  int max_reacquire_stride = 4;
   // Learn a burned-in overlay (static pixels on strong edges) and keep features and matches off it.
   bool mask_static_overlay = true;
   FrameContentOptions content;

@@ -9,7 +9,7 @@ namespace twinlabel {
 
 bool StaticOverlayOptions::Check() const {
   return scale > 0 && scale <= 1 && still_level > 0 && still_share > 0 && still_share <= 1 && min_frames >= 1 &&
-         min_edge >= 0 && grow_px >= 0;
+         min_edge >= 0 && every >= 1 && grow_px >= 0;
 }
 
 StaticOverlay::StaticOverlay(int width, int height, const StaticOverlayOptions& options)
@@ -20,6 +20,7 @@ StaticOverlay::StaticOverlay(int width, int height, const StaticOverlayOptions& 
 void StaticOverlay::Add(const cv::Mat& gray) {
   if (gray.type() != CV_8UC1 || gray.cols != width_ || gray.rows != height_)
     throw std::invalid_argument("StaticOverlay::Add: a grey image of the video's size is needed");
+  if (fed_++ % options_.every != 0) return;
   const cv::Size small(std::max(8, static_cast<int>(std::lround(width_ * options_.scale))),
                        std::max(8, static_cast<int>(std::lround(height_ * options_.scale))));
   cv::Mat reduced;

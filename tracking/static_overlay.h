@@ -20,6 +20,9 @@ struct StaticOverlayOptions {
   double still_share = 0.9;
   int min_frames = 30;
   double min_edge = 12.0;
+  // Only every this-many-th frame fed is used (the compared frames are that far apart): the cost falls as much,
+  // and an overlay stays identical over any distance.
+  int every = 4;
   // The mask is grown by this many full-size pixels (a feature window around the overlay's edges).
   int grow_px = 9;
   bool Check() const;
@@ -34,7 +37,10 @@ class StaticOverlay {
   const cv::Mat& Mask() const { return mask_; }
   int frames_compared() const { return compared_; }
   // Forgets the previous frame (after a gap: the next difference would span the interruption).
-  void Break() { previous_.release(); }
+  void Break() {
+    previous_.release();
+    fed_ = 0;
+  }
 
  private:
   void Update();
@@ -46,6 +52,7 @@ class StaticOverlay {
   cv::Mat sum_;       // CV_32F: sum of the reduced frames
   int frames_ = 0;
   int compared_ = 0;
+  int fed_ = 0;
   int since_update_ = 0;
   cv::Mat mask_;
 };

@@ -198,7 +198,7 @@ TEST(Reacquisition, OpenEndReportsItsGapsAndNeverStops) {
 
 TEST(StaticOverlay, LearnsBurnedInTextAndLeavesTheMovingSceneAlone) {
   TrackingSceneOptions o;
-  o.frames = 80;
+  o.frames = 160;  // every 4th frame is compared: 39 comparisons, past the 30 needed
   o.speed = 2.0;
   const TrackingScene scene = MakeTrackingScene(o);
   StaticOverlay overlay(scene.camera.width, scene.camera.height);
