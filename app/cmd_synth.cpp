@@ -4,9 +4,11 @@
 #include <iostream>
 #include <memory>
 #include <regex>
+#include <set>
 #include <unistd.h>
 
 #include "app/command.h"
+#include "assets/synth_degrade.h"
 #include "assets/synth_scene.h"
 #include "assets/synth_writer.h"
 #include "labelling/pose_exchange.h"
@@ -31,6 +33,7 @@ struct SynthArgs {
   double baseline = 4.5;
   bool breathing = false;
   bool distortion = false;
+  std::string degrade;
   bool json = false;
 };
 
@@ -56,8 +59,23 @@ class Progress {
   std::chrono::steady_clock::time_point last_;
 };
 
+// The frames 0, every, 2 * every, ... each moved to the nearest frame where the organ is visible (the earlier
+// one on a tie), without repeats; empty when no frame is visible.
+std::vector<int64_t> VisibleKeyframes(const SynthConditions& conditions, int every) {
+  const int64_t n = static_cast<int64_t>(conditions.frames.size());
+  auto visible = [&](int64_t f) { return f >= 0 && f < n && conditions.frames[f].visible; };
+  std::set<int64_t> chosen;
+  for (int64_t target = 0; target < n; target += every)
+    for (int64_t d = 0; d < n; ++d) {
+      if (visible(target - d)) { chosen.insert(target - d); break; }
+      if (visible(target + d)) { chosen.insert(target + d); break; }
+    }
+  return {chosen.begin(), chosen.end()};
+}
+
 // project.twinlabel beside the scene: one sequence (video, calibration, twin) and a ground-truth keyframe every
-// `every` frames (0, every, 2 * every, ...). Replaces an earlier project of the same name.
+// `every` frames (0, every, 2 * every, ..., each moved to the nearest visible frame). Replaces an earlier
+// project of the same name.
 StatusOr<std::string> WriteProject(const SynthWriteResult& files, const SynthScene& scene, int every,
                                    int64_t* keyframes) {
   namespace fs = std::filesystem;
@@ -83,7 +101,9 @@ StatusOr<std::string> WriteProject(const SynthWriteResult& files, const SynthSce
     if (!attached.ok()) return attached.status();
   }
   KeyframeImportOptions import;
-  for (int64_t f = 0; f < static_cast<int64_t>(scene.frames.size()); f += every) import.frames.push_back(f);
+  import.frames = VisibleKeyframes(files.conditions, every);
+  *keyframes = 0;
+  if (import.frames.empty()) return path.string();  // (an empty list would import every frame)
   StatusOr<KeyframeImportResult> imported =
       ImportKeyframesFromTrack(**store, added->sequence, scene.GroundTruth(), import, "gt.json");
   if (!imported.ok()) return imported.status();
@@ -96,8 +116,9 @@ StatusOr<std::string> WriteProject(const SynthWriteResult& files, const SynthSce
 void SetupSynth(CLI::App& command, Runner& run) {
   auto args = std::make_shared<SynthArgs>();
   command.add_option("--out", args->out, "output folder")->required();
-  command.add_option("--preset", args->preset, "smooth, fast, occlusion or stereo")
-      ->check(CLI::IsMember({"smooth", "fast", "occlusion", "stereo"}));
+  command.add_option("--preset", args->preset,
+                     "smooth, fast, occlusion, stereo or degraded (smooth motion, every degradation, distortion)")
+      ->check(CLI::IsMember({"smooth", "fast", "occlusion", "stereo", "degraded"}));
   command.add_option("--frames", args->frames, "number of frames")->check(CLI::Range(1, 1000000));
   command.add_option("--size", args->size, "frame size WxH (even numbers)");
   command.add_option("--fps", args->fps, "frame rate")->check(CLI::Range(0.1, 1000.0));
@@ -110,6 +131,12 @@ void SetupSynth(CLI::App& command, Runner& run) {
   command.add_option("--baseline", args->baseline, "stereo baseline (mm)")->check(CLI::Range(0.1, 100.0));
   command.add_flag("--breathing", args->breathing, "add breathing-like rigid organ motion");
   command.add_flag("--distortion", args->distortion, "barrel lens distortion (also in calib.yaml)");
+  command.add_option("--degrade", args->degrade,
+                     "comma-separated hostile conditions, with any preset: black (0.2 s gap every 5 s), blank (washed-out "
+                     "light, 0.4 s every 15 s), smoke (spans, partial and dense), speculars (highlights sliding over the "
+                     "organ), blur (motion-blur burst every 10 s), exposure (x0.6 / x1.5 gain steps), flicker, overlay "
+                     "(burned-in console text and clock), duplicates (the recorder repeats a frame), leave-view (camera "
+                     "turns the organ out of view every 20 s); all; none. Per-frame truth goes to conditions.json");
   command.add_flag("--json", args->json, "print a JSON summary on stdout");
   run = [args]() {
     std::smatch m;
@@ -128,6 +155,14 @@ void SetupSynth(CLI::App& command, Runner& run) {
     options.breathing = args->breathing;
     options.distortion = args->distortion;
     options.baseline_mm = args->baseline;
+    if (!args->degrade.empty()) {
+      StatusOr<uint32_t> bits = DegradationsFromNames(args->degrade);
+      if (!bits.ok()) {
+        std::cerr << "twinlabel synth: --degrade: " << bits.status().message() << "\n";
+        return kExitUsage;
+      }
+      options.degrade.enabled = *bits;
+    }
     if (const std::string why = options.Problem(); !why.empty()) {
       std::cerr << "twinlabel synth: " << why << "\n";
       return kExitUsage;
@@ -152,11 +187,16 @@ void SetupSynth(CLI::App& command, Runner& run) {
                           {"twin", result->twin_path},
                           {"ground_truth", result->ground_truth_path},
                           {"metadata", result->metadata_path},
+                          {"conditions", result->conditions_path},
+                          {"degradations", DegradationNames(scene.options.degrade.enabled)},
                           {"twin_faces", scene.kidney.twin.NumFaces()},
                           {"mean_twin_fraction", result->mean_twin_fraction},
                           {"min_twin_fraction", result->min_twin_fraction},
                           {"seconds", result->wall_seconds}};
     if (!result->right_video_path.empty()) doc["right_video"] = result->right_video_path;
+    int64_t invisible = 0;
+    for (const auto& f : result->conditions.frames) invisible += f.visible ? 0 : 1;
+    doc["invisible_frames"] = invisible;
     if (args->keyframe_every > 0) {
       int64_t keyframes = 0;
       StatusOr<std::string> project = WriteProject(*result, scene, args->keyframe_every, &keyframes);

@@ -95,14 +95,16 @@ const char* PresetName(SynthPreset preset) {
     case SynthPreset::kFast: return "fast";
     case SynthPreset::kOcclusion: return "occlusion";
     case SynthPreset::kStereo: return "stereo";
+    case SynthPreset::kDegraded: return "degraded";
   }
   return "smooth";
 }
 
 StatusOr<SynthPreset> PresetFromName(const std::string& name) {
-  for (SynthPreset p : {SynthPreset::kSmooth, SynthPreset::kFast, SynthPreset::kOcclusion, SynthPreset::kStereo})
+  for (SynthPreset p : {SynthPreset::kSmooth, SynthPreset::kFast, SynthPreset::kOcclusion, SynthPreset::kStereo,
+                        SynthPreset::kDegraded})
     if (name == PresetName(p)) return p;
-  return Status::Error("unknown preset '" + name + "' (use smooth, fast, occlusion or stereo)");
+  return Status::Error("unknown preset '" + name + "' (use smooth, fast, occlusion, stereo or degraded)");
 }
 
 std::string SynthSceneOptions::Problem() const {
@@ -111,14 +113,23 @@ std::string SynthSceneOptions::Problem() const {
   if (width % 2 != 0 || height % 2 != 0) return "width and height must be even (H.264 yuv420p)";
   if (!(fps > 0) || fps > 1000) return "fps must be positive (at most 1000)";
   if (!(baseline_mm > 0) || baseline_mm > 100) return "stereo baseline must be between 0 and 100 mm";
+  if (const std::string why = degrade.Problem(); !why.empty()) return "degradations: " + why;
   return "";
 }
 
-SynthScene MakeSynthScene(const SynthSceneOptions& options) {
-  if (const std::string why = options.Problem(); !why.empty())
+SynthScene MakeSynthScene(const SynthSceneOptions& requested) {
+  if (const std::string why = requested.Problem(); !why.empty())
     throw std::invalid_argument("SynthSceneOptions: " + why);
+  SynthSceneOptions options = requested;
+  if (options.preset == SynthPreset::kDegraded) {
+    options.degrade.enabled |= kAllSynthDegradations;
+    options.distortion = true;
+  }
   SynthScene scene;
   scene.options = options;
+  // The schedule's own seed stream: the scene's motion, anatomy and texture do not depend on the degradations.
+  scene.schedule = MakeDegradeSchedule(options.degrade, options.num_frames, options.fps,
+                                       options.seed * 2654435761u + 0x6C8E9CF5u, options.width);
   SynthKidneyOptions kidney_options;
   kidney_options.seed = options.seed;
   scene.kidney = MakeSynthKidney(kidney_options);
@@ -191,6 +202,17 @@ SynthScene MakeSynthScene(const SynthSceneOptions& options) {
       f.light_gain = static_cast<float>(1.0 - 0.4 * dim);
       f.light_rgb = Eigen::Vector3f(1.f, static_cast<float>(1.0 - 0.08 * dim), static_cast<float>(1.0 - 0.18 * dim));
     }
+    // Leave-view excursion: the camera turns away about an axis in its image plane and back; the instrument
+    // stays where it is in the world.
+    const SynthFrameDegrade& d = scene.schedule.frames[i];
+    if (d.pan_rad != 0) {
+      const Eigen::Vector3d axis(d.pan_axis.x(), d.pan_axis.y(), 0.0);
+      const Rigid3 turned_from_cam(Eigen::AngleAxisd(d.pan_rad, axis.normalized()).toRotationMatrix(),
+                                   Eigen::Vector3d::Zero());
+      f.cam_from_world = turned_from_cam * f.cam_from_world;
+      f.cam_from_twin = f.cam_from_world * f.world_from_twin;
+      f.cam_from_instrument = turned_from_cam * f.cam_from_instrument;
+    }
   }
   return scene;
 }
@@ -224,8 +246,10 @@ PoseTrack SynthScene::GroundTruth() const {
   for (size_t i = 0; i < frames.size(); ++i) {
     PoseTrackFrame f;
     f.index = static_cast<int64_t>(i);
-    f.cam_from_twin = frames[i].cam_from_twin;
+    const SynthFrameDegrade* d = i < schedule.frames.size() ? &schedule.frames[i] : nullptr;
+    f.cam_from_twin = frames[d != nullptr ? d->shown_frame : i].cam_from_twin;
     f.extra["source"] = "synthetic";
+    if (d != nullptr && d->duplicate) f.extra["duplicate_of"] = static_cast<int64_t>(i) - 1;
     track.frames.push_back(std::move(f));
   }
   return track;

@@ -9,6 +9,7 @@
 
 #include "assets/calibration_io.h"
 #include "assets/pose_track.h"
+#include "assets/synth_degrade.h"
 #include "assets/synth_kidney.h"
 #include "core/camera_model.h"
 #include "core/mesh.h"
@@ -19,7 +20,8 @@ namespace twinlabel {
 
 // smooth: slow orbit, depth 150-250 mm. fast: faster rotation and depth change with hand tremor. occlusion:
 // smooth plus an instrument sweeping across the organ and a lighting change. stereo: smooth plus a right camera.
-enum class SynthPreset { kSmooth, kFast, kOcclusion, kStereo };
+// degraded: smooth motion with every degradation of synth_degrade.h and barrel distortion (for long sequences).
+enum class SynthPreset { kSmooth, kFast, kOcclusion, kStereo, kDegraded };
 
 const char* PresetName(SynthPreset preset);
 StatusOr<SynthPreset> PresetFromName(const std::string& name);
@@ -37,6 +39,8 @@ struct SynthSceneOptions {
   bool distortion = false;
   // Stereo baseline (mm): right_from_left = (I, (-baseline, 0, 0)), so disparity = f * baseline / z.
   double baseline_mm = 4.5;
+  // Hostile conditions (none by default); the degraded preset enables all of them on top of these.
+  SynthDegradeOptions degrade;
   // Empty when valid, else what is wrong (for a user).
   std::string Problem() const;
   bool Check() const { return Problem().empty(); }
@@ -64,15 +68,20 @@ struct SynthScene {
   std::optional<Rigid3> right_from_left;
   uint32_t texture_seed = 0;
   std::vector<SynthFrameState> frames;
+  // Per-frame degradations (all frames clean without options.degrade); the camera excursions of leave-view
+  // are already in `frames`.
+  SynthConditionSchedule schedule;
 
   bool IsStereo() const { return right_camera.has_value(); }
   // calib.yaml content: left (and right + right_from_left + Q for stereo).
   Calibration MakeCalibration() const;
-  // gt.json content: cam_from_twin of every frame, camera K and distortion, fps.
+  // gt.json content: cam_from_twin of every decoded frame, camera K and distortion, fps. A duplicated frame
+  // shows the image of the frame before it, so its pose is that frame's (and it carries "duplicate_of").
   PoseTrack GroundTruth() const;
 };
 
-// Builds the scene for the options (throws std::invalid_argument when !options.Check()).
+// Builds the scene for the options (throws std::invalid_argument when !options.Check()). For the degraded
+// preset, scene.options holds what it implies (every degradation, distortion).
 SynthScene MakeSynthScene(const SynthSceneOptions& options);
 
 }  // namespace twinlabel

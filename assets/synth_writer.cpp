@@ -12,6 +12,7 @@
 
 #include "assets/calibration_io.h"
 #include "assets/pose_track.h"
+#include "assets/synth_effects.h"
 #include "assets/twin_io.h"
 #include "assets/video_writer.h"
 
@@ -22,6 +23,54 @@ struct RenderedPair {
   SynthFrame left;
   std::optional<SynthFrame> right;
 };
+
+// The truth of frame `index` as rendered (before the recorder's duplicates).
+SynthFrameConditions FrameConditions(const SynthScene& scene, int index, double twin_fraction) {
+  const SynthFrameDegrade& d = scene.schedule.frames[index];
+  const SynthDegradeOptions& o = scene.schedule.options;
+  SynthFrameConditions c;
+  c.index = index;
+  c.shown_frame = index;
+  c.twin_fraction = twin_fraction;
+  c.pan_rad = d.pan_rad;
+  const bool interrupted = d.black || d.blank;
+  if (d.black) c.conditions.push_back(DegradationName(SynthDegradation::kBlack));
+  if (d.blank) c.conditions.push_back(DegradationName(SynthDegradation::kBlank));
+  if (!interrupted) {
+    c.smoke_density = d.smoke_density;
+    c.blur_px = d.blur_px >= 1.0 ? d.blur_px : 0.0;
+    c.blur_angle_rad = c.blur_px > 0 ? d.blur_angle_rad : 0.0;
+    c.gain = d.gain;
+    if (d.smoke_density > 0) c.conditions.push_back(DegradationName(SynthDegradation::kSmoke));
+    if (o.Has(SynthDegradation::kSpeculars) && o.specular_blobs > 0 && twin_fraction > 0)
+      c.conditions.push_back(DegradationName(SynthDegradation::kSpeculars));
+    if (c.blur_px > 0) c.conditions.push_back(DegradationName(SynthDegradation::kBlur));
+    if (d.exposure_step) c.conditions.push_back(DegradationName(SynthDegradation::kExposure));
+    if (o.Has(SynthDegradation::kFlicker)) c.conditions.push_back(DegradationName(SynthDegradation::kFlicker));
+  }
+  if (o.Has(SynthDegradation::kOverlay)) c.conditions.push_back(DegradationName(SynthDegradation::kOverlay));
+  if (d.pan_rad != 0) c.conditions.push_back(DegradationName(SynthDegradation::kLeaveView));
+  const bool out_of_view = twin_fraction < o.min_visible_fraction;
+  if (out_of_view) c.conditions.push_back("out-of-view");
+  c.visible = !interrupted && !out_of_view && d.smoke_density < o.dense_smoke;
+  return c;
+}
+
+cv::Mat TwinMask(const cv::Mat& labels, int num_twin, size_t* twin_pixels) {
+  cv::Mat mask(labels.size(), CV_8UC1);
+  size_t count = 0;
+  for (int y = 0; y < labels.rows; ++y) {
+    const int16_t* row = labels.ptr<int16_t>(y);
+    uint8_t* out = mask.ptr<uint8_t>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      const bool twin = row[x] >= 0 && row[x] < num_twin;
+      out[x] = twin ? 255 : 0;
+      count += twin;
+    }
+  }
+  if (twin_pixels != nullptr) *twin_pixels = count;
+  return mask;
+}
 
 nlohmann::json Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -56,6 +105,14 @@ nlohmann::json SceneMetadata(const SynthScene& scene) {
   }
   doc["instrument_in_scene"] = instrument;
   doc["light_gain"] = light;
+  if (o.degrade.Any()) {
+    nlohmann::json degradations = DegradeOptionsToJson(o.degrade);
+    nlohmann::json spans = nlohmann::json::array();
+    for (const auto& span : scene.schedule.spans)
+      spans.push_back({{"kind", DegradationName(span.kind)}, {"first", span.first}, {"last", span.last}, {"peak", span.peak}});
+    degradations["events"] = spans;
+    doc["degradations"] = degradations;
+  }
   return doc;
 }
 
@@ -146,6 +203,7 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
   result.calibration_path = (root / "calib.yaml").string();
   result.ground_truth_path = (root / "gt.json").string();
   result.metadata_path = (root / "synth.json").string();
+  result.conditions_path = (root / "conditions.json").string();
 
   // An output of an earlier (stereo) run that this one would not overwrite.
   fs::remove(root / "right.mp4", ec);
@@ -155,8 +213,6 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
   result.twin_path = *twin_json;
   if (Status s = SaveCalibration(result.calibration_path, scene.MakeCalibration()); !s.ok())
     return s.WithContext("writing the calibration");
-  if (Status s = WritePoseTrack(result.ground_truth_path, scene.GroundTruth()); !s.ok())
-    return s.WithContext("writing the ground truth");
   {
     std::ofstream meta(result.metadata_path);
     meta << SceneMetadata(scene).dump(1) << "\n";
@@ -182,17 +238,48 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
   const int n = static_cast<int>(scene.frames.size());
   double fraction_sum = 0, fraction_min = 1;
   const int num_twin = static_cast<int>(scene.kidney.twin.structures.size());
+  const bool degraded = scene.options.degrade.Any() && static_cast<int>(scene.schedule.frames.size()) == n;
+  SynthConditions& conditions = result.conditions;
+  conditions.fps = scene.options.fps;
+  conditions.width = w;
+  conditions.height = h;
+  conditions.min_visible_fraction = scene.options.degrade.min_visible_fraction;
+  conditions.dense_smoke = scene.options.degrade.dense_smoke;
+  conditions.degradations = DegradationNames(scene.options.degrade.enabled);
+  if (scene.options.degrade.Has(SynthDegradation::kOverlay)) conditions.overlay = SynthOverlayLayout(w, h);
+  cv::Mat last_left, last_right;  // the previous frame as written (the recorder repeats it for duplicates)
   Status status = RenderSynthSequence(scene, options.render, options.threads,
                                       [&](int index, const SynthFrame& l, const SynthFrame* r) -> Status {
-    if (Status s = (*left)->Write(l.bgr); !s.ok()) return s.WithContext(result.video_path);
-    if (right && r != nullptr)
-      if (Status s = right->Write(r->bgr); !s.ok()) return s.WithContext(result.right_video_path);
     size_t twin_pixels = 0;
-    for (int y = 0; y < l.labels.rows; ++y) {
-      const int16_t* row = l.labels.ptr<int16_t>(y);
-      for (int x = 0; x < l.labels.cols; ++x) twin_pixels += row[x] >= 0 && row[x] < num_twin;
-    }
+    const cv::Mat mask = TwinMask(l.labels, num_twin, &twin_pixels);
     const double fraction = static_cast<double>(twin_pixels) / (static_cast<double>(w) * h);
+    SynthFrameConditions truth;
+    const cv::Mat* out_left = &l.bgr;
+    const cv::Mat* out_right = r != nullptr ? &r->bgr : nullptr;
+    if (!degraded) {
+      truth = FrameConditions(scene, index, fraction);
+    } else if (scene.schedule.frames[index].duplicate && index > 0 && !last_left.empty()) {
+      truth = conditions.frames.back();
+      truth.index = index;
+      truth.duplicate_of = index - 1;
+      truth.conditions.push_back(DegradationName(SynthDegradation::kDuplicates));
+      out_left = &last_left;
+      out_right = last_right.empty() ? nullptr : &last_right;
+    } else {
+      truth = FrameConditions(scene, index, fraction);
+      last_left = l.bgr.clone();
+      ApplyDegradations(scene.schedule, index, mask, last_left, 0);
+      out_left = &last_left;
+      if (r != nullptr) {
+        last_right = r->bgr.clone();
+        ApplyDegradations(scene.schedule, index, TwinMask(r->labels, num_twin, nullptr), last_right, 1);
+        out_right = &last_right;
+      }
+    }
+    conditions.frames.push_back(truth);
+    if (Status s = (*left)->Write(*out_left); !s.ok()) return s.WithContext(result.video_path);
+    if (right && out_right != nullptr)
+      if (Status s = right->Write(*out_right); !s.ok()) return s.WithContext(result.right_video_path);
     fraction_sum += fraction;
     fraction_min = std::min(fraction_min, fraction);
     result.frames = index + 1;
@@ -203,6 +290,18 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
   if (Status s = (*left)->Close(); !s.ok()) return s.WithContext(result.video_path);
   if (right)
     if (Status s = right->Close(); !s.ok()) return s.WithContext(result.right_video_path);
+  // gt.json describes what each decoded frame shows; degraded scenes add the visibility truth to every frame.
+  PoseTrack gt = scene.GroundTruth();
+  if (degraded)
+    for (size_t i = 0; i < gt.frames.size() && i < conditions.frames.size(); ++i) {
+      const SynthFrameConditions& c = conditions.frames[i];
+      gt.frames[i].extra["visible"] = c.visible;
+      gt.frames[i].extra["twin_fraction"] = std::round(c.twin_fraction * 1e6) / 1e6;
+      gt.frames[i].extra["conditions"] = c.conditions;
+    }
+  if (Status s = WritePoseTrack(result.ground_truth_path, gt); !s.ok()) return s.WithContext("writing the ground truth");
+  if (Status s = WriteSynthConditions(result.conditions_path, conditions); !s.ok())
+    return s.WithContext("writing the conditions");
   result.mean_twin_fraction = n > 0 ? fraction_sum / n : 0;
   result.min_twin_fraction = n > 0 ? fraction_min : 0;
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

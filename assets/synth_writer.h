@@ -1,11 +1,13 @@
 #pragma once
 // Writes a synthetic scene to a folder: video.mp4 (H.264; right.mp4 for stereo), calib.yaml, twin/ (PLY meshes +
-// twin.json), gt.json (pose-track JSON of cam_from_twin for every frame) and synth.json (scene parameters).
-// Frames are rendered on several threads and encoded in order; the files are identical for identical options.
+// twin.json), gt.json (pose-track JSON of cam_from_twin for every decoded frame), conditions.json (what each
+// frame shows: synth_conditions.h) and synth.json (scene parameters). Frames are rendered on several threads;
+// degradations are applied and frames encoded in order; the files are identical for identical options.
 #include <functional>
 #include <optional>
 #include <string>
 
+#include "assets/synth_conditions.h"
 #include "assets/synth_render.h"
 #include "assets/synth_scene.h"
 #include "core/status.h"
@@ -38,11 +40,14 @@ struct SynthWriteResult {
   std::string twin_path;         // twin/twin.json
   std::string ground_truth_path;
   std::string metadata_path;     // synth.json
+  std::string conditions_path;   // conditions.json
   int frames = 0;
   double wall_seconds = 0;
   // Fraction of the image showing the twin (left view), mean and minimum over frames.
   double mean_twin_fraction = 0;
   double min_twin_fraction = 0;
+  // What every decoded frame shows (the content of conditions.json).
+  SynthConditions conditions;
 };
 
 // Creates `dir` when needed and writes the scene there (existing files of the same names are replaced).
