@@ -87,22 +87,27 @@ void ApplySmoke(uint32_t seed, int index, double fps, double density, cv::Mat& b
 }
 
 // Elliptical, saturated highlights with soft edges that wander over the organ's image region on their own
-// paths (they slide over the texture), fading in and out; only where the twin is the nearest surface.
+// paths (they slide over the texture), growing and shrinking; only where the twin is the nearest surface.
 void ApplySpeculars(uint32_t seed, int index, double fps, int blobs, const cv::Mat& twin_mask, cv::Mat& bgr) {
   if (twin_mask.empty() || blobs <= 0) return;
-  const cv::Moments m = cv::moments(twin_mask, true);
+  // The organ's body without its thin vessels decides where the highlights wander.
+  cv::Mat body;
+  cv::erode(twin_mask, body, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  cv::Moments m = cv::moments(body, true);
+  if (m.m00 < 30) m = cv::moments(twin_mask, true);
   if (m.m00 < 30) return;
   const double cx = m.m10 / m.m00, cy = m.m01 / m.m00;
   const double sx = std::sqrt(std::max(m.mu20 / m.m00, 1.0)), sy = std::sqrt(std::max(m.mu02 / m.m00, 1.0));
   const double t = index / fps, size = std::min(bgr.cols, bgr.rows);
   for (int b = 0; b < blobs; ++b) {
     auto u = [&](int k) { return Hash01(seed, b, k, 11); };
-    const double ra = size * (0.015 + 0.02 * u(0)), rb = ra * (0.35 + 0.35 * u(1));
-    const double px = cx + 1.1 * sx * std::sin(2 * M_PI * (0.12 + 0.18 * u(2)) * t + 2 * M_PI * u(3));
-    const double py = cy + 1.1 * sy * std::sin(2 * M_PI * (0.10 + 0.15 * u(4)) * t + 2 * M_PI * u(5));
-    const double theta = M_PI * u(6) + 0.4 * std::sin(2 * M_PI * 0.1 * t + 2 * M_PI * u(7));
+    // Each highlight grows and shrinks (appears and vanishes) but its core is always saturated.
     const double envelope = Smooth01(0.6 + 1.2 * std::sin(2 * M_PI * (0.05 + 0.1 * u(8)) * t + 2 * M_PI * u(9)));
-    if (envelope <= 0) continue;
+    if (envelope < 0.15) continue;
+    const double ra = std::max(1.5, envelope * size * (0.015 + 0.02 * u(0))), rb = std::max(1.0, ra * (0.35 + 0.35 * u(1)));
+    const double px = cx + 0.9 * sx * std::sin(2 * M_PI * (0.12 + 0.18 * u(2)) * t + 2 * M_PI * u(3));
+    const double py = cy + 0.9 * sy * std::sin(2 * M_PI * (0.10 + 0.15 * u(4)) * t + 2 * M_PI * u(5));
+    const double theta = M_PI * u(6) + 0.4 * std::sin(2 * M_PI * 0.1 * t + 2 * M_PI * u(7));
     const double ct = std::cos(theta), st = std::sin(theta);
     const int reach = static_cast<int>(std::ceil(3.5 * ra));
     const int x0 = std::max(0, static_cast<int>(px) - reach), x1 = std::min(bgr.cols - 1, static_cast<int>(px) + reach);
@@ -114,7 +119,7 @@ void ApplySpeculars(uint32_t seed, int index, double fps, int blobs, const cv::M
         if (mask[x] == 0) continue;
         const double dx = x - px, dy = y - py;
         const double a = (ct * dx + st * dy) / ra, c = (-st * dx + ct * dy) / rb;
-        const double s = envelope * std::min(1.0, 1.6 * std::exp(-0.5 * (a * a + c * c)));
+        const double s = std::min(1.0, 1.6 * std::exp(-0.5 * (a * a + c * c)));
         if (s < 0.004) continue;
         for (int k = 0; k < 3; ++k) p[x][k] = cv::saturate_cast<uint8_t>(p[x][k] + (255.0 - p[x][k]) * s);
       }
