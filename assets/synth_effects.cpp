@@ -143,14 +143,17 @@ void FillBlank(uint32_t seed, int index, int view, int event, cv::Mat& bgr) {
   cv::Mat noise(bgr.size(), CV_32FC3);
   cv::RNG rng(RngSeed(seed, index, view, 2));
   rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.2);
-  const double w = bgr.cols, h = bgr.rows, half_diag2 = 0.25 * (w * w + h * h);
+  const float w = static_cast<float>(bgr.cols), h = static_cast<float>(bgr.rows);
+  const float inv_half_diag2 = 4.f / (w * w + h * h), inv_half_diag = std::sqrt(inv_half_diag2);
+  const float tx = static_cast<float>(0.03 * std::cos(tilt)) * inv_half_diag;
+  const float ty = static_cast<float>(0.03 * std::sin(tilt)) * inv_half_diag;
   for (int y = 0; y < bgr.rows; ++y) {
     cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y);
     const cv::Vec3f* n = noise.ptr<cv::Vec3f>(y);
+    const float dy = y - 0.5f * h;
     for (int x = 0; x < bgr.cols; ++x) {
-      const double dx = x - 0.5 * w, dy = y - 0.5 * h;
-      const double shade = 1.0 - 0.05 * (dx * dx + dy * dy) / half_diag2 +
-                           0.03 * (dx * std::cos(tilt) + dy * std::sin(tilt)) / std::sqrt(half_diag2);
+      const float dx = x - 0.5f * w;
+      const float shade = 1.f - 0.05f * (dx * dx + dy * dy) * inv_half_diag2 + tx * dx + ty * dy;
       for (int c = 0; c < 3; ++c) p[x][c] = cv::saturate_cast<uint8_t>(base[c] * shade + n[x][c]);
     }
   }

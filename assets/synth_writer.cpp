@@ -119,7 +119,7 @@ nlohmann::json SceneMetadata(const SynthScene& scene) {
 }  // namespace
 
 Status RenderSynthSequence(const SynthScene& scene, const SynthRenderOptions& render_options, int threads,
-                           const SynthFrameConsumer& consume) {
+                           const SynthFrameConsumer& consume, const SynthFramePostProcess& post) {
   if (threads < 1) return Status::Error("render threads must be at least 1");
   const int n = static_cast<int>(scene.frames.size());
   const int window = 2 * threads;
@@ -144,6 +144,7 @@ Status RenderSynthSequence(const SynthScene& scene, const SynthRenderOptions& re
         RenderedPair pair;
         pair.left = renderer.Render(index, SynthView::kLeft);
         if (scene.IsStereo()) pair.right = renderer.Render(index, SynthView::kRight);
+        if (post) post(index, pair.left, pair.right ? &*pair.right : nullptr);
         std::lock_guard<std::mutex> lock(mutex);
         ready.emplace(index, std::move(pair));
         changed.notify_all();
@@ -247,11 +248,18 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
   conditions.dense_smoke = scene.options.degrade.dense_smoke;
   conditions.degradations = DegradationNames(scene.options.degrade.enabled);
   if (scene.options.degrade.Has(SynthDegradation::kOverlay)) conditions.overlay = SynthOverlayLayout(w, h);
+  // The image effects run on the render threads (a pure function of the frame and its index); duplicated
+  // frames are left alone there, the recorder repeats the previous output instead.
+  const SynthFramePostProcess degrade = [&scene, num_twin](int index, SynthFrame& l, SynthFrame* r) {
+    if (scene.schedule.frames[index].duplicate) return;
+    ApplyDegradations(scene.schedule, index, TwinMask(l.labels, num_twin, nullptr), l.bgr, 0);
+    if (r != nullptr) ApplyDegradations(scene.schedule, index, TwinMask(r->labels, num_twin, nullptr), r->bgr, 1);
+  };
   cv::Mat last_left, last_right;  // the previous frame as written (the recorder repeats it for duplicates)
   Status status = RenderSynthSequence(scene, options.render, options.threads,
                                       [&](int index, const SynthFrame& l, const SynthFrame* r) -> Status {
     size_t twin_pixels = 0;
-    const cv::Mat mask = TwinMask(l.labels, num_twin, &twin_pixels);
+    TwinMask(l.labels, num_twin, &twin_pixels);
     const double fraction = static_cast<double>(twin_pixels) / (static_cast<double>(w) * h);
     SynthFrameConditions truth;
     const cv::Mat* out_left = &l.bgr;
@@ -267,25 +275,21 @@ StatusOr<SynthWriteResult> WriteSynthScene(const std::string& dir, const SynthSc
       out_right = last_right.empty() ? nullptr : &last_right;
     } else {
       truth = FrameConditions(scene, index, fraction);
-      last_left = l.bgr.clone();
-      ApplyDegradations(scene.schedule, index, mask, last_left, 0);
-      out_left = &last_left;
-      if (r != nullptr) {
-        last_right = r->bgr.clone();
-        ApplyDegradations(scene.schedule, index, TwinMask(r->labels, num_twin, nullptr), last_right, 1);
-        out_right = &last_right;
-      }
     }
     conditions.frames.push_back(truth);
     if (Status s = (*left)->Write(*out_left); !s.ok()) return s.WithContext(result.video_path);
     if (right && out_right != nullptr)
       if (Status s = right->Write(*out_right); !s.ok()) return s.WithContext(result.right_video_path);
+    if (degraded) {
+      last_left = *out_left;  // shares the pixels; frames are never rendered into again
+      last_right = out_right != nullptr ? *out_right : cv::Mat();
+    }
     fraction_sum += fraction;
     fraction_min = std::min(fraction_min, fraction);
     result.frames = index + 1;
     if (options.progress) options.progress(index + 1, n);
     return Status::Ok();
-  });
+  }, degraded ? degrade : SynthFramePostProcess());
   if (!status.ok()) return status;
   if (Status s = (*left)->Close(); !s.ok()) return s.WithContext(result.video_path);
   if (right)

@@ -18,10 +18,15 @@ namespace twinlabel {
 // An error stops the sequence.
 using SynthFrameConsumer = std::function<Status(int index, const SynthFrame& left, const SynthFrame* right)>;
 
-// Renders every frame of the scene with `threads` render threads (one SynthRenderer each) and hands the frames
-// to `consume` in order; at most 2 * threads frames wait in memory. Render exceptions become a Status.
+// Called on a render thread right after frame `index` is rendered, before it waits for its turn: per-frame work
+// that depends only on the frame and its index (so the result does not depend on the thread count).
+using SynthFramePostProcess = std::function<void(int index, SynthFrame& left, SynthFrame* right)>;
+
+// Renders every frame of the scene with `threads` render threads (one SynthRenderer each), runs `post` (when set)
+// on each, and hands the frames to `consume` in order; at most 2 * threads frames wait in memory. Render and
+// post-process exceptions become a Status.
 Status RenderSynthSequence(const SynthScene& scene, const SynthRenderOptions& render_options, int threads,
-                           const SynthFrameConsumer& consume);
+                           const SynthFrameConsumer& consume, const SynthFramePostProcess& post = nullptr);
 
 struct SynthWriteOptions {
   int threads = 2;  // render threads (the encoder runs single-threaded on the calling thread: deterministic)
