@@ -8,6 +8,7 @@
 // or re-acquisition, poses stored on frames where the organ cannot be seen (goal: none), the cost of a
 // re-acquisition attempt, and frames per keyframe labelled within 2 mm.
 // Usage: bench_reacquisition [--frames N (3000)] [--size WxH (640x512)] [--seed S (1)] [--out DIR] [--threads T (2)]
+//        bench_reacquisition --scene DIR   (a folder written by `twinlabel synth --preset degraded`: no rendering)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -90,31 +91,44 @@ int main(int argc, char** argv) {
   int frames = 3000, width = 640, height = 512, threads = 2;
   uint32_t seed = 1;
   std::string out = (fs::temp_directory_path() / "twinlabel_bench_reacquisition").string();
+  std::string scene_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) std::sscanf(argv[i + 1], "%dx%d", &width, &height);
     else if (!std::strcmp(argv[i], "--seed")) seed = static_cast<uint32_t>(std::atoi(argv[i + 1]));
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--scene")) scene_dir = argv[i + 1];
   }
-  tl::SynthSceneOptions options;
-  options.preset = tl::SynthPreset::kDegraded;
-  options.num_frames = frames;
-  options.width = width;
-  options.height = height;
-  options.seed = seed;
-  fs::create_directories(out);
-  const auto t0 = std::chrono::steady_clock::now();
-  const tl::SynthScene scene = tl::MakeSynthScene(options);
-  tl::SynthWriteOptions write;
-  write.threads = threads;
-  tl::StatusOr<tl::SynthWriteResult> files = tl::WriteSynthScene(out, scene, write);
-  if (!files.ok()) {
-    std::fprintf(stderr, "synth: %s\n", files.status().message().c_str());
-    return 1;
+  tl::SynthWriteResult written;
+  const tl::SynthWriteResult* files = &written;
+  if (!scene_dir.empty()) {
+    out = scene_dir;
+    written.video_path = (fs::path(out) / "video.mp4").string();
+    written.calibration_path = (fs::path(out) / "calib.yaml").string();
+    written.twin_path = (fs::path(out) / "twin" / "twin.json").string();
+    written.ground_truth_path = (fs::path(out) / "gt.json").string();
+  } else {
+    tl::SynthSceneOptions options;
+    options.preset = tl::SynthPreset::kDegraded;
+    options.num_frames = frames;
+    options.width = width;
+    options.height = height;
+    options.seed = seed;
+    fs::create_directories(out);
+    const auto t0 = std::chrono::steady_clock::now();
+    const tl::SynthScene scene = tl::MakeSynthScene(options);
+    tl::SynthWriteOptions write;
+    write.threads = threads;
+    tl::StatusOr<tl::SynthWriteResult> made = tl::WriteSynthScene(out, scene, write);
+    if (!made.ok()) {
+      std::fprintf(stderr, "synth: %s\n", made.status().message().c_str());
+      return 1;
+    }
+    written = *made;
+    std::printf("scene: %d frames %dx%d seed %u, rendered in %.1f s (%s)\n", frames, width, height, seed,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), out.c_str());
   }
-  std::printf("scene: %d frames %dx%d seed %u, rendered in %.1f s (%s)\n", frames, width, height, seed,
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), out.c_str());
   auto conditions = tl::ReadSynthConditions((fs::path(out) / "conditions.json").string());
   auto gt = tl::ReadPoseTrack(files->ground_truth_path);
   auto twin = tl::LoadTwin(files->twin_path);
@@ -122,6 +136,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cannot read the scene's truth\n");
     return 1;
   }
+  frames = static_cast<int>(conditions->frames.size());
   // Keyframes at the first and last visible frames only.
   int64_t first = 0, last = frames - 1;
   while (first < last && !conditions->frames[static_cast<size_t>(first)].visible) ++first;

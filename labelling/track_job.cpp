@@ -37,7 +37,7 @@ std::string SettingsDigest(const PropagationOptions& o) {
     << d.orb_features << "," << d.max_views << "," << d.min_view_spacing << "," << d.min_view_confidence << ","
     << d.shortlist << "," << d.match_ratio << "," << d.min_inliers << "," << d.min_inlier_share << ","
     << d.max_median_px << "," << d.min_spread << "," << d.pnp.ransac_threshold_px << "," << o.overlay.still_share
-    << "," << o.overlay.min_edge << "," << o.max_reacquire_stride << "," << o.content.black_dark_fraction;
+    << "," << o.overlay.min_edge << "," << o.max_reacquire_stride << "," << o.content.black_dark_fraction << "," << d.min_sharpness_ratio;
   return s.str();
 }
 

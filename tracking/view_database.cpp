@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "tracking/frame_content.h"
+
 namespace twinlabel {
 namespace {
 
@@ -30,7 +32,7 @@ double Median(std::vector<double> v) {
 
 bool ViewDatabaseOptions::Check() const {
   return orb_features > 0 && fast_threshold > 0 && max_views >= 1 && min_view_confidence >= 0 &&
-         min_view_confidence <= 1 && min_view_spacing >= 1 && shortlist >= 1 && match_ratio > 0 && match_ratio <= 1 &&
+         min_view_confidence <= 1 && min_view_spacing >= 1 && min_sharpness_ratio >= 0 && shortlist >= 1 && match_ratio > 0 && match_ratio <= 1 &&
          min_inliers >= 4 && min_inlier_share >= 0 && min_inlier_share <= 1 && max_median_px > 0 && min_spread >= 0 &&
          min_visible_fraction >= 0 && pnp.Check() && view.Check();
 }
@@ -79,6 +81,7 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
   }
   if (static_cast<int>(v.points.size()) < options_.min_inliers) return false;
   v.thumbnail = Thumbnail(gray);
+  v.sharpness = MeasureFrameContent(gray).sharpness;
   if (static_cast<int>(views_.size()) >= options_.max_views) {
     auto oldest = views_.end();
     for (auto it = views_.begin(); it != views_.end(); ++it)
@@ -135,6 +138,13 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   if (views_.empty()) return Status::Error("no views to re-acquire from");
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
     throw std::invalid_argument("ViewDatabase::Reacquire: a grey image of the camera's size is needed");
+  std::vector<double> sharpness;
+  for (const View& v : views_) sharpness.push_back(v.sharpness);
+  const double reference = Median(sharpness);
+  const double query_sharpness = MeasureFrameContent(gray).sharpness;
+  if (query_sharpness < options_.min_sharpness_ratio * reference)
+    return Status::Error("the image is too hazy or blurred to search (sharpness " + std::to_string(query_sharpness) +
+                         ", views " + std::to_string(reference) + ")");
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   cv::Mat mask;

@@ -32,6 +32,9 @@ struct ViewDatabaseOptions {
   // nearest stored view.
   double min_view_confidence = 0.75;
   int min_view_spacing = 45;
+  // A query whose sharpness (mean absolute Laplacian, see frame_content.h) is below this share of the views'
+  // median is not searched: dense smoke or heavy blur, where matching costs time and finds nothing.
+  double min_sharpness_ratio = 0.25;
   // Views matched per query, best first by the global appearance of the image (plus the newest view).
   int shortlist = 3;
   // Lowe ratio of the best to the second-best descriptor distance.
@@ -91,6 +94,7 @@ class ViewDatabase {
     std::vector<Eigen::Vector3d> points;  // twin points of the descriptors' rows
     cv::Mat descriptors;
     cv::Mat thumbnail;                    // CV_32F, zero mean, unit norm: global appearance
+    double sharpness = 0.0;               // MeasureFrameContent(image).sharpness
   };
   cv::Mat Thumbnail(const cv::Mat& gray) const;
   StatusOr<Reacquisition> Verify(const PnpResult& pnp, const std::vector<Eigen::Vector2d>& raw_pixels,
