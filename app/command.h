@@ -37,6 +37,7 @@ void SetupPoses(CLI::App& command, Runner& run);
 void SetupExport(CLI::App& command, Runner& run);
 void SetupRender(CLI::App& command, Runner& run);
 void SetupRegister(CLI::App& command, Runner& run);
+void SetupCalibrate(CLI::App& command, Runner& run);
 
 // Prints "twinlabel: <message>" on stderr and returns kExitFailed.
 int Fail(const std::string& message);

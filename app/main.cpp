@@ -22,6 +22,7 @@ const CommandEntry kCommands[] = {
     {"export", "Export a labelled dataset (regression, BOP, CSV)", SetupExport},
     {"render", "Render an AR review video", SetupRender},
     {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned", SetupRegister},
+    {"calibrate", "Calibrate a camera or stereo rig from board images or video", SetupCalibrate},
 };
 
 int Main(int argc, char** argv) {

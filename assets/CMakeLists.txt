@@ -2,4 +2,4 @@
 # of the tinygltf symbols, and whichever library the executable loads first wins at run time.
 twinlabel_library(twinlabel_assets
   PUBLIC twinlabel_core opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
-  PRIVATE PkgConfig::FFMPEG TinyGLTF::TinyGLTF assimp::assimp)
+  PRIVATE PkgConfig::FFMPEG TinyGLTF::TinyGLTF assimp::assimp opencv_aruco)

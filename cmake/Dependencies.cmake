@@ -2,7 +2,7 @@
 # (scripts/install-deps.sh installs them).
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d features2d video imgcodecs dnn)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d features2d video imgcodecs dnn aruco)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

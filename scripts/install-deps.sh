@@ -5,7 +5,7 @@
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
-  libeigen3-dev libopencv-dev libsqlite3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
+  libeigen3-dev libopencv-dev libopencv-contrib-dev libsqlite3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libassimp-dev libtinygltf-dev libnanoflann-dev
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev ffmpeg
   libglfw3-dev libimgui-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
