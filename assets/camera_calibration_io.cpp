@@ -35,7 +35,12 @@ int FormatFor(const std::string& path) {
 
 std::string TempPathFor(const std::string& path) {
   const fs::path p(path);
-  return (p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()))).string();
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a chain of string additions here.
+  std::string name = ".";
+  name.append(p.filename().string());
+  name.append(".tmp");
+  name.append(std::to_string(::getpid()));
+  return (p.parent_path() / name).string();
 }
 
 Status WriteTextAtomic(const std::string& path, const std::string& text) {
@@ -170,7 +175,8 @@ cv::Mat DrawCoverage(cv::Size image_size, const std::vector<BoardView>& views,
       if (pts.empty()) continue;
       cv::Scalar colour(0, 0, 255);
       if (is_kept) {
-        cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((37 * kept) % 180, 200, 255)), bgr;
+        // Hues from orange to violet: red is for dropped views.
+        cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(15 + (37 * kept) % 140, 200, 255)), bgr;
         cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
         const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
         colour = cv::Scalar(c[0], c[1], c[2]);

@@ -1,6 +1,6 @@
 #pragma once
 // Test helper: renders a chessboard or ChArUco board seen by a known camera (pinhole + OpenCV distortion) from a
-// known pose, by casting each pixel's ray onto the board plane (3 x 3 supersampled). The known-answer tests of
+// known pose, by casting each pixel's ray onto the board plane (2 x 2 supersampled). The known-answer tests of
 // the calibration use it; nothing here is taken from real data.
 #include <cmath>
 #include <vector>
@@ -59,7 +59,7 @@ inline BoardTexture CharucoTexture(const BoardSpec& spec, double px_per_mm) {
   return t;
 }
 
-// Casts rays of a 3x supersampled grid of `camera`'s image once; reused for every pose.
+// Casts rays of a 2x supersampled grid of `camera`'s image once; reused for every pose.
 class BoardRenderer {
  public:
   explicit BoardRenderer(const CameraModel& camera) : camera_(camera) {
@@ -100,7 +100,7 @@ class BoardRenderer {
   }
 
  private:
-  static constexpr int kSuper = 3;
+  static constexpr int kSuper = 2;
   CameraModel camera_;
   std::vector<Eigen::Vector3d> rays_;
 };
