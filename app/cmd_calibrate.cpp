@@ -106,6 +106,11 @@ int Run(const CalibrateArgs& a) {
     std::cerr << "twinlabel: --board: " << spec.status().message() << std::endl;
     return kExitUsage;
   }
+  if (a.max_views > 0 && a.max_views < 3) {
+    std::cerr << "twinlabel: --max-views must be 0 (all) or at least 3, the fewest views a calibration uses"
+              << std::endl;
+    return kExitUsage;
+  }
   const fs::path out_dir = fs::absolute(a.out).parent_path();
   if (!fs::is_directory(out_dir)) return Fail("cannot write " + a.out + ": the folder " + out_dir.string() +
                                               " does not exist");

@@ -359,7 +359,8 @@ StatusOr<BoardScan> ScanBoard(const std::string& path, const BoardSpec& spec, co
 }
 
 bool ViewSelectionOptions::Check() const {
-  return min_sharpness_ratio >= 0 && min_sharpness_ratio < 1 && min_motion_fraction >= 0 && max_views >= 0;
+  return min_sharpness_ratio >= 0 && min_sharpness_ratio < 1 && min_motion_fraction >= 0 &&
+         (max_views == 0 || max_views >= 2);
 }
 
 double MeanCornerDisplacement(const BoardView& a, const BoardView& b, const BoardSpec& spec) {

@@ -108,7 +108,7 @@ struct ViewSelectionOptions {
   // Video only: a view whose corners moved less than this fraction of the image diagonal (mean, px) from the last
   // taken view is a near-duplicate.
   double min_motion_fraction = 0.02;
-  // At most this many views are taken (evenly thinned); 0 = no limit.
+  // At most this many views are taken (evenly thinned); 0 = no limit, else at least 2.
   int max_views = 40;
   bool Check() const;
 };

@@ -68,7 +68,9 @@ TEST(CalibrationBoardSpec, ParsesBothKindsAndRefusesBadText) {
                           "charuco:20x20:15:11:DICT_4X4_50"}) {
     auto spec = ParseBoardSpec(bad);
     EXPECT_FALSE(spec.ok()) << bad;
-    if (!spec.ok()) EXPECT_FALSE(spec.status().message().empty());
+    if (!spec.ok()) {
+      EXPECT_FALSE(spec.status().message().empty());
+    }
   }
 }
 
