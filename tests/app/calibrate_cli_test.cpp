@@ -39,8 +39,12 @@ class CalibrateCli : public ::testing::Test {
 
   // The 9x6, 25 mm chessboard seen from the eight test poses by the left and right cameras (rendered once).
   static const std::vector<cv::Mat>& Images(bool right_camera) {
-    static const std::vector<cv::Mat> left_images = Render(false), right_images = Render(true);
-    return right_camera ? right_images : left_images;
+    if (right_camera) {
+      static const std::vector<cv::Mat> right_images = Render(true);
+      return right_images;
+    }
+    static const std::vector<cv::Mat> left_images = Render(false);
+    return left_images;
   }
   static std::vector<cv::Mat> Render(bool right_camera) {
     const BoardSpec spec = *ParseBoardSpec("chessboard:9x6:25");
