@@ -1,3 +1,5 @@
+#include <iostream>
+#include <map>
 #include <memory>
 
 #include "app/command.h"
@@ -28,32 +30,48 @@ int RunCheck(const CheckArgs& a) {
   if (sequences.empty()) return Fail("the project has no sequences");
   nlohmann::json flags = nlohmann::json::array();
   nlohmann::json summary = nlohmann::json::object();
+  std::vector<std::string> reviewed_lines;
   for (const SequenceRecord& seq : sequences) {
     auto result = RunAnomalyCheck(**store, seq);
     if (!result.ok()) return Fail(result.status().WithContext("sequence " + seq.name));
     std::map<std::string, int> counts;
-    for (const AnomalyRecord& r : result->open) {
-      flags.push_back({{"sequence", seq.name},
-                       {"type", r.type},
-                       {"first", r.first},
-                       {"last", r.last},
-                       {"severity", r.severity},
-                       {"value", r.value}});
+    auto add = [&](const AnomalyRecord& r, bool reopened) {
+      nlohmann::json f = {{"sequence", seq.name}, {"id", r.id},           {"type", r.type},
+                          {"first", r.first},     {"last", r.last},       {"severity", r.severity},
+                          {"value", r.value},     {"review", ReviewStateName(r.review)}};
+      if (reopened) {
+        f["reopened"] = true;
+        f["note"] = r.note;
+      }
+      flags.push_back(f);
       ++counts[r.type];
-    }
+    };
+    for (const AnomalyRecord& r : result->reopened) add(r, true);
+    for (const AnomalyRecord& r : result->open) add(r, false);
     summary[seq.name] = {{"frames_checked", result->frames_checked},
-                         {"open_flags", result->open.size()},
+                         {"open_flags", result->open.size() + result->reopened.size()},
+                         {"new_open_flags", result->open.size()},
                          {"reviewed_kept", result->reviewed_kept},
+                         {"reviewed_reopened", result->reopened.size()},
+                         {"reviewed_not_detected", result->reviewed_not_detected},
                          {"by_type", counts}};
+    reviewed_lines.push_back("sequence " + seq.name + ": reviewed flags " + std::to_string(result->reviewed_kept) +
+                             " kept, " + std::to_string(result->reopened.size()) + " re-opened (poses changed), " +
+                             std::to_string(result->reviewed_not_detected) + " no longer detected (kept)");
   }
   if (a.json) {
+    // The document stays the list of open flags; the review counts go to stderr (and are in the text output).
+    for (const std::string& line : reviewed_lines) std::cerr << "twinlabel check: " << line << "\n";
     PrintJson(flags);
   } else {
     PrintHuman(summary);
-    for (const auto& f : flags)
-      std::cout << "  " << f["sequence"].get<std::string>() << "  " << f["type"].get<std::string>() << "  frames "
-                << f["first"] << "-" << f["last"] << "  severity " << f["severity"].get<double>() << "  value "
-                << f["value"].get<double>() << "\n";
+    for (const auto& f : flags) {
+      std::cout << "  " << f["sequence"].get<std::string>() << "  #" << f["id"] << "  " << f["type"].get<std::string>()
+                << "  frames " << f["first"] << "-" << f["last"] << "  severity " << f["severity"].get<double>()
+                << "  value " << f["value"].get<double>();
+      if (f.contains("reopened")) std::cout << "  " << f["note"].get<std::string>();
+      std::cout << "\n";
+    }
   }
   return kExitOk;
 }
@@ -64,7 +82,9 @@ void SetupCheck(CLI::App& command, Runner& run) {
   auto a = std::make_shared<CheckArgs>();
   command.add_option("PROJECT", a->project, "project file (.twinlabel)")->required();
   command.add_option("--sequence", a->sequence, "sequence name or id (default: all)");
-  command.add_flag("--json", a->json, "print the flags as a JSON list of {type, first, last, severity, value}");
+  command.add_flag("--json", a->json,
+                   "print the open flags as a JSON list of {sequence, id, type, first, last, severity, value, "
+                   "review} (re-opened ones add reopened and note); review counts go to stderr");
   run = [a] { return RunCheck(*a); };
 }
 

@@ -16,7 +16,7 @@ namespace {
 struct LearnedArgs {
   std::string project, model, card, sequence, frames, bop_csv;
   int64_t stride = 1;
-  bool write = false, json = false;
+  bool write = false, json = false, assume_prototype_frame = false;
 };
 
 StatusOr<std::vector<int64_t>> ParseFrames(const std::string& list, int64_t frame_count, int64_t stride) {
@@ -68,6 +68,17 @@ int RunLearned(const LearnedArgs& a) {
   if (!frames.ok()) return Fail(frames.status());
   auto labels = ReadLabels(**store, sequence->id);
   if (!labels.ok()) return Fail(labels.status());
+  // A prototype-frame network gives cam_from_prototype; without the twin's prototype_from_twin the poses would be
+  // off by that whole transform (hundreds of mm on a real twin), so refuse rather than print them.
+  if (network->card().frame == PoseNetworkFrame::kPrototype && !ctx->twin.prototype_from_twin &&
+      !a.assume_prototype_frame) {
+    const std::string twin = ctx->twin_record.description_path.empty() ? "TWIN" : ctx->twin_record.description_path;
+    return Fail("the model predicts poses in the shape prototype's frame, but the twin of sequence " +
+                sequence->name + " has no prototype_from_twin, so its poses would be off by the whole twin-to-"
+                "prototype transform. Register the twin first: `twinlabel register canonical '" +
+                (*store)->ResolvePath(twin) + "' --project " + a.project +
+                "`; or pass --assume-prototype-frame if the twin's meshes already are in the prototype's frame");
+  }
   auto batch = RunPoseNetworkBatch(*network, *ctx->video, ctx->camera, ctx->twin, *frames, *labels);
   if (!batch.ok()) return Fail(batch.status().WithContext("sequence " + sequence->name));
 
@@ -159,6 +170,9 @@ CLI::App* SetupRegisterLearned(CLI::App& register_command, std::function<int()>*
   sub->add_option("--bop-csv", a->bop_csv,
                   "also write the predictions as a BOP19 results CSV (scene_id = sequence id, im_id = frame, "
                   "obj_id 1, score 1, R row-major, t mm, time s)");
+  sub->add_flag("--assume-prototype-frame", a->assume_prototype_frame,
+                "for a prototype-frame model and a twin without prototype_from_twin: take the twin's frame as the "
+                "prototype's (identity) instead of refusing");
   sub->add_flag("--json", a->json, "print one JSON document");
   *run = [a] { return RunLearned(*a); };
   return sub;

@@ -18,6 +18,7 @@ const CommandEntry kCommands[] = {
     {"keyframes", "Manage keyframes (import from pose-track JSON)", SetupKeyframes},
     {"track", "Propagate keyframe poses to every frame", SetupTrack},
     {"check", "Run anomaly detection and store the flags", SetupCheck},
+    {"review", "List anomaly flags, or accept / fix / exclude / re-open them", SetupReview},
     {"poses", "Export poses as pose-track JSON", SetupPoses},
     {"export", "Export a labelled dataset (regression, BOP, CSV)", SetupExport},
     {"render", "Render an AR review video", SetupRender},

@@ -512,14 +512,16 @@ class FfmpegVideoSource final : public VideoSource {
       for (int64_t f = center + 1; f <= center + ahead && f < index_.frame_count(); ++f) {
         if (stop_prefetch_ || request_serial_ != handled) break;  // a new request: restart around it
         if (cache_.Contains(f)) continue;
-        Fetch(f);
+        // Prefetch only warms the cache: a frame that fails to decode fails again, with its message, when asked for.
+        (void)Fetch(f);
         // Let a waiting Frame() call in between frames.
         lock.unlock();
         std::this_thread::yield();
         lock.lock();
       }
       if (!stop_prefetch_ && request_serial_ == handled && center > 0 && !cache_.Contains(center - 1)) {
-        Fetch(center - 1);  // stepping back decodes the previous GOP once; it is cached whole
+        // Stepping back decodes the previous GOP once; it is cached whole (errors: as above, at the real request).
+        (void)Fetch(center - 1);
       }
     }
   }

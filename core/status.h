@@ -7,8 +7,9 @@
 
 namespace twinlabel {
 
-// Success, or a failure with a message a user can act on.
-class Status {
+// Success, or a failure with a message a user can act on. [[nodiscard]]: a dropped Status is a compile warning
+// (an error under -Werror=unused-result); ignore one only with an explicit (void) and a comment saying why.
+class [[nodiscard]] Status {
  public:
   Status() = default;
   static Status Ok() { return Status(); }
@@ -27,9 +28,9 @@ class Status {
   bool failed_ = false;
 };
 
-// A value or the Status explaining why there is none.
+// A value or the Status explaining why there is none ([[nodiscard]] like Status).
 template <typename T>
-class StatusOr {
+class [[nodiscard]] StatusOr {
  public:
   StatusOr(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT

@@ -1,7 +1,9 @@
 #include "labelling/anomaly_check.h"
 
+#include <algorithm>
 #include <map>
 
+#include "labelling/review_digest.h"
 #include "labelling/sequence_context.h"
 
 namespace twinlabel {
@@ -51,13 +53,12 @@ StatusOr<AnomalyOptions> AnomalyOptionsFromSettings(const ProjectStore& store) {
   return o;
 }
 
-StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, const SequenceRecord& sequence) {
-  auto keyframes = store.ListKeyframes(sequence.id);
-  if (!keyframes.ok()) return keyframes.status();
-  auto poses = store.ReadFramePoses(sequence.id);
-  if (!poses.ok()) return poses.status();
+namespace {
+
+std::vector<PoseSample> SamplesOf(const std::vector<KeyframeRecord>& keyframes, const std::vector<FramePose>& poses,
+                                  const std::vector<TrackArrival>& arrivals) {
   std::map<int64_t, PoseSample> by_frame;
-  for (const FramePose& p : *poses) {
+  for (const FramePose& p : poses) {
     PoseSample s;
     s.frame = p.frame;
     s.R = p.cam_from_twin.RotationMatrix();
@@ -69,19 +70,17 @@ StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, con
     s.disagreement_mm = std::isfinite(p.quality.disagreement_mm) ? p.quality.disagreement_mm : -1.0;
     by_frame[p.frame] = s;
   }
-  auto arrivals = store.ReadTrackArrivals(sequence.id);
-  if (!arrivals.ok()) return arrivals.status();
-  for (size_t i = 0; i < keyframes->size(); ++i) {
-    const KeyframeRecord& k = (*keyframes)[i];
+  for (size_t i = 0; i < keyframes.size(); ++i) {
+    const KeyframeRecord& k = keyframes[i];
     PoseSample s;
     s.frame = k.frame;
     s.R = k.cam_from_twin.RotationMatrix();
     s.t = k.cam_from_twin.translation;
     s.is_keyframe = true;
     // Only arrivals from the keyframes that are its neighbours now (older ones are from an earlier layout).
-    const int64_t previous = i > 0 ? (*keyframes)[i - 1].frame : -1;
-    const int64_t next = i + 1 < keyframes->size() ? (*keyframes)[i + 1].frame : -1;
-    for (const TrackArrival& a : *arrivals) {
+    const int64_t previous = i > 0 ? keyframes[i - 1].frame : -1;
+    const int64_t next = i + 1 < keyframes.size() ? keyframes[i + 1].frame : -1;
+    for (const TrackArrival& a : arrivals) {
       if (a.keyframe != k.frame) continue;
       if (a.from_keyframe == previous) {
         s.forward_R = a.cam_from_twin.RotationMatrix();
@@ -99,20 +98,70 @@ StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, con
   return out;
 }
 
+}  // namespace
+
+StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, const SequenceRecord& sequence) {
+  auto keyframes = store.ListKeyframes(sequence.id);
+  if (!keyframes.ok()) return keyframes.status();
+  auto poses = store.ReadFramePoses(sequence.id);
+  if (!poses.ok()) return poses.status();
+  auto arrivals = store.ReadTrackArrivals(sequence.id);
+  if (!arrivals.ok()) return arrivals.status();
+  return SamplesOf(*keyframes, *poses, *arrivals);
+}
+
+namespace {
+
+bool Overlaps(const AnomalyRecord& a, const AnomalyRecord& b) {
+  return a.type == b.type && a.first <= b.last && b.first <= a.last;
+}
+
+// The parts of first..last outside every range of `covered` (each inclusive), in frame order.
+std::vector<std::pair<int64_t, int64_t>> Uncovered(int64_t first, int64_t last,
+                                                   std::vector<std::pair<int64_t, int64_t>> covered) {
+  std::sort(covered.begin(), covered.end());
+  std::vector<std::pair<int64_t, int64_t>> out;
+  int64_t next = first;
+  for (const auto& [a, b] : covered) {
+    if (b < next) continue;
+    if (a > last) break;
+    if (a > next) out.emplace_back(next, a - 1);
+    next = std::max(next, b + 1);
+  }
+  if (next <= last) out.emplace_back(next, last);
+  return out;
+}
+
+std::string ReopenNote(const AnomalyRecord& r) {
+  std::string note = "re-opened: poses of frames " + std::to_string(r.first) + ".." + std::to_string(r.last) +
+                     " changed since the review (" + ReviewStateName(r.review) + " by " +
+                     (r.author.empty() ? "unknown" : r.author) + " at " + r.modified_at + ")";
+  if (!r.note.empty()) note += "; review note: " + r.note;
+  return note;
+}
+
+}  // namespace
+
 StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence) {
   auto options = AnomalyOptionsFromSettings(store);
   if (!options.ok()) return options.status();
   auto ctx = LoadSequenceContext(store, sequence, false);
   if (!ctx.ok()) return ctx.status();
-  auto samples = LoadPoseSamples(store, sequence);
-  if (!samples.ok()) return samples.status();
-  if (samples->empty()) return Status::Error("sequence '" + sequence.name + "' has no poses to check");
+  auto keyframes = store.ListKeyframes(sequence.id);
+  if (!keyframes.ok()) return keyframes.status();
+  auto poses = store.ReadFramePoses(sequence.id);
+  if (!poses.ok()) return poses.status();
+  auto arrivals = store.ReadTrackArrivals(sequence.id);
+  if (!arrivals.ok()) return arrivals.status();
+  const std::vector<PoseSample> samples = SamplesOf(*keyframes, *poses, *arrivals);
+  if (samples.empty()) return Status::Error("sequence '" + sequence.name + "' has no poses to check");
   auto existing = store.ListAnomalies(sequence.id);
   if (!existing.ok()) return existing.status();
 
   AnomalyCheckResult result;
-  result.frames_checked = static_cast<int64_t>(samples->size());
-  for (const AnomalyFlag& f : DetectAnomalies(*samples, ctx->twin.Centroid(), ctx->camera, *options)) {
+  result.frames_checked = static_cast<int64_t>(samples.size());
+  std::vector<AnomalyRecord> detected;
+  for (const AnomalyFlag& f : DetectAnomalies(samples, ctx->twin.Centroid(), ctx->camera, *options)) {
     AnomalyRecord r;
     r.sequence_id = sequence.id;
     r.type = AnomalyTypeName(f.type);
@@ -120,17 +169,80 @@ StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const Sequence
     r.last = f.last;
     r.severity = f.severity;
     r.value = f.value;
-    result.open.push_back(r);
+    detected.push_back(r);
   }
-  for (const AnomalyRecord& a : *existing) {
-    if (a.review != ReviewState::kOpen) {
-      ++result.reviewed_kept;
+
+  // Each reviewed flag: detected again (same type, overlapping frames) or not; if so, over the same poses or not.
+  const PoseDigester digester(*keyframes, *poses);
+  std::vector<AnomalyRecord> reviewed;
+  for (const AnomalyRecord& a : *existing)
+    if (a.review != ReviewState::kOpen) reviewed.push_back(a);
+  std::vector<AnomalyRecord> updates;  // re-opened flags and recorded digests, written below
+  std::vector<bool> matched(reviewed.size(), false);
+  for (size_t i = 0; i < reviewed.size(); ++i) {
+    AnomalyRecord& r = reviewed[i];
+    double severity = -1.0, value = 0.0;
+    for (const AnomalyRecord& d : detected) {
+      if (!Overlaps(r, d)) continue;
+      matched[i] = true;
+      if (d.severity > severity) {
+        severity = d.severity;
+        value = d.value;
+      }
+    }
+    if (!matched[i]) {
+      ++result.reviewed_not_detected;
       continue;
     }
+    const std::string digest = digester.Digest(r.first, r.last);
+    if (r.reviewed_digest.empty()) {
+      // Reviewed before digests were recorded: the review stands, and from now on changes are noticed.
+      AnomalyRecord u = r;
+      u.reviewed_digest = digest;
+      updates.push_back(u);
+      ++result.reviewed_kept;
+      ++result.digests_recorded;
+    } else if (r.reviewed_digest == digest) {
+      ++result.reviewed_kept;
+    } else {
+      AnomalyRecord u = r;
+      u.review = ReviewState::kOpen;
+      u.note = ReopenNote(r);
+      u.author = store.author();
+      u.reviewed_digest.clear();
+      u.severity = severity;
+      u.value = value;
+      updates.push_back(u);
+      result.reopened.push_back(u);
+    }
   }
-  auto ids = store.ReplaceAnomalies(sequence.id, result.open);
-  if (!ids.ok()) return ids.status();
-  for (size_t i = 0; i < ids->size() && i < result.open.size(); ++i) result.open[i].id = (*ids)[i];
+
+  // Detected frames that no matching reviewed (or re-opened) flag covers become new open flags.
+  for (const AnomalyRecord& d : detected) {
+    std::vector<std::pair<int64_t, int64_t>> covered;
+    for (size_t i = 0; i < reviewed.size(); ++i)
+      if (matched[i] && Overlaps(reviewed[i], d)) covered.emplace_back(reviewed[i].first, reviewed[i].last);
+    for (const auto& [first, last] : Uncovered(d.first, d.last, covered)) {
+      AnomalyRecord piece = d;
+      piece.first = first;
+      piece.last = last;
+      result.open.push_back(piece);
+    }
+  }
+
+  std::vector<int64_t> ids;
+  Status written = store.RunInTransaction([&]() -> Status {
+    for (const AnomalyRecord& u : updates) {
+      const std::string action = u.review == ReviewState::kOpen ? "reopen_anomaly" : "record_review_digest";
+      if (Status s = store.UpdateAnomaly(u, action); !s.ok()) return s;
+    }
+    auto stored = store.ReplaceAnomalies(sequence.id, result.open);
+    if (!stored.ok()) return stored.status();
+    ids = std::move(*stored);
+    return Status::Ok();
+  });
+  if (!written.ok()) return written;
+  for (size_t i = 0; i < ids.size() && i < result.open.size(); ++i) result.open[i].id = ids[i];
   return result;
 }
 

@@ -2,6 +2,12 @@
 // Runs the anomaly detectors on a stored sequence and stores the flags: open flags are replaced, reviewed ones
 // (accepted, fixed, excluded) stay. Track disagreement and keyframe mismatch come from what tracking stored
 // (the fused frames' disagreement, the track arrivals at keyframes).
+//
+// A reviewed flag keeps its identity across checks: a detection of the same type whose frames overlap it is that
+// flag again. While the digest of the poses under it (labelling/review_digest.h) equals the one stored at the review,
+// the review stands and no open duplicate is made; when they differ, the flag is re-opened, with the reason in its
+// note and an audit row ("reopen_anomaly"). Detected frames outside every matching reviewed flag become new open
+// flags. Reviewed flags no longer detected stay as they are (the expert's record).
 #include <vector>
 
 #include "labelling/anomaly_detection.h"
@@ -19,8 +25,13 @@ StatusOr<AnomalyOptions> AnomalyOptionsFromSettings(const ProjectStore& store);
 StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, const SequenceRecord& sequence);
 
 struct AnomalyCheckResult {
-  std::vector<AnomalyRecord> open;      // flags stored as open by this run
-  int64_t reviewed_kept = 0;            // reviewed flags left untouched
+  std::vector<AnomalyRecord> open;      // new open flags stored by this run (re-opened ones are in `reopened`)
+  std::vector<AnomalyRecord> reopened;  // reviewed flags re-opened: the poses under them changed since the review
+  int64_t reviewed_kept = 0;            // reviewed flags detected again over unchanged poses: the review stands
+  int64_t reviewed_not_detected = 0;    // reviewed flags not detected any more: kept as they are
+  // Reviewed flags from before reviews recorded a digest (kept, counted in reviewed_kept): the digest of the poses
+  // now is recorded, so later changes re-open them.
+  int64_t digests_recorded = 0;
   int64_t frames_checked = 0;
 };
 

@@ -138,7 +138,15 @@ class ProjectStore {
   StatusOr<std::vector<int64_t>> ReplaceAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
   StatusOr<std::vector<int64_t>> AddAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
   StatusOr<std::vector<AnomalyRecord>> ListAnomalies(int64_t sequence_id) const;
-  Status ReviewAnomaly(int64_t anomaly_id, ReviewState state, const std::string& note);
+  // Sets a flag's review state and note (author: the store's). reviewed_digest: the digest of the poses the review
+  // saw (labelling/review_digest.h); nullopt = the poses stored now under the flag's frames ("" for kOpen).
+  Status ReviewAnomaly(int64_t anomaly_id, ReviewState state, const std::string& note,
+                       const std::optional<std::string>& reviewed_digest = std::nullopt);
+  // Rewrites every field of the stored flag `anomaly.id` but its sequence and created_at (modified_at: now), with
+  // an audit row `action` holding the previous and new record. Used by the anomaly check (re-opening a flag).
+  Status UpdateAnomaly(const AnomalyRecord& anomaly, const std::string& action);
+  // The digest of the poses stored now under frames first..last (see labelling/review_digest.h).
+  StatusOr<std::string> PoseDigestOf(int64_t sequence_id, int64_t first, int64_t last) const;
 
   // Audit rows with id > after_id, oldest first (limit 0 = all).
   StatusOr<std::vector<AuditEntry>> ReadAudit(int64_t after_id = 0, int64_t limit = 0) const;

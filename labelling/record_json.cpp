@@ -76,7 +76,8 @@ nlohmann::json AnomalyToJson(const AnomalyRecord& a) {
   return {{"id", a.id},         {"sequence_id", a.sequence_id}, {"type", a.type},
           {"first", a.first},   {"last", a.last},               {"severity", a.severity},
           {"value", a.value},   {"review", ReviewStateName(a.review)}, {"note", a.note},
-          {"author", a.author}, {"created_at", a.created_at},   {"modified_at", a.modified_at}};
+          {"author", a.author}, {"created_at", a.created_at},   {"modified_at", a.modified_at},
+          {"reviewed_digest", a.reviewed_digest}};
 }
 
 }  // namespace twinlabel

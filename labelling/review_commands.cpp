@@ -20,6 +20,7 @@ Status ReviewAnomalyCommand::Apply(ProjectStore& store) {
       if (a.id != anomaly_id_) continue;
       before_state_ = a.review;
       before_note_ = a.note;
+      before_digest_ = a.reviewed_digest;
       type_ = a.type;
       first_ = a.first;
       found = true;
@@ -34,7 +35,8 @@ Status ReviewAnomalyCommand::Apply(ProjectStore& store) {
 }
 
 Status ReviewAnomalyCommand::Revert(ProjectStore& store) {
-  return store.ReviewAnomaly(anomaly_id_, before_state_, before_note_);
+  if (!captured_) return Status::Error("cannot undo a review that was never applied");
+  return store.ReviewAnomaly(anomaly_id_, before_state_, before_note_, before_digest_);
 }
 
 std::unique_ptr<ReviewAnomalyCommand> MakeReviewAnomaly(int64_t sequence_id, int64_t anomaly_id, ReviewState state,

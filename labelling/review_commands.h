@@ -1,6 +1,8 @@
 #pragma once
-// Undoable review of an anomaly flag: the expert accepts it (the pose is right after all), marks it fixed, or
-// excludes the frames from export; Revert restores the previous state and note.
+// Undoable review of an anomaly flag: the expert accepts it (the pose is right after all), marks it fixed,
+// excludes the frames from export, or re-opens it; Revert restores the previous state, note and reviewed digest.
+// The review records the digest of the poses under the flag (labelling/review_digest.h), so that a later check
+// keeps it while those poses are unchanged.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -28,6 +30,7 @@ class ReviewAnomalyCommand : public EditCommand {
   bool captured_ = false;
   ReviewState before_state_ = ReviewState::kOpen;
   std::string before_note_;
+  std::string before_digest_;
   std::string type_;
   int64_t first_ = 0;
 };

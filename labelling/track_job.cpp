@@ -11,6 +11,7 @@
 
 #include "assets/video_source.h"
 #include "labelling/sequence_context.h"
+#include "labelling/track_settings_digest.h"
 #include "labelling/tracked_poses.h"
 #include "tracking/twin_view.h"
 
@@ -18,21 +19,6 @@ namespace twinlabel {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// The settings that change tracking results, as text for the task signature.
-std::string SettingsDigest(const PropagationOptions& o) {
-  std::ostringstream s;
-  s.precision(10);
-  const FeatureTrackerOptions& t = o.tracker;
-  s << "klt-pnp-v1," << t.max_features << "," << t.min_features << "," << t.replenish_fraction << ","
-    << t.min_distance_px << "," << t.quality_level << "," << t.block_size << "," << t.klt_window_px << ","
-    << t.klt_levels << "," << t.fb_threshold_px << "," << t.promote_age << "," << t.refine_templates << ","
-    << t.refine.half_size << "," << t.refine.min_ncc << "," << t.refresh_every << "," << t.max_jump_mm << ","
-    << t.use_descriptors << "," << t.orb_features << "," << t.pnp.ransac_threshold_px << ","
-    << t.view.raster_scale << "," << t.view.erode_px << "," << o.min_confidence << "," << o.max_lost_frames << ","
-    << o.fusion.drift_correction << "," << o.fusion.interpolate_gaps;
-  return s.str();
-}
 
 // Frames processed by a task (both directions count for intervals): the unit of progress.
 int64_t TaskWork(const TrackTask& t) {
@@ -106,7 +92,7 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
   result.sequence_id = sequence->id;
   result.sequence_name = sequence->name;
   result.tasks_planned = static_cast<int>(tasks.size());
-  const std::string digest = SettingsDigest(options.propagation);
+  const std::string digest = TrackSettingsDigest(options.propagation);
   std::vector<std::string> signatures(tasks.size());
   std::vector<bool> to_run(tasks.size(), true);
   int64_t total_work = 0;

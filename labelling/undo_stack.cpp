@@ -14,7 +14,12 @@ void UndoStack::AddToStep(Step& step, std::unique_ptr<EditCommand> command) {
 
 Status UndoStack::Apply(std::unique_ptr<EditCommand> command) {
   if (!command) throw std::invalid_argument("UndoStack::Apply: null command");
-  if (Status s = command->Apply(store_); !s.ok()) return s;
+  if (InGroup() && !group_failure_.empty())
+    return Status::Error("'" + group_.label + "' was cancelled: " + group_failure_);
+  if (Status s = command->Apply(store_); !s.ok()) {
+    if (InGroup()) return AbandonGroup(s);
+    return s;
+  }
   redo_.clear();
   if (InGroup()) {
     AddToStep(group_, std::move(command));
@@ -33,10 +38,46 @@ Status UndoStack::Apply(std::unique_ptr<EditCommand> command) {
   return Status::Ok();
 }
 
+Status UndoStack::AbandonGroup(const Status& failure) {
+  group_failure_ = failure.message();
+  if (group_.commands.empty()) return failure;
+  Status reverted = store_.RunInTransaction([&]() -> Status {
+    for (auto it = group_.commands.rbegin(); it != group_.commands.rend(); ++it)
+      if (Status r = (*it)->Revert(store_); !r.ok()) return r;
+    return Status::Ok();
+  });
+  if (!reverted.ok()) {
+    // The earlier edits stay applied: keep them as the group's step so that they can still be undone.
+    return Status::Error(failure.message() + "; reverting the earlier edits of '" + group_.label +
+                         "' failed too (they stay, undoable): " + reverted.message());
+  }
+  group_.commands.clear();
+  return failure.WithContext("'" + group_.label + "' was cancelled, nothing of it was kept");
+}
+
+Status UndoStack::ApplyGroup(const std::string& label, std::vector<std::unique_ptr<EditCommand>> commands) {
+  for (const auto& command : commands)
+    if (!command) throw std::invalid_argument("UndoStack::ApplyGroup: null command");
+  if (commands.empty()) return Status::Ok();
+  if (InGroup() && !group_failure_.empty())
+    return Status::Error("'" + group_.label + "' was cancelled: " + group_failure_);
+  Status applied = store_.RunInTransaction([&]() -> Status {
+    for (auto& command : commands)
+      if (Status s = command->Apply(store_); !s.ok()) return s.WithContext(command->Label());
+    return Status::Ok();
+  });
+  if (!applied.ok()) return applied.WithContext(label);  // rolled back: the store is as before
+  BeginGroup(label);
+  for (auto& command : commands) AddToStep(group_, std::move(command));
+  EndGroup();
+  return Status::Ok();
+}
+
 void UndoStack::BeginGroup(const std::string& label) {
   if (group_depth_++ == 0) {
     group_ = Step();
     group_.label = label;
+    group_failure_.clear();
   }
 }
 
@@ -44,7 +85,9 @@ void UndoStack::EndGroup() {
   if (group_depth_ == 0) throw std::logic_error("UndoStack::EndGroup without BeginGroup");
   if (--group_depth_ > 0) return;
   open_merge_id_ = 0;
+  group_failure_.clear();
   if (group_.commands.empty()) return;
+  redo_.clear();
   undo_.push_back(std::move(group_));
   group_ = Step();
   if (undo_.size() > max_steps_) undo_.erase(undo_.begin());

@@ -1,7 +1,9 @@
 #pragma once
 // Undo/redo history of document edits (ImHex style). Every command is applied to the store immediately
-// (autosave); a step is one command, a group (BeginGroup/EndGroup, e.g. a mouse drag) or a run of commands with
-// the same non-zero merge id. Undo and redo of a step run in ONE store transaction.
+// (autosave); a step is one command, a group (ApplyGroup, or BeginGroup/EndGroup, e.g. a mouse drag) or a run of
+// commands with the same non-zero merge id. A group is all or nothing: ApplyGroup applies its commands in ONE store
+// transaction, and a command failing inside an open BeginGroup reverts the group's earlier commands (in one
+// transaction). Undo and redo of a step run in ONE store transaction.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -23,8 +25,15 @@ class UndoStack {
   // or as a new step. Clears the redo list. On failure nothing is recorded and the Status says why.
   Status Apply(std::unique_ptr<EditCommand> command);
 
+  // Applies `commands` in order in ONE store transaction and records them as one undo step labelled `label` (or
+  // adds them to the open group). When one fails, the transaction is rolled back: the store is as before, nothing
+  // is recorded, and the Status names the failed command.
+  Status ApplyGroup(const std::string& label, std::vector<std::unique_ptr<EditCommand>> commands);
+
   // Opens a group: every command applied until the matching EndGroup is one undo step labelled `label`. Groups
-  // nest (only the outermost counts). A group with no command leaves no step.
+  // nest (only the outermost counts). A group with no command leaves no step. When a command fails inside the
+  // group, the commands the group already applied are reverted, and the group refuses further commands until its
+  // EndGroup (which then records nothing).
   void BeginGroup(const std::string& label);
   void EndGroup();
   bool InGroup() const { return group_depth_ > 0; }
@@ -57,6 +66,8 @@ class UndoStack {
   };
   // Adds an applied command to a step, merging it into the step's last command when possible.
   static void AddToStep(Step& step, std::unique_ptr<EditCommand> command);
+  // A command failed inside the open group: reverts what the group applied, in one transaction.
+  Status AbandonGroup(const Status& failure);
 
   ProjectStore& store_;
   size_t max_steps_;
@@ -64,6 +75,7 @@ class UndoStack {
   std::vector<Step> redo_;
   int group_depth_ = 0;
   Step group_;
+  std::string group_failure_;   // why the open group was abandoned ("" while it is healthy)
   uint64_t open_merge_id_ = 0;  // merge id of the last recorded step, while it may still grow
 };
 

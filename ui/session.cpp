@@ -332,13 +332,8 @@ std::optional<int64_t> Session::SyncKeyframes() {
 }
 
 Status Session::ApplyStep(const std::string& label, std::vector<std::unique_ptr<EditCommand>> commands) {
-  history_->BeginGroup(label);
-  Status status = Status::Ok();
-  for (auto& command : commands) {
-    status = history_->Apply(std::move(command));
-    if (!status.ok()) break;
-  }
-  history_->EndGroup();
+  // All or nothing, in one transaction: a failing command leaves none of the step's edits behind.
+  Status status = history_->ApplyGroup(label, std::move(commands));
   SyncKeyframes();
   RefreshWorkingPose();
   return status;
@@ -417,7 +412,8 @@ Status Session::Undo() {
   Status s = history_->Undo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
-  ReloadAnomalies();  // a review may have been undone; a read error shows at the next Reload
+  // A review may have been undone. A read error is not this edit's failure: it shows at the next Reload.
+  (void)ReloadAnomalies();
   return s;
 }
 
@@ -426,7 +422,8 @@ Status Session::Redo() {
   Status s = history_->Redo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
-  ReloadAnomalies();  // a review may have been undone; a read error shows at the next Reload
+  // A review may have been undone. A read error is not this edit's failure: it shows at the next Reload.
+  (void)ReloadAnomalies();
   return s;
 }
 

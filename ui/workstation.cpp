@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/log.h"
 #include "core/rasterizer.h"
 #include "ui/gl.h"
 #include "ui/background_jobs.h"
@@ -254,9 +255,14 @@ void SaveScreenshotInfo(const AppState& app, const std::string& path) {
 
 void SaveUiStateOnExit(AppState& app) {
   if (!app.session) return;
-  app.session->SaveUiState("frame", std::to_string(app.session->frame()));
-  app.session->SaveUiState("zoom", std::to_string(app.view.zoom));
-  app.session->SaveUiState("pan", std::to_string(app.view.pan_x) + " " + std::to_string(app.view.pan_y));
+  // Leaving anyway: a project that cannot take the view state (read-only, locked) is logged, not fatal.
+  for (const auto& [key, value] :
+       {std::pair<std::string, std::string>{"frame", std::to_string(app.session->frame())},
+        {"zoom", std::to_string(app.view.zoom)},
+        {"pan", std::to_string(app.view.pan_x) + " " + std::to_string(app.view.pan_y)}}) {
+    if (Status s = app.session->SaveUiState(key, value); !s.ok())
+      Log().warn("the view state ({}) was not saved: {}", key, s.message());
+  }
 }
 
 }  // namespace

@@ -11,6 +11,8 @@
 #include "assets/video_writer.h"
 #include "labelling/anomaly_check.h"
 #include "labelling/project_setup.h"
+#include "labelling/review_commands.h"
+#include "labelling/undo_stack.h"
 #include "tests/tracking/tracking_scene.h"
 
 namespace twinlabel {
@@ -251,6 +253,75 @@ TEST_F(TrackJobTest, AMisplacedKeyframeIsFlaggedByTheStoredArrivals) {
   for (const AnomalyRecord& a : check->open)
     if (a.type == "keyframe_mismatch") mismatched.push_back(a.first);
   EXPECT_EQ(mismatched, std::vector<int64_t>{60});
+}
+
+// Issue 19: review every flag, re-check, re-track the unchanged intervals (forced: new rows, same poses): no flag
+// comes back open. Then a keyframe under an accepted flag changes: the re-check re-opens exactly the flags over it.
+TEST_F(TrackJobTest, ReviewsSurviveReChecksAndReTrackingAndReopenWhenAKeyframeChanges) {
+  auto store = MakeProject("reviews", {0, 60, 120, 180});
+  Rigid3 misplaced = scene_->gt[60];
+  misplaced.translation.x() += 12.0;
+  PutKey(*store, 60, misplaced);
+  ASSERT_TRUE(RunTrackJob(*store, TrackJobOptions()).ok());
+  auto sequence = store->GetSequence(sequence_id_);
+  ASSERT_TRUE(sequence.ok());
+  auto first = RunAnomalyCheck(*store, *sequence);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_FALSE(first->open.empty());
+  const int64_t num_flags = static_cast<int64_t>(first->open.size());
+  UndoStack history(*store);
+  std::vector<std::unique_ptr<EditCommand>> reviews;
+  for (const AnomalyRecord& a : first->open)
+    reviews.push_back(MakeReviewAnomaly(sequence_id_, a.id, ReviewState::kAccepted, "seen"));
+  ASSERT_TRUE(history.ApplyGroup("accept all", std::move(reviews)).ok());
+
+  auto count_open = [&]() {
+    int64_t n = 0;
+    for (const AnomalyRecord& a : *store->ListAnomalies(sequence_id_)) n += a.review == ReviewState::kOpen;
+    return n;
+  };
+  auto recheck = RunAnomalyCheck(*store, *sequence);
+  ASSERT_TRUE(recheck.ok());
+  EXPECT_EQ(recheck->reviewed_kept, num_flags);
+  EXPECT_EQ(count_open(), 0);
+  TrackJobOptions force;
+  force.force = true;
+  auto retracked = RunTrackJob(*store, force);
+  ASSERT_TRUE(retracked.ok()) << retracked.status().message();
+  EXPECT_EQ(retracked->tasks_run, 3);
+  auto after_track = RunAnomalyCheck(*store, *sequence);
+  ASSERT_TRUE(after_track.ok());
+  EXPECT_TRUE(after_track->open.empty()) << after_track->open.front().type << " at " << after_track->open.front().first;
+  EXPECT_TRUE(after_track->reopened.empty());
+  EXPECT_EQ(after_track->reviewed_kept, num_flags);
+  EXPECT_EQ(count_open(), 0);
+
+  // The expert moves keyframe 60 a little (not re-tracked): the mismatch is still detected, over other poses.
+  misplaced.translation.y() += 1.0;
+  PutKey(*store, 60, misplaced);
+  std::vector<int64_t> over_60;
+  int64_t mismatch_id = 0;
+  for (const AnomalyRecord& a : *store->ListAnomalies(sequence_id_)) {
+    if (a.first <= 60 && 60 <= a.last) over_60.push_back(a.id);
+    if (a.type == "keyframe_mismatch" && a.first == 60) mismatch_id = a.id;
+  }
+  ASSERT_NE(mismatch_id, 0);
+  const size_t audit_rows = store->ReadAudit()->size();
+  auto changed = RunAnomalyCheck(*store, *sequence);
+  ASSERT_TRUE(changed.ok());
+  std::vector<int64_t> reopened;
+  for (const AnomalyRecord& a : changed->reopened) {
+    reopened.push_back(a.id);
+    EXPECT_NE(a.note.find("changed since the review (accepted by "), std::string::npos) << a.note;
+  }
+  // The mismatch flag is re-opened, and only flags over frame 60 can be (one no longer detected stays accepted).
+  EXPECT_EQ(std::count(reopened.begin(), reopened.end(), mismatch_id), 1);
+  for (int64_t id : reopened) EXPECT_EQ(std::count(over_60.begin(), over_60.end(), id), 1) << id;
+  EXPECT_EQ(count_open(), static_cast<int64_t>(reopened.size() + changed->open.size()));
+  int64_t reopen_rows = 0;
+  auto audit = store->ReadAudit();
+  for (size_t i = audit_rows; i < audit->size(); ++i) reopen_rows += (*audit)[i].action == "reopen_anomaly";
+  EXPECT_EQ(reopen_rows, static_cast<int64_t>(reopened.size()));
 }
 
 TEST_F(TrackJobTest, BadInputFailsWithAMessageAndWritesNothing) {

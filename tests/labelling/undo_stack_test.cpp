@@ -161,6 +161,62 @@ TEST_F(UndoStackTest, FailedEditsAreNotRecordedAndNewEditsClearRedo) {
   EXPECT_FALSE(Key(5).has_value());
 }
 
+// Issue 19 item 6: a group is all or nothing. ApplyGroup writes in one transaction: when its 2nd command fails,
+// the 1st is rolled back with it, no audit row stays and no step is recorded.
+TEST_F(UndoStackTest, AGroupWhoseSecondCommandFailsLeavesTheStoreUnchanged) {
+  ASSERT_TRUE(stack_->Apply(MakeSetKeyframe(seq_, 10, Rigid3::Identity())).ok());
+  const size_t audit_rows = store_->ReadAudit()->size();
+  const size_t steps = stack_->NumUndoSteps();
+  std::vector<std::unique_ptr<EditCommand>> group;
+  group.push_back(MakeSetKeyframeNote(seq_, 10, "first edit"));
+  group.push_back(MakeRemoveKeyframe(seq_, 99));  // not a keyframe: fails
+  group.push_back(MakeSetKeyframe(seq_, 20, Rigid3::Identity()));
+  const Status s = stack_->ApplyGroup("Annotate and prune", std::move(group));
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("not a keyframe"), std::string::npos) << s.message();
+  EXPECT_EQ(Key(10)->note, "");
+  EXPECT_FALSE(Key(20).has_value());
+  EXPECT_EQ(store_->ReadAudit()->size(), audit_rows);
+  EXPECT_EQ(stack_->NumUndoSteps(), steps);
+
+  // A good group is one step, undone and redone in one go.
+  std::vector<std::unique_ptr<EditCommand>> good;
+  good.push_back(MakeSetKeyframeNote(seq_, 10, "margin"));
+  good.push_back(MakeSetKeyframe(seq_, 20, Rigid3::Identity()));
+  ASSERT_TRUE(stack_->ApplyGroup("Annotate", std::move(good)).ok());
+  EXPECT_EQ(stack_->NumUndoSteps(), steps + 1);
+  EXPECT_EQ(stack_->UndoLabel(), "Annotate");
+  ASSERT_TRUE(stack_->Undo().ok());
+  EXPECT_EQ(Key(10)->note, "");
+  EXPECT_FALSE(Key(20).has_value());
+  ASSERT_TRUE(stack_->Redo().ok());
+  EXPECT_EQ(Key(10)->note, "margin");
+  EXPECT_TRUE(Key(20).has_value());
+}
+
+// The same inside an open BeginGroup: the failure reverts what the group had applied, later commands of the group
+// are refused, and EndGroup records nothing.
+TEST_F(UndoStackTest, AFailureInsideAnOpenGroupRevertsTheGroup) {
+  ASSERT_TRUE(stack_->Apply(MakeSetKeyframe(seq_, 10, Rigid3::Identity())).ok());
+  const size_t steps = stack_->NumUndoSteps();
+  stack_->BeginGroup("Annotate");
+  ASSERT_TRUE(stack_->Apply(MakeSetKeyframeNote(seq_, 10, "first edit")).ok());
+  EXPECT_EQ(Key(10)->note, "first edit");
+  const Status failed = stack_->Apply(MakeRemoveKeyframe(seq_, 99));
+  ASSERT_FALSE(failed.ok());
+  EXPECT_NE(failed.message().find("nothing of it was kept"), std::string::npos) << failed.message();
+  EXPECT_EQ(Key(10)->note, "");
+  EXPECT_FALSE(stack_->Apply(MakeSetKeyframe(seq_, 30, Rigid3::Identity())).ok());
+  EXPECT_FALSE(Key(30).has_value());
+  stack_->EndGroup();
+  EXPECT_EQ(stack_->NumUndoSteps(), steps);
+  // The next group starts afresh.
+  stack_->BeginGroup("Again");
+  ASSERT_TRUE(stack_->Apply(MakeSetKeyframeNote(seq_, 10, "second")).ok());
+  stack_->EndGroup();
+  EXPECT_EQ(stack_->NumUndoSteps(), steps + 1);
+}
+
 TEST_F(UndoStackTest, ReadOnlyStoreRefusesEdits) {
   ASSERT_TRUE(stack_->Apply(MakeSetKeyframe(seq_, 1, Rigid3::Identity())).ok());
   auto ro = ProjectStore::Open(store_->path(), OpenMode::kReadOnly);

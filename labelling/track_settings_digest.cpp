@@ -1,0 +1,134 @@
+#include "labelling/track_settings_digest.h"
+
+#include <cstdio>
+
+namespace twinlabel {
+namespace {
+
+// Adding a field to one of these structs changes its size on the project's platform (x86-64 Linux, GCC): the
+// static_asserts stop the build here until the field is written below (or listed in kExcluded), and the size
+// is updated. The digest test checks each listed field by changing it.
+static_assert(sizeof(PropagationOptions) == 408, "PropagationOptions changed: update TrackSettingsFields");
+static_assert(sizeof(FeatureTrackerOptions) == 304, "FeatureTrackerOptions changed: update TrackSettingsFields");
+static_assert(sizeof(FusionOptions) == 80, "FusionOptions changed: update TrackSettingsFields");
+static_assert(sizeof(PnpOptions) == 40, "PnpOptions changed: update TrackSettingsFields");
+static_assert(sizeof(TwinViewOptions) == 56, "TwinViewOptions changed: update TrackSettingsFields");
+static_assert(sizeof(TemplateRefineOptions) == 32, "TemplateRefineOptions changed: update TrackSettingsFields");
+
+class Fields {
+ public:
+  void Add(const std::string& name, double v) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.17g", v);
+    out_.emplace_back(name, text);
+  }
+  void Add(const std::string& name, int v) { out_.emplace_back(name, std::to_string(v)); }
+  void Add(const std::string& name, bool v) { out_.emplace_back(name, v ? "1" : "0"); }
+  void Add(const std::string& name, const std::vector<int>& v) {
+    std::string text = "[";
+    for (size_t i = 0; i < v.size(); ++i) text += (i ? "," : "") + std::to_string(v[i]);
+    out_.emplace_back(name, text + "]");
+  }
+  std::vector<std::pair<std::string, std::string>> Take() { return std::move(out_); }
+
+ private:
+  std::vector<std::pair<std::string, std::string>> out_;
+};
+
+void AddPnp(Fields& f, const std::string& p, const PnpOptions& o) {
+  f.Add(p + "ransac_threshold_px", o.ransac_threshold_px);
+  f.Add(p + "ransac_iterations", o.ransac_iterations);
+  f.Add(p + "ransac_confidence", o.ransac_confidence);
+  f.Add(p + "min_inliers", o.min_inliers);
+  f.Add(p + "refine_rounds", o.refine_rounds);
+  f.Add(p + "prior_inlier_fraction_to_skip_ransac", o.prior_inlier_fraction_to_skip_ransac);
+}
+
+void AddView(Fields& f, const std::string& p, const TwinViewOptions& o) {
+  f.Add(p + "raster_scale", o.raster_scale);
+  f.Add(p + "erode_px", o.erode_px);
+  f.Add(p + "image_margin_px", o.image_margin_px);
+  f.Add(p + "depth_tolerance_mm", o.depth_tolerance_mm);
+  f.Add(p + "depth_tolerance_ratio", o.depth_tolerance_ratio);
+  f.Add(p + "structures", o.structures);
+}
+
+void AddRefine(Fields& f, const std::string& p, const TemplateRefineOptions& o) {
+  f.Add(p + "half_size", o.half_size);
+  f.Add(p + "max_iterations", o.max_iterations);
+  f.Add(p + "epsilon_px", o.epsilon_px);
+  f.Add(p + "max_shift_px", o.max_shift_px);
+  f.Add(p + "min_ncc", o.min_ncc);
+}
+
+void AddTracker(Fields& f, const std::string& p, const FeatureTrackerOptions& o) {
+  f.Add(p + "max_features", o.max_features);
+  f.Add(p + "min_features", o.min_features);
+  f.Add(p + "replenish_fraction", o.replenish_fraction);
+  f.Add(p + "min_intensity", o.min_intensity);
+  f.Add(p + "min_distance_px", o.min_distance_px);
+  f.Add(p + "quality_level", o.quality_level);
+  f.Add(p + "block_size", o.block_size);
+  f.Add(p + "klt_window_px", o.klt_window_px);
+  f.Add(p + "klt_levels", o.klt_levels);
+  f.Add(p + "fb_threshold_px", o.fb_threshold_px);
+  f.Add(p + "klt_iterations", o.klt_iterations);
+  f.Add(p + "klt_epsilon_px", o.klt_epsilon_px);
+  f.Add(p + "klt_fast_levels", o.klt_fast_levels);
+  f.Add(p + "klt_fast_min_fraction", o.klt_fast_min_fraction);
+  f.Add(p + "forward_backward_check", o.forward_backward_check);
+  f.Add(p + "promote_age", o.promote_age);
+  f.Add(p + "refine_templates", o.refine_templates);
+  AddRefine(f, p + "refine.", o.refine);
+  f.Add(p + "refresh_every", o.refresh_every);
+  f.Add(p + "max_jump_mm", o.max_jump_mm);
+  f.Add(p + "use_descriptors", o.use_descriptors);
+  f.Add(p + "orb_features", o.orb_features);
+  f.Add(p + "match_ratio", o.match_ratio);
+  f.Add(p + "relocalise_radius_px", o.relocalise_radius_px);
+  f.Add(p + "anchor_refresh_every", o.anchor_refresh_every);
+  f.Add(p + "good_inliers", o.good_inliers);
+  f.Add(p + "good_reprojection_px", o.good_reprojection_px);
+  f.Add(p + "good_visible_fraction", o.good_visible_fraction);
+  AddPnp(f, p + "pnp.", o.pnp);
+  AddView(f, p + "view.", o.view);
+}
+
+void AddFusion(Fields& f, const std::string& p, const FusionOptions& o) {
+  f.Add(p + "drift_correction", o.drift_correction);
+  f.Add(p + "max_correction_mm", o.max_correction_mm);
+  f.Add(p + "max_correction_rad", o.max_correction_rad);
+  f.Add(p + "interpolate_gaps", o.interpolate_gaps);
+  f.Add(p + "interpolated_confidence", o.interpolated_confidence);
+  f.Add(p + "disagreement_scale_mm", o.disagreement_scale_mm);
+  // pivot_in_twin and twin_radius_mm: replaced by the twin's centroid and radius (see kExcluded).
+}
+
+}  // namespace
+
+const std::vector<std::string>& TrackSettingsExcluded() {
+  static const std::vector<std::string> kExcluded = {
+      "max_cached_frames",        // memory only: longer ranges are decoded again in chunks, the same frames
+      "fusion.pivot_in_twin",     // TrackInterval replaces it by the twin's centroid
+      "fusion.twin_radius_mm",    // and this by half the twin's bounding-box diagonal
+  };
+  return kExcluded;
+}
+
+std::vector<std::pair<std::string, std::string>> TrackSettingsFields(const PropagationOptions& o) {
+  Fields f;
+  AddTracker(f, "tracker.", o.tracker);
+  AddFusion(f, "fusion.", o.fusion);
+  f.Add("min_confidence", o.min_confidence);
+  f.Add("max_lost_frames", o.max_lost_frames);
+  f.Add("max_tracking_width", o.max_tracking_width);
+  return f.Take();
+}
+
+std::string TrackSettingsDigest(const PropagationOptions& options) {
+  std::string text = "track-settings-v2;";
+  for (const auto& [name, value] : TrackSettingsFields(options)) text += name + "=" + value + ";";
+  return text;
+}
+
+}  // namespace twinlabel
