@@ -212,7 +212,8 @@ class FfmpegVideoSource final : public VideoSource {
       auto built = BuildVideoIndex(format_, stream_index_, reorders);
       if (!built.ok()) return built.status();
       index_ = std::move(built).value();
-      if (options_.use_index_cache) SaveVideoIndex(index_, cache_path, path);  // best effort
+      // Best effort: without the cache file the next open builds the index again.
+      if (options_.use_index_cache) (void)SaveVideoIndex(index_, cache_path, path);
     }
     index_from_cache_ = loaded;
     if (index_.frame_count() == 0) {

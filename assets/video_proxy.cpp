@@ -52,7 +52,7 @@ StatusOr<ScrubProxyResult> BuildScrubProxy(const std::string& video_path, const 
   auto writer = VideoWriter::Open(part_path, result.width, result.height, writer_options);
   if (!writer.ok()) return writer.status();
   auto fail = [&](const Status& status) {
-    (*writer)->Close();
+    (void)(*writer)->Close();  // already failing with `status`; the partial file is removed next
     fs::remove(part_path, ignored);
     return status;
   };

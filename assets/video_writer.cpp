@@ -20,7 +20,8 @@ using internal::AvErrorText;
 class FfmpegVideoWriter final : public VideoWriter {
  public:
   ~FfmpegVideoWriter() override {
-    if (!closed_) Close();
+    // A destructor cannot report: callers that care call Close() themselves and check it.
+    if (!closed_) (void)Close();
     Release();
   }
 

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -118,7 +119,10 @@ int main(int argc, char** argv) {
     k.sequence_id = seq_id;
     k.frame = f;
     k.cam_from_twin = poses[static_cast<size_t>(f)].cam_from_twin;
-    (*store)->PutKeyframe(k);
+    if (twinlabel::Status s = (*store)->PutKeyframe(k); !s.ok()) {
+      std::fprintf(stderr, "%s\n", s.message().c_str());
+      std::exit(1);
+    }
   }
   Samples open_gui, tenth, timeline;
   std::map<int64_t, KeyframeRecord> key_map;

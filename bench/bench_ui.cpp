@@ -65,7 +65,10 @@ std::string MakeProject(const fs::path& dir, int triangles) {
   seq.fx = seq.fy = 1100;
   seq.cx = 639.5;
   seq.cy = 511.5;
-  (*store)->AddSequence(seq);
+  if (auto added = (*store)->AddSequence(seq); !added.ok()) {
+    std::fprintf(stderr, "%s\n", added.status().message().c_str());
+    std::exit(1);
+  }
   std::printf("twin: %zu triangles\n", twin.NumFaces());
   return project;
 }

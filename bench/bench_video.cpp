@@ -17,6 +17,15 @@
 
 namespace {
 
+// A benchmark step that failed to decode would time nothing: stop with the message instead.
+template <typename T>
+void MustDecode(const T& frame) {
+  if (!frame.ok()) {
+    std::fprintf(stderr, "decode failed: %s\n", frame.status().message().c_str());
+    std::exit(1);
+  }
+}
+
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
@@ -157,17 +166,17 @@ int main(int argc, char** argv) {
     cached.use_index_cache = false;
     auto stepper = twinlabel::VideoSource::Open(path, cached);
     const int64_t middle = std::min<int64_t>(n - 31, gop + gop / 2);
-    (*stepper)->Frame(middle);
+    MustDecode((*stepper)->Frame(middle));
     const int64_t decoded_before = (*stepper)->stats().frames_decoded;
     std::vector<double> back_ms, forward_cached_ms, forward_new_ms;
     for (int64_t i = middle - 1; i >= middle - 30; --i) {
       start = Clock::now();
-      (*stepper)->Frame(i);
+      MustDecode((*stepper)->Frame(i));
       back_ms.push_back(1e3 * Seconds(start));
     }
     for (int64_t i = middle - 29; i <= middle + 30; ++i) {
       start = Clock::now();
-      (*stepper)->Frame(i);
+      MustDecode((*stepper)->Frame(i));
       (i <= middle ? forward_cached_ms : forward_new_ms).push_back(1e3 * Seconds(start));
     }
     const int64_t decoded = (*stepper)->stats().frames_decoded - decoded_before;
@@ -186,12 +195,12 @@ int main(int argc, char** argv) {
     prefetching.prefetch = true;
     auto stepper = twinlabel::VideoSource::Open(path, prefetching);
     const int64_t first = std::min<int64_t>(n - 31, gop / 2);
-    (*stepper)->Frame(first);
+    MustDecode((*stepper)->Frame(first));
     std::vector<double> step_ms;
     for (int64_t i = first + 1; i <= first + 30; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(40));
       start = Clock::now();
-      (*stepper)->Frame(i);
+      MustDecode((*stepper)->Frame(i));
       step_ms.push_back(1e3 * Seconds(start));
     }
     std::printf("forward steps with prefetch (40 ms apart, new frames): p50 %.2f ms, p95 %.2f ms\n",

@@ -180,7 +180,7 @@ StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const Sequence
   std::vector<AnomalyRecord> updates;  // re-opened flags and recorded digests, written below
   std::vector<bool> matched(reviewed.size(), false);
   for (size_t i = 0; i < reviewed.size(); ++i) {
-    AnomalyRecord& r = reviewed[i];
+    const AnomalyRecord& r = reviewed[i];
     double severity = -1.0, value = 0.0;
     for (const AnomalyRecord& d : detected) {
       if (!Overlaps(r, d)) continue;

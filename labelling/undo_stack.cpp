@@ -62,8 +62,14 @@ Status UndoStack::ApplyGroup(const std::string& label, std::vector<std::unique_p
   if (InGroup() && !group_failure_.empty())
     return Status::Error("'" + group_.label + "' was cancelled: " + group_failure_);
   Status applied = store_.RunInTransaction([&]() -> Status {
-    for (auto& command : commands)
-      if (Status s = command->Apply(store_); !s.ok()) return s.WithContext(command->Label());
+    for (size_t i = 0; i < commands.size(); ++i) {
+      Status s = commands[i]->Apply(store_);
+      if (s.ok()) continue;
+      // The transaction's rollback undoes the store writes; reverting the applied commands also undoes what some
+      // commands keep outside the store (a session's draft poses). Their own errors change nothing here.
+      for (size_t k = i; k-- > 0;) (void)commands[k]->Revert(store_);
+      return s.WithContext(commands[i]->Label());
+    }
     return Status::Ok();
   });
   if (!applied.ok()) return applied.WithContext(label);  // rolled back: the store is as before

@@ -17,7 +17,8 @@ void Launch(AppState& app, std::shared_ptr<Job> job, std::function<Status(Job&)>
   BackgroundJob entry;
   entry.job = job;
   entry.on_finished = std::move(on_finished);
-  entry.thread = std::make_shared<std::thread>([job, work = std::move(work)] { job->Run(work); });
+  // The outcome is kept in the job (state and error()), which the panel shows when the thread is done.
+  entry.thread = std::make_shared<std::thread>([job, work = std::move(work)] { (void)job->Run(work); });
   app.jobs.push_back(std::move(entry));
 }
 

@@ -208,7 +208,8 @@ void StartLearnedBatchJob(AppState& app, const LearnedBatchOptions& options) {
   BackgroundJob entry;
   entry.job = job;
   entry.thread = std::make_shared<std::thread>([=] {
-    job->Run([&](Job& j) -> Status {
+    // The outcome is kept in the job (state and error()), which the panel shows when the thread is done.
+    (void)job->Run([&](Job& j) -> Status {
       auto network = PoseNetwork::Load(model, card);
       if (!network.ok()) return network.status();
       VideoOpenOptions vo;

@@ -370,7 +370,9 @@ Status Session::SetPose(const Rigid3& cam_from_twin, const std::string& label) {
 Status Session::ToggleKeyframe(const std::string& note, SurgicalPhase phase) {
   if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
   if (!has_pose_) return Status::Error("no pose to store: load a twin first");
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   const int64_t f = frame_;
   std::vector<std::unique_ptr<EditCommand>> commands;
   if (keyframes_.count(f)) {
@@ -388,7 +390,9 @@ Status Session::ToggleKeyframe(const std::string& note, SurgicalPhase phase) {
 
 Status Session::SetKeyframePose(const Rigid3& cam_from_twin, PoseSource source, const std::string& label) {
   if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   const int64_t f = frame_;
   std::vector<std::unique_ptr<EditCommand>> commands;
   commands.push_back(MakeSetKeyframe(sequence_.id, f, cam_from_twin, source));
@@ -408,7 +412,9 @@ Status Session::EditKeyframeInfo(const std::string& note, SurgicalPhase phase) {
 }
 
 Status Session::Undo() {
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   Status s = history_->Undo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
@@ -418,7 +424,9 @@ Status Session::Undo() {
 }
 
 Status Session::Redo() {
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   Status s = history_->Redo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();

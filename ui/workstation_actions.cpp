@@ -74,7 +74,8 @@ void OpenProject(AppState& app, const std::string& path) {
     app.show_project_browser = true;
     return;
   }
-  if (app.session && app.session->editing()) app.session->EndPoseEdit("align twin");
+  // The pose being dragged is stored before the project changes; a failure is shown (the drag is then lost).
+  if (app.session && app.session->editing()) app.Report(app.session->EndPoseEdit("align twin"));
   app.session = std::move(session).value();
   if (!app.author.empty()) app.session->store().set_author(app.author);
   app.project_path = path;

@@ -69,8 +69,9 @@ TEST(Job, ProgressFromFractionIsClampedAndMonotonic) {
 TEST(Job, CancelStopsWorkerOnAnotherThread) {
   Job job("endless");
   std::atomic<bool> started{false};
+  Status outcome;
   std::thread worker([&]() {
-    job.Run([&](Job& j) {
+    outcome = job.Run([&](Job& j) {
       started = true;
       while (!j.IsCancelRequested()) {
         j.Advance();
@@ -86,6 +87,7 @@ TEST(Job, CancelStopsWorkerOnAnotherThread) {
   job.RequestCancel();
   worker.join();
   EXPECT_EQ(job.state(), JobState::kCancelled);
+  EXPECT_FALSE(outcome.ok());
   EXPECT_GT(job.done(), 0);
   EXPECT_TRUE(job.error().empty());
   // The wall time is frozen once finished.
