@@ -232,13 +232,14 @@ StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const Sequence
 
   std::vector<int64_t> ids;
   Status written = store.RunInTransaction([&]() -> Status {
+    // First the open flags (ReplaceAnomalies drops every open flag), then the re-opened ones, which stay.
+    auto stored = store.ReplaceAnomalies(sequence.id, result.open);
+    if (!stored.ok()) return stored.status();
+    ids = std::move(*stored);
     for (const AnomalyRecord& u : updates) {
       const std::string action = u.review == ReviewState::kOpen ? "reopen_anomaly" : "record_review_digest";
       if (Status s = store.UpdateAnomaly(u, action); !s.ok()) return s;
     }
-    auto stored = store.ReplaceAnomalies(sequence.id, result.open);
-    if (!stored.ok()) return stored.status();
-    ids = std::move(*stored);
     return Status::Ok();
   });
   if (!written.ok()) return written;

@@ -26,7 +26,10 @@ class Fields {
   void Add(const std::string& name, bool v) { out_.emplace_back(name, v ? "1" : "0"); }
   void Add(const std::string& name, const std::vector<int>& v) {
     std::string text = "[";
-    for (size_t i = 0; i < v.size(); ++i) text += (i ? "," : "") + std::to_string(v[i]);
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (i > 0) text += ',';
+      text += std::to_string(v[i]);
+    }
     out_.emplace_back(name, text + "]");
   }
   std::vector<std::pair<std::string, std::string>> Take() { return std::move(out_); }

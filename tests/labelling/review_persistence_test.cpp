@@ -169,6 +169,8 @@ TEST_F(ReviewPersistence, ChangedPosesReopenExactlyTheirFlagWithTheReasonAndAnAu
   EXPECT_EQ(check->reviewed_kept + check->reviewed_not_detected,
             static_cast<int64_t>(flags_.size() - reopened.size()));
   EXPECT_TRUE(check->open.empty());  // the re-opened flag is the detection: no duplicate
+  EXPECT_EQ(CountOpen(), static_cast<int64_t>(reopened.size()));
+  EXPECT_EQ(Stored().size(), flags_.size());
   for (const AnomalyRecord& a : Stored()) {
     const bool is_reopened = std::count(reopened.begin(), reopened.end(), a.id) > 0;
     if (!is_reopened) {

@@ -277,7 +277,8 @@ TEST_F(TrackJobTest, ReviewsSurviveReChecksAndReTrackingAndReopenWhenAKeyframeCh
 
   auto count_open = [&]() {
     int64_t n = 0;
-    for (const AnomalyRecord& a : *store->ListAnomalies(sequence_id_)) n += a.review == ReviewState::kOpen;
+    const auto flags = store->ListAnomalies(sequence_id_);
+    for (const AnomalyRecord& a : flags.value()) n += a.review == ReviewState::kOpen;
     return n;
   };
   auto recheck = RunAnomalyCheck(*store, *sequence);
@@ -301,11 +302,14 @@ TEST_F(TrackJobTest, ReviewsSurviveReChecksAndReTrackingAndReopenWhenAKeyframeCh
   PutKey(*store, 60, misplaced);
   std::vector<int64_t> over_60;
   int64_t mismatch_id = 0;
-  for (const AnomalyRecord& a : *store->ListAnomalies(sequence_id_)) {
+  std::string listed;
+  const auto before_change = store->ListAnomalies(sequence_id_);
+  for (const AnomalyRecord& a : before_change.value()) {
     if (a.first <= 60 && 60 <= a.last) over_60.push_back(a.id);
     if (a.type == "keyframe_mismatch" && a.first == 60) mismatch_id = a.id;
+    listed += a.type + " " + std::to_string(a.first) + ".." + std::to_string(a.last) + "; ";
   }
-  ASSERT_NE(mismatch_id, 0);
+  ASSERT_NE(mismatch_id, 0) << listed;
   const size_t audit_rows = store->ReadAudit()->size();
   auto changed = RunAnomalyCheck(*store, *sequence);
   ASSERT_TRUE(changed.ok());
