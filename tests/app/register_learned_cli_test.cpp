@@ -25,8 +25,7 @@ TEST(RegisterLearnedCli, PredictsPosesNearTheLabelsAndWritesThem) {
                             dir.path());
   ASSERT_EQ(synth.code, 0) << synth.err;
   const std::string project = "'" + scene + "/project.twinlabel'";
-  auto r = RunTwinlabel("register learned " + project + " --model '" + kModel +
-                            "' --assume-prototype-frame --frames 0,20,40,60 --json",
+  auto r = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0,20,40,60 --json",
                         dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json doc = nlohmann::json::parse(r.out);
@@ -42,8 +41,7 @@ TEST(RegisterLearnedCli, PredictsPosesNearTheLabelsAndWritesThem) {
   // A loose bound: the mean-pose baseline on these scenes is about 30-40 mm (see tools/train/README.md).
   EXPECT_LT(doc.at("mean_vertex_error_mm").get<double>(), 25.0);
 
-  auto w = RunTwinlabel("register learned " + project + " --model '" + kModel +
-                            "' --assume-prototype-frame --frames 5,15 --write --json",
+  auto w = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 5,15 --write --json",
                         dir.path());
   ASSERT_EQ(w.code, 0) << w.err;
   EXPECT_TRUE(nlohmann::json::parse(w.out).at("written").get<bool>());
@@ -59,9 +57,8 @@ TEST(RegisterLearnedCli, BopCsvParsesBackAndMatchesThePredictions) {
                          "--threads 1", dir.path()).code, 0);
   const std::string project = "'" + scene + "/project.twinlabel'";
   const std::string csv = dir.File("preds.csv");
-  auto r = RunTwinlabel("register learned " + project + " --model '" + kModel +
-                            "' --assume-prototype-frame --frames 0,7,20 --bop-csv '" + csv + "' --json",
-                        dir.path());
+  auto r = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0,7,20 --bop-csv '" +
+                        csv + "' --json", dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc.at("bop_csv").get<std::string>(), csv);
@@ -84,9 +81,8 @@ TEST(RegisterLearnedCli, BopCsvParsesBackAndMatchesThePredictions) {
   }
   EXPECT_EQ((*rows)[1].im_id, 7);
   // An unwritable path fails the command (exit 1) with the path in the message.
-  auto bad = RunTwinlabel("register learned " + project + " --model '" + kModel +
-                              "' --assume-prototype-frame --frames 0 --bop-csv '" + dir.File("no/such/dir/p.csv") + "'",
-                          dir.path());
+  auto bad = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0 --bop-csv '" +
+                          dir.File("no/such/dir/p.csv") + "'", dir.path());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("p.csv"), std::string::npos) << bad.err;
 }
@@ -105,15 +101,20 @@ TEST(RegisterLearnedCli, BadModelOrFramesFail) {
   EXPECT_NE(frames.err.find("beyond the sequence"), std::string::npos) << frames.err;
   auto usage = RunTwinlabel("register learned " + project, dir.path());
   EXPECT_EQ(usage.code, 2);
-  // The shipped model predicts cam_from_prototype; the synthetic twin has no prototype_from_twin: refused, naming
-  // the registration that provides it, unless the twin's frame is declared to be the prototype's.
-  auto no_prototype = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 0", dir.path());
+  // The shipped model predicts cam_from_prototype. synth's twin carries prototype_from_twin; the same scene added
+  // with a bare mesh as its twin does not: refused, naming the registration that provides it, unless the twin's
+  // frame is declared to be the prototype's.
+  const std::string bare = "'" + dir.File("bare.twinlabel") + "'";
+  auto added = RunTwinlabel("new " + bare + " --video '" + scene + "/video.mp4' --calib '" + scene +
+                            "/calib.yaml' --twin '" + scene + "/twin/parenchyma.ply'", dir.path());
+  ASSERT_EQ(added.code, 0) << added.err;
+  auto no_prototype = RunTwinlabel("register learned " + bare + " --model '" + kModel + "' --frames 0", dir.path());
   EXPECT_EQ(no_prototype.code, 1);
   EXPECT_NE(no_prototype.err.find("twinlabel register canonical"), std::string::npos) << no_prototype.err;
   EXPECT_NE(no_prototype.err.find("--project"), std::string::npos) << no_prototype.err;
   EXPECT_NE(no_prototype.err.find("--assume-prototype-frame"), std::string::npos) << no_prototype.err;
   EXPECT_TRUE(no_prototype.out.empty()) << no_prototype.out;
-  auto assumed = RunTwinlabel("register learned " + project + " --model '" + kModel +
+  auto assumed = RunTwinlabel("register learned " + bare + " --model '" + kModel +
                               "' --assume-prototype-frame --frames 0 --json", dir.path());
   EXPECT_EQ(assumed.code, 0) << assumed.err;
 }

@@ -92,7 +92,8 @@ TEST_F(ReviewCli, ListsReviewsInOneTransactionAndReChecksKeepTheReviews) {
   const nlohmann::json done = nlohmann::json::parse(all.out);
   EXPECT_EQ(done.at("state").get<std::string>(), "accepted");
   EXPECT_EQ(done.at("count").get<size_t>(), num_flags_ - 1);
-  for (const auto& f : List().at("flags")) {
+  const nlohmann::json reviewed = List();
+  for (const auto& f : reviewed.at("flags")) {
     if (f.at("id").get<int64_t>() == id) {
       EXPECT_EQ(f.at("review").get<std::string>(), "excluded");
       EXPECT_EQ(f.at("note").get<std::string>(), "smoke");
@@ -117,7 +118,9 @@ TEST_F(ReviewCli, ListsReviewsInOneTransactionAndReChecksKeepTheReviews) {
 
   // Moving keyframe 10 further re-opens the flags over frame 10 only, with the reason in the note.
   size_t over_10 = 0;
-  for (const auto& f : List().at("flags")) over_10 += f.at("first").get<int>() <= 10 && f.at("last").get<int>() >= 10;
+  const nlohmann::json before_move = List();
+  for (const auto& f : before_move.at("flags"))
+    over_10 += f.at("first").get<int>() <= 10 && f.at("last").get<int>() >= 10;
   ASSERT_GE(over_10, 1u);
   ASSERT_EQ(MoveKeyframes({10}, -120.0), 0);
   auto check = RunTwinlabel("check " + project_, dir_.path());
@@ -125,7 +128,8 @@ TEST_F(ReviewCli, ListsReviewsInOneTransactionAndReChecksKeepTheReviews) {
   EXPECT_NE(check.out.find("reviewed_reopened: " + std::to_string(over_10)), std::string::npos) << check.out;
   EXPECT_NE(check.out.find("re-opened: poses of frames"), std::string::npos) << check.out;
   size_t open = 0;
-  for (const auto& f : List().at("flags")) {
+  const nlohmann::json after_move = List();
+  for (const auto& f : after_move.at("flags")) {
     if (f.at("review").get<std::string>() != "open") continue;
     ++open;
     EXPECT_LE(f.at("first").get<int>(), 10);
