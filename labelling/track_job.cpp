@@ -11,6 +11,7 @@
 
 #include "assets/video_source.h"
 #include "labelling/sequence_context.h"
+#include "labelling/track_settings_digest.h"
 #include "labelling/tracked_poses.h"
 #include "tracking/twin_view.h"
 
@@ -18,28 +19,6 @@ namespace twinlabel {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// The settings that change tracking results, as text for the task signature.
-std::string SettingsDigest(const PropagationOptions& o) {
-  std::ostringstream s;
-  s.precision(10);
-  const FeatureTrackerOptions& t = o.tracker;
-  s << "klt-pnp-v1," << t.max_features << "," << t.min_features << "," << t.replenish_fraction << ","
-    << t.min_distance_px << "," << t.quality_level << "," << t.block_size << "," << t.klt_window_px << ","
-    << t.klt_levels << "," << t.fb_threshold_px << "," << t.promote_age << "," << t.refine_templates << ","
-    << t.refine.half_size << "," << t.refine.min_ncc << "," << t.refresh_every << "," << t.max_jump_mm << ","
-    << t.use_descriptors << "," << t.orb_features << "," << t.pnp.ransac_threshold_px << ","
-    << t.view.raster_scale << "," << t.view.erode_px << "," << o.min_confidence << "," << o.max_lost_frames << ","
-    << o.fusion.drift_correction << "," << o.fusion.interpolate_gaps;
-  const ViewDatabaseOptions& d = o.database;
-  s << ",reacquire-v1," << o.reacquire << "," << o.mask_static_overlay << "," << o.fusion.max_interpolated_frames
-    << "," << o.content.black_dark_fraction << "," << o.content.blank_contrast << "," << o.content.dark_level << ","
-    << d.orb_features << "," << d.max_views << "," << d.min_view_spacing << "," << d.min_view_confidence << ","
-    << d.shortlist << "," << d.match_ratio << "," << d.min_inliers << "," << d.min_inlier_share << ","
-    << d.max_median_px << "," << d.min_spread << "," << d.pnp.ransac_threshold_px << "," << o.overlay.still_share
-    << "," << o.overlay.min_edge << "," << o.max_reacquire_stride << "," << o.content.black_dark_fraction << "," << d.min_sharpness_ratio;
-  return s.str();
-}
 
 // Re-acquisition figures of the passes of one task.
 struct PassFigures {
@@ -131,7 +110,7 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
     propagation.fusion.max_interpolated_frames =
         static_cast<int>(std::floor(options.max_interpolation_s * sequence->fps + 1e-9));
   }
-  const std::string digest = SettingsDigest(propagation);
+  const std::string digest = TrackSettingsDigest(propagation);
   std::vector<std::string> signatures(tasks.size());
   std::vector<bool> to_run(tasks.size(), true);
   int64_t total_work = 0;

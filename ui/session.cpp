@@ -348,13 +348,8 @@ std::optional<int64_t> Session::SyncKeyframes() {
 }
 
 Status Session::ApplyStep(const std::string& label, std::vector<std::unique_ptr<EditCommand>> commands) {
-  history_->BeginGroup(label);
-  Status status = Status::Ok();
-  for (auto& command : commands) {
-    status = history_->Apply(std::move(command));
-    if (!status.ok()) break;
-  }
-  history_->EndGroup();
+  // All or nothing, in one transaction: a failing command leaves none of the step's edits behind.
+  Status status = history_->ApplyGroup(label, std::move(commands));
   SyncKeyframes();
   RefreshWorkingPose();
   return status;
@@ -391,7 +386,9 @@ Status Session::SetPose(const Rigid3& cam_from_twin, const std::string& label) {
 Status Session::ToggleKeyframe(const std::string& note, SurgicalPhase phase) {
   if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
   if (!has_pose_) return Status::Error("no pose to store: load a twin first");
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   const int64_t f = frame_;
   std::vector<std::unique_ptr<EditCommand>> commands;
   if (keyframes_.count(f)) {
@@ -409,7 +406,9 @@ Status Session::ToggleKeyframe(const std::string& note, SurgicalPhase phase) {
 
 Status Session::SetKeyframePose(const Rigid3& cam_from_twin, PoseSource source, const std::string& label) {
   if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   const int64_t f = frame_;
   std::vector<std::unique_ptr<EditCommand>> commands;
   commands.push_back(MakeSetKeyframe(sequence_.id, f, cam_from_twin, source));
@@ -429,20 +428,26 @@ Status Session::EditKeyframeInfo(const std::string& note, SurgicalPhase phase) {
 }
 
 Status Session::Undo() {
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   Status s = history_->Undo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
-  ReloadAnomalies();  // a review may have been undone; a read error shows at the next Reload
+  // A review may have been undone. A read error is not this edit's failure: it shows at the next Reload.
+  (void)ReloadAnomalies();
   return s;
 }
 
 Status Session::Redo() {
-  if (editing_) EndPoseEdit("align twin");
+  if (editing_) {
+    if (Status s = EndPoseEdit("align twin"); !s.ok()) return s;
+  }
   Status s = history_->Redo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
   RefreshWorkingPose();
-  ReloadAnomalies();  // a review may have been undone; a read error shows at the next Reload
+  // A review may have been undone. A read error is not this edit's failure: it shows at the next Reload.
+  (void)ReloadAnomalies();
   return s;
 }
 

@@ -101,6 +101,22 @@ TEST(RegisterLearnedCli, BadModelOrFramesFail) {
   EXPECT_NE(frames.err.find("beyond the sequence"), std::string::npos) << frames.err;
   auto usage = RunTwinlabel("register learned " + project, dir.path());
   EXPECT_EQ(usage.code, 2);
+  // The shipped model predicts cam_from_prototype. synth's twin carries prototype_from_twin; the same scene added
+  // with a bare mesh as its twin does not: refused, naming the registration that provides it, unless the twin's
+  // frame is declared to be the prototype's.
+  const std::string bare = "'" + dir.File("bare.twinlabel") + "'";
+  auto added = RunTwinlabel("new " + bare + " --video '" + scene + "/video.mp4' --calib '" + scene +
+                            "/calib.yaml' --twin '" + scene + "/twin/parenchyma.ply'", dir.path());
+  ASSERT_EQ(added.code, 0) << added.err;
+  auto no_prototype = RunTwinlabel("register learned " + bare + " --model '" + kModel + "' --frames 0", dir.path());
+  EXPECT_EQ(no_prototype.code, 1);
+  EXPECT_NE(no_prototype.err.find("twinlabel register canonical"), std::string::npos) << no_prototype.err;
+  EXPECT_NE(no_prototype.err.find("--project"), std::string::npos) << no_prototype.err;
+  EXPECT_NE(no_prototype.err.find("--assume-prototype-frame"), std::string::npos) << no_prototype.err;
+  EXPECT_TRUE(no_prototype.out.empty()) << no_prototype.out;
+  auto assumed = RunTwinlabel("register learned " + bare + " --model '" + kModel +
+                              "' --assume-prototype-frame --frames 0 --json", dir.path());
+  EXPECT_EQ(assumed.code, 0) << assumed.err;
 }
 
 }  // namespace
