@@ -1,6 +1,7 @@
 #include <memory>
 
 #include "app/command.h"
+#include "app/progress.h"
 #include "labelling/anomaly_check.h"
 
 namespace twinlabel::app {
@@ -9,6 +10,7 @@ namespace {
 struct CheckArgs {
   std::string project, sequence;
   bool json = false;
+  bool no_video = false;
 };
 
 int RunCheck(const CheckArgs& a) {
@@ -29,7 +31,15 @@ int RunCheck(const CheckArgs& a) {
   nlohmann::json flags = nlohmann::json::array();
   nlohmann::json summary = nlohmann::json::object();
   for (const SequenceRecord& seq : sequences) {
-    auto result = RunAnomalyCheck(**store, seq);
+    Job job("check");
+    FrameEvidenceOptions evidence;
+    evidence.measure_content = !a.no_video;
+    evidence.job = &job;
+    StatusOr<AnomalyCheckResult> result = Status::Error("check did not run");
+    {
+      ProgressPrinter progress(job, "check " + seq.name + (a.no_video ? "" : ": frame content"));
+      result = RunAnomalyCheck(**store, seq, evidence);
+    }
     if (!result.ok()) return Fail(result.status().WithContext("sequence " + seq.name));
     std::map<std::string, int> counts;
     for (const AnomalyRecord& r : result->open) {
@@ -45,6 +55,13 @@ int RunCheck(const CheckArgs& a) {
                          {"open_flags", result->open.size()},
                          {"reviewed_kept", result->reviewed_kept},
                          {"by_type", counts}};
+    if (result->evidence.content_measured)
+      summary[seq.name]["frame_content"] = {{"frames", result->evidence.content_frames},
+                                            {"seconds", result->evidence.content_seconds},
+                                            {"frames_per_second", result->evidence.content_frames_per_second}};
+    else
+      summary[seq.name]["frame_content"] = {{"skipped", true},
+                                            {"flags_kept_from_earlier_check", result->evidence.content_flags_kept}};
   }
   if (a.json) {
     PrintJson(flags);
@@ -64,7 +81,9 @@ void SetupCheck(CLI::App& command, Runner& run) {
   auto a = std::make_shared<CheckArgs>();
   command.add_option("PROJECT", a->project, "project file (.twinlabel)")->required();
   command.add_option("--sequence", a->sequence, "sequence name or id (default: all)");
-  command.add_flag("--json", a->json, "print the flags as a JSON list of {type, first, last, severity, value}");
+  command.add_flag("--json", a->json, "print the flags as a JSON list of {sequence, type, first, last, severity, value}");
+  command.add_flag("--no-video", a->no_video,
+                   "skip the frame-content detectors (no decoding); keeps their open flags from an earlier check");
   run = [a] { return RunCheck(*a); };
 }
 

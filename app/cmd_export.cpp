@@ -12,7 +12,8 @@ struct ExportArgs {
   std::string project, format = "regression", out, sequence, phases, image_format = "jpg";
   int size = 224, threads = 2, quality = 95;
   int64_t stride = 1, first = 0, last = -1;
-  bool include_flagged = false, per_structure = false, json = false;
+  bool include_flagged = false, include_interpolated = false, per_structure = false, json = false;
+  double min_confidence = ExportFilter().min_confidence;
 };
 
 int RunExport(const ExportArgs& a) {
@@ -31,6 +32,8 @@ int RunExport(const ExportArgs& a) {
   options.filter.first = a.first;
   if (a.last >= 0) options.filter.last = a.last;
   options.filter.include_flagged = a.include_flagged;
+  options.filter.include_interpolated = a.include_interpolated;
+  options.filter.min_confidence = a.min_confidence;
   if (!a.phases.empty()) {
     std::stringstream ss(a.phases);
     for (std::string p; std::getline(ss, p, ',');) {
@@ -48,6 +51,12 @@ int RunExport(const ExportArgs& a) {
     result = ExportDataset(**store, options, job);
   }
   if (!result.ok()) return Fail(result.status());
+  for (const ExportExclusions& e : result->exclusions)
+    if (!e.content_checked)
+      std::cerr << "twinlabel: warning: sequence '" << e.sequence
+                << "' was never content-checked (black, blank, blurred or smoky frames are not known); run "
+                   "`twinlabel check` first\n";
+  const nlohmann::json excluded = ExclusionsJson(result->exclusions, options.filter);
   nlohmann::json doc = {{"format", a.format},
                         {"out", a.out},
                         {"sequences", result->sequences},
@@ -55,9 +64,17 @@ int RunExport(const ExportArgs& a) {
                         {"frames_verified_existing", result->frames_verified_existing},
                         {"frames_excluded_flagged", result->frames_excluded_flagged},
                         {"frames_excluded_review", result->frames_excluded_review},
+                        {"frames_excluded", excluded["frames_excluded"]},
+                        {"excluded_by_reason", excluded["counts"]},
+                        {"excluded_file", result->exclusions_path},
                         {"manifest", result->manifest_path},
                         {"seconds", result->seconds}};
-  if (a.json) PrintJson(doc); else PrintHuman(doc);
+  if (a.json) {
+    doc["excluded"] = excluded;  // rules, counts and every excluded range per sequence
+    PrintJson(doc);
+  } else {
+    PrintHuman(doc);
+  }
   return kExitOk;
 }
 
@@ -77,7 +94,14 @@ void SetupExport(CLI::App& command, Runner& run) {
   command.add_option("--image-format", a->image_format, "jpg | png (regression)")->capture_default_str();
   command.add_option("--quality", a->quality, "JPEG quality")->capture_default_str();
   command.add_option("--threads", a->threads, "encoding threads")->capture_default_str();
-  command.add_flag("--include-flagged", a->include_flagged, "keep frames under unresolved anomaly flags");
+  command.add_flag("--include-flagged", a->include_flagged,
+                   "keep frames under open anomaly flags (frame-content ones included: black, blank, blur, smoke ...)");
+  command.add_flag("--include-interpolated", a->include_interpolated,
+                   "keep interpolated poses (left out by default: no image evidence supports them)");
+  command.add_option("--min-confidence", a->min_confidence,
+                     "leave out tracked poses whose confidence is under C (0 keeps all; keyframes are never judged)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   command.add_flag("--per-structure", a->per_structure, "BOP: one object per structure");
   command.add_flag("--json", a->json, "print the summary as JSON");
   run = [a] { return RunExport(*a); };

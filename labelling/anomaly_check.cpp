@@ -1,5 +1,6 @@
 #include "labelling/anomaly_check.h"
 
+#include <algorithm>
 #include <map>
 
 #include "labelling/sequence_context.h"
@@ -32,6 +33,21 @@ StatusOr<AnomalyOptions> AnomalyOptionsFromSettings(const ProjectStore& store) {
       {"disagreement_deg", &o.disagreement_deg},
       {"keyframe_mismatch_mm", &o.keyframe_mismatch_mm},
       {"keyframe_mismatch_deg", &o.keyframe_mismatch_deg},
+      // Frame evidence (labelling/frame_evidence.h).
+      {"black_dark_fraction", &o.content.black_dark_fraction},
+      {"blank_contrast", &o.content.blank_contrast},
+      {"overexposed_fraction", &o.overexposed_fraction},
+      {"overexposed_margin", &o.overexposed_margin},
+      {"underexposed_ratio", &o.underexposed_ratio},
+      {"blur_sharpness_ratio", &o.blur_sharpness_ratio},
+      {"smoke_contrast_ratio", &o.smoke_contrast_ratio},
+      {"smoke_sharpness_ratio", &o.smoke_sharpness_ratio},
+      {"duplicate_difference", &o.duplicate_difference},
+      {"scene_cut_k", &o.scene_cut_k},
+      {"scene_cut_min_difference", &o.scene_cut_min_difference},
+      {"interpolated_span_s", &o.interpolated_span_s},
+      {"low_confidence", &o.low_confidence},
+      {"low_confidence_frames", &o.low_confidence_frames},
   };
   auto settings = store.Settings();
   if (!settings.ok()) return settings.status();
@@ -67,6 +83,8 @@ StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, con
     s.reprojection_px = std::isfinite(p.quality.reprojection_px) ? p.quality.reprojection_px : -1.0;
     s.visible_fraction = std::isfinite(p.quality.visible_fraction) ? p.quality.visible_fraction : -1.0;
     s.disagreement_mm = std::isfinite(p.quality.disagreement_mm) ? p.quality.disagreement_mm : -1.0;
+    s.is_interpolated = p.source == PoseSource::kInterpolated;
+    s.confidence = p.quality.confidence;
     by_frame[p.frame] = s;
   }
   auto arrivals = store.ReadTrackArrivals(sequence.id);
@@ -99,20 +117,28 @@ StatusOr<std::vector<PoseSample>> LoadPoseSamples(const ProjectStore& store, con
   return out;
 }
 
-StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence) {
+StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence,
+                                             const FrameEvidenceOptions& evidence) {
   auto options = AnomalyOptionsFromSettings(store);
   if (!options.ok()) return options.status();
   auto ctx = LoadSequenceContext(store, sequence, false);
   if (!ctx.ok()) return ctx.status();
   auto samples = LoadPoseSamples(store, sequence);
   if (!samples.ok()) return samples.status();
-  if (samples->empty()) return Status::Error("sequence '" + sequence.name + "' has no poses to check");
+  if (samples->empty() && !evidence.measure_content)
+    return Status::Error("sequence '" + sequence.name + "' has no poses to check");
   auto existing = store.ListAnomalies(sequence.id);
   if (!existing.ok()) return existing.status();
 
   AnomalyCheckResult result;
   result.frames_checked = static_cast<int64_t>(samples->size());
-  for (const AnomalyFlag& f : DetectAnomalies(*samples, ctx->twin.Centroid(), ctx->camera, *options)) {
+  std::vector<AnomalyFlag> detected = DetectAnomalies(*samples, ctx->twin.Centroid(), ctx->camera, *options);
+  auto frame_evidence = DetectFrameEvidence(store, sequence, *samples, *existing, *options, evidence, &result.evidence);
+  if (!frame_evidence.ok()) return frame_evidence.status();
+  detected.insert(detected.end(), frame_evidence->begin(), frame_evidence->end());
+  std::stable_sort(detected.begin(), detected.end(),
+                   [](const AnomalyFlag& a, const AnomalyFlag& b) { return a.first < b.first; });
+  for (const AnomalyFlag& f : detected) {
     AnomalyRecord r;
     r.sequence_id = sequence.id;
     r.type = AnomalyTypeName(f.type);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "labelling/anomaly_detection.h"
+#include "labelling/frame_evidence.h"
 #include "labelling/project_store.h"
 
 namespace twinlabel {
@@ -22,8 +23,11 @@ struct AnomalyCheckResult {
   std::vector<AnomalyRecord> open;      // flags stored as open by this run
   int64_t reviewed_kept = 0;            // reviewed flags left untouched
   int64_t frames_checked = 0;
+  FrameEvidenceReport evidence;         // the frame-content scan (when run) and carried-over content flags
 };
 
-StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence);
+// Pose detectors and frame evidence (labelling/frame_evidence.h); `evidence` says whether the video is decoded.
+StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence,
+                                             const FrameEvidenceOptions& evidence = {});
 
 }  // namespace twinlabel

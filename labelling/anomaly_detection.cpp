@@ -28,6 +28,48 @@ constexpr NamedType kTypeNames[] = {
     {AnomalyType::kTrackDisagreement, "track_disagreement"},
     {AnomalyType::kKeyframeMismatch, "keyframe_mismatch"},
     {AnomalyType::kGap, "gap"},
+    {AnomalyType::kBlackFrames, "black_frames"},
+    {AnomalyType::kBlankFrames, "blank_frames"},
+    {AnomalyType::kOverexposed, "overexposed"},
+    {AnomalyType::kUnderexposed, "underexposed"},
+    {AnomalyType::kBlurred, "blurred"},
+    {AnomalyType::kSmoke, "smoke"},
+    {AnomalyType::kDuplicatedFrames, "duplicated_frames"},
+    {AnomalyType::kSceneCut, "scene_cut"},
+    {AnomalyType::kInterpolatedSpan, "interpolated_span"},
+    {AnomalyType::kTrackingGap, "tracking_gap"},
+    {AnomalyType::kLowConfidence, "low_confidence"},
+};
+
+struct TypeText {
+  const char* name;
+  const char* label;
+  const char* description;
+};
+
+constexpr TypeText kTypeTexts[] = {
+    {"degenerate", "degenerate pose", "NaN/inf values or a rotation that is not orthonormal"},
+    {"abrupt_translation", "abrupt translation", "a frame-to-frame step far beyond the sequence's own steps"},
+    {"abrupt_rotation", "abrupt rotation", "a frame-to-frame turn far beyond the sequence's own turns"},
+    {"behind_camera", "behind camera", "the twin's centroid at z <= 0"},
+    {"depth_out_of_range", "depth out of range", "the twin's centroid outside the configured depth range"},
+    {"outside_image", "outside image", "the twin's centroid projects well outside the image"},
+    {"outside_box", "outside box", "the twin's centroid outside the configured workspace box"},
+    {"weak_tracking", "weak tracking", "few inliers, a high reprojection error or little of the twin visible"},
+    {"track_disagreement", "track disagreement", "forward and backward tracks still disagree after fusion"},
+    {"keyframe_mismatch", "keyframe mismatch", "a keyframe inconsistent with every track arriving at it"},
+    {"gap", "gap", "frames without a pose inside a tracked range"},
+    {"black_frames", "black frames", "the image is (almost) all black: scope out or dropped feed; no label"},
+    {"blank_frames", "blank frames", "a near-uniform image (out of body, lens on tissue or gauze); no label"},
+    {"overexposed", "overexposed", "a large share of saturated pixels"},
+    {"underexposed", "underexposed", "much darker than the sequence's median frame"},
+    {"blurred", "blurred", "sharpness far below the sequence's median (motion or focus blur)"},
+    {"smoke", "smoke / haze", "low contrast and low sharpness against the sequence's medians (dense smoke)"},
+    {"duplicated_frames", "duplicated frames", "the recorder repeated the previous frame"},
+    {"scene_cut", "scene cut", "a jump in appearance from the previous frame (cut, splice, scope swap)"},
+    {"interpolated_span", "interpolated span", "a long run of interpolated poses: no image evidence for them"},
+    {"tracking_gap", "tracking gap", "tracking gave no pose here (no content, organ not found, or not reached)"},
+    {"low_confidence", "low confidence", "a run of tracked poses under the confidence threshold"},
 };
 
 bool IsDegenerate(const PoseSample& s, double tol) {
@@ -224,11 +266,38 @@ std::optional<AnomalyType> AnomalyTypeFromName(const std::string& name) {
   return std::nullopt;
 }
 
+std::string AnomalyTypeLabel(const std::string& name) {
+  for (const auto& t : kTypeTexts)
+    if (name == t.name) return t.label;
+  return name;
+}
+
+const char* AnomalyTypeDescription(const std::string& name) {
+  for (const auto& t : kTypeTexts)
+    if (name == t.name) return t.description;
+  return "";
+}
+
+std::vector<AnomalyType> AllAnomalyTypes() {
+  std::vector<AnomalyType> out;
+  for (const auto& n : kTypeNames) out.push_back(n.type);
+  return out;
+}
+
+bool IsFrameContentAnomaly(AnomalyType type) {
+  return type >= AnomalyType::kBlackFrames && type <= AnomalyType::kSceneCut;
+}
+
 bool AnomalyOptions::Check() const {
   return robust_k > 0 && translation_floor_mm >= 0 && rotation_floor_deg >= 0 && translation_cap_mm > 0 &&
          rotation_cap_deg > 0 && min_depth_mm < max_depth_mm && image_margin >= 0 && min_inliers >= 0 &&
          max_reprojection_px > 0 && min_visible_fraction >= 0 && disagreement_mm > 0 && disagreement_deg > 0 &&
          keyframe_mismatch_mm > 0 && keyframe_mismatch_deg > 0 && orthonormal_tolerance > 0 && merge_gap_frames >= 0 &&
+         content.Check() && overexposed_fraction > 0 && overexposed_fraction <= 1 && overexposed_margin >= 0 &&
+         underexposed_ratio > 0 && underexposed_ratio < 1 && blur_sharpness_ratio > 0 && blur_sharpness_ratio < 1 &&
+         smoke_contrast_ratio > 0 && smoke_contrast_ratio < 1 && smoke_sharpness_ratio > 0 &&
+         smoke_sharpness_ratio < 1 && duplicate_difference >= 0 && scene_cut_k > 0 && scene_cut_min_difference > 0 &&
+         interpolated_span_s >= 0 && low_confidence >= 0 && low_confidence <= 1 && low_confidence_frames >= 1 &&
          (!box_min || (box_max && (box_min->array() <= box_max->array()).all()));
 }
 

@@ -3,11 +3,13 @@
 // samples and options; the store layer persists their flags and review states.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/camera_model.h"
+#include "tracking/frame_content.h"
 
 namespace twinlabel {
 
@@ -29,6 +31,9 @@ struct PoseSample {
   // The fused frame's forward/backward disagreement as stored (mm at the twin's radius); negative = unknown.
   // Used when the separate tracks are not at hand.
   double disagreement_mm = -1;
+  // The pose was bridged by interpolation (no evidence in its own image) and its confidence (NaN = unknown).
+  bool is_interpolated = false;
+  double confidence = std::numeric_limits<double>::quiet_NaN();
 };
 
 enum class AnomalyType {
@@ -43,11 +48,32 @@ enum class AnomalyType {
   kTrackDisagreement, // forward and backward tracks disagree
   kKeyframeMismatch,  // a keyframe inconsistent with both neighbouring tracks
   kGap,               // frames without a pose inside a labelled range
+  // Frame evidence: what the image itself shows, measured by decoding the video (no pose needed) ...
+  kBlackFrames,       // almost every pixel dark (scope out, dropped feed)
+  kBlankFrames,       // near-uniform image at any level (out of body, lens on tissue or gauze)
+  kOverexposed,       // a large share of saturated pixels
+  kUnderexposed,      // much darker than the sequence's median frame, but not black
+  kBlurred,           // sharpness far below the sequence's median
+  kSmoke,             // dense haze: low contrast and low sharpness against the sequence's medians
+  kDuplicatedFrames,  // the recorder repeated the previous frame (frame difference ~0)
+  kSceneCut,          // a jump in appearance from the previous frame
+  // ... and what tracking stored about its poses.
+  kInterpolatedSpan,  // a run of interpolated poses longer than the limit
+  kTrackingGap,       // a span tracking gave no pose (stored in track_gaps, with its reason)
+  kLowConfidence,     // a run of tracked poses under the confidence threshold
 };
 
 // Stable names used in the store and in `twinlabel check --json`: "degenerate", "abrupt_translation", ...
 const char* AnomalyTypeName(AnomalyType type);
 std::optional<AnomalyType> AnomalyTypeFromName(const std::string& name);
+// Readable label for the UI ("black frames", "interpolated span"); the stable name for unknown types.
+std::string AnomalyTypeLabel(const std::string& name);
+// One sentence on what the flag means and its default rule, for the Review tab's legend and tooltips.
+const char* AnomalyTypeDescription(const std::string& name);
+// Every type in display order.
+std::vector<AnomalyType> AllAnomalyTypes();
+// The types measured from the decoded video (need no pose): black, blank, exposure, blur, smoke, duplicates, cuts.
+bool IsFrameContentAnomaly(AnomalyType type);
 
 struct AnomalyFlag {
   AnomalyType type;
@@ -82,8 +108,26 @@ struct AnomalyOptions {
   double keyframe_mismatch_deg = 4.0;
   // Rotation is orthonormal when |R^T R - I| (max abs entry) and |det R - 1| stay under this.
   double orthonormal_tolerance = 1e-4;
-  // Consecutive flagged frames closer than this merge into one range.
+  // Consecutive flagged frames closer than this merge into one range (frame-content flags use exact runs).
   int64_t merge_gap_frames = 2;
+
+  // Frame content (labelling/frame_evidence.h), from the video decoded in grey. Black and blank use the tracker's
+  // own rule (content.black_dark_fraction, content.blank_contrast); the rest is relative to the sequence's medians
+  // over its content frames (neither black nor blank), since absolute levels differ from scope to scope.
+  FrameContentOptions content;
+  double overexposed_fraction = 0.25;    // share of pixels >= content.bright_level ...
+  double overexposed_margin = 0.15;      // ... and this much above the sequence's median share
+  double underexposed_ratio = 0.4;       // mean grey under this x the median mean (not black)
+  double blur_sharpness_ratio = 0.35;    // sharpness under this x the median sharpness
+  double smoke_contrast_ratio = 0.55;    // smoke: contrast under this x the median contrast ...
+  double smoke_sharpness_ratio = 0.6;    // ... and sharpness under this x the median sharpness
+  double duplicate_difference = 0.15;    // mean absolute grey difference (levels) to the previous frame at or below
+  double scene_cut_k = 10.0;             // cut: difference above median + k * 1.4826 * MAD of the differences ...
+  double scene_cut_min_difference = 25;  // ... and above this many grey levels
+  // Pose evidence.
+  double interpolated_span_s = 0.25;     // longest run of interpolated poses (s of the sequence's fps) not flagged
+  double low_confidence = 0.3;           // tracked poses with a measured confidence under this ...
+  double low_confidence_frames = 3;      // ... in a run of at least this many frames
   bool Check() const;
 };
 

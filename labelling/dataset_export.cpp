@@ -1,10 +1,12 @@
 #include "labelling/dataset_export.h"
 
 #include <chrono>
+#include <filesystem>
 
 #include "labelling/export_bop.h"
 #include "labelling/export_csv.h"
 #include "labelling/export_regression.h"
+#include "labelling/export_util.h"
 
 namespace twinlabel {
 
@@ -31,6 +33,7 @@ StatusOr<ExportInputs> LoadExportInputs(const ProjectStore& store, const std::ve
     in.total_frames += static_cast<int64_t>(sel->frames.size());
     result->frames_excluded_flagged += sel->excluded_flagged;
     result->frames_excluded_review += sel->excluded_review;
+    result->exclusions.push_back(sel->exclusions);
     in.contexts.push_back(std::move(*ctx));
     in.selections.push_back(std::move(*sel));
   }
@@ -60,11 +63,19 @@ StatusOr<DatasetExportResult> ExportDataset(const ProjectStore& store, const Dat
   }
   if (!result.ok()) return result;
   result->sequences = static_cast<int64_t>(sequences.size());
+  const nlohmann::json excluded = ExclusionsJson(result->exclusions, options.filter);
+  result->exclusions_path = (std::filesystem::path(options.out_dir) / "excluded.json").string();
+  if (Status s = export_util::MakeDirs(options.out_dir); !s.ok()) return s;
+  if (Status s = export_util::WriteTextAtomic(result->exclusions_path, excluded.dump(1) + "\n"); !s.ok()) return s;
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (result->frames_written + result->frames_verified_existing == 0)
-    return Status::Error("nothing to export: no frame has a pose (after " +
-                         std::to_string(result->frames_excluded_flagged) + " frames under open flags and " +
-                         std::to_string(result->frames_excluded_review) + " excluded by review)");
+  if (result->frames_written + result->frames_verified_existing == 0) {
+    std::string why;
+    for (const auto& [reason, n] : excluded["counts"].items())
+      why += (why.empty() ? "" : ", ") + std::to_string(n.get<int64_t>()) + " " + reason;
+    return Status::Error("nothing to export: no frame has a pose the image supports (left out: " +
+                         (why.empty() ? std::string("none") : why) + "; see " + result->exclusions_path +
+                         "; --include-flagged, --include-interpolated and --min-confidence 0 opt back in)");
+  }
   return result;
 }
 

@@ -35,6 +35,10 @@ struct DatasetExportResult {
   int64_t frames_excluded_review = 0;
   int64_t sequences = 0;
   std::string manifest_path;
+  // What every sequence's selection left out and why (ExportSelection::exclusions), written to `exclusions_path`
+  // (excluded.json in the output folder, every format; the regression manifest holds it too).
+  std::vector<ExportExclusions> exclusions;
+  std::string exclusions_path;
   double seconds = 0;
 };
 

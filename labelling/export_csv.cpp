@@ -26,6 +26,7 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
     if (!sel.ok()) return sel.status();
     result.frames_excluded_flagged += sel->excluded_flagged;
     result.frames_excluded_review += sel->excluded_review;
+    result.exclusions.push_back(sel->exclusions);
     PoseTrack track;
     track.camera = SequenceCamera(seq);
     track.fps = seq.fps;

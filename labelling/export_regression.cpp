@@ -196,7 +196,8 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
       {"K_default", {{(*K_default)(0, 0), 0.0, (*K_default)(0, 2)}, {0.0, (*K_default)(1, 1), (*K_default)(1, 2)}, {0, 0, 1}}},
       {"label", "cam_from_prototype: 12 values, R row-major then t (mm); OpenCV camera of K_default"},
       {"prototype_mesh", "prototype.ply"},
-      {"frames", frames}};
+      {"frames", frames},
+      {"excluded", ExclusionsJson(result.exclusions, options.filter)}};
   if (Status s = export_util::WriteTextAtomic((out / "manifest.csv").string(), csv); !s.ok()) return s;
   if (Status s = export_util::WriteTextAtomic((out / "manifest.json").string(), manifest.dump(1) + "\n"); !s.ok())
     return s;

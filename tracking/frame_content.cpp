@@ -25,6 +25,11 @@ cv::Mat ReducedGrey(const cv::Mat& image, int work_width) {
 
 }  // namespace
 
+cv::Mat ReduceForFrameContent(const cv::Mat& image, const FrameContentOptions& options) {
+  if (!options.Check()) throw std::invalid_argument("ReduceForFrameContent: invalid FrameContentOptions");
+  return ReducedGrey(image, options.work_width);
+}
+
 bool FrameContentOptions::Check() const {
   return work_width >= 8 && dark_level >= 0 && dark_level < bright_level && bright_level <= 255 &&
          black_dark_fraction > 0 && black_dark_fraction <= 1 && blank_contrast >= 0;

@@ -31,6 +31,10 @@ struct FrameContentOptions {
 // Measures a grey or BGR(A) 8-bit image of any size.
 FrameContent MeasureFrameContent(const cv::Mat& image, const FrameContentOptions& options = {});
 
+// The reduced grey copy (at most options.work_width wide, 8-bit) the figures are measured on. MeasureFrameContent
+// and FrameDifference take it as it is (it is already small), so a scan over a video reduces each frame once.
+cv::Mat ReduceForFrameContent(const cv::Mat& image, const FrameContentOptions& options = {});
+
 enum class FrameContentClass { kContent, kBlack, kBlank };
 // "content", "black", "blank".
 const char* FrameContentClassName(FrameContentClass c);

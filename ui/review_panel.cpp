@@ -6,6 +6,7 @@
 
 #include <cstdio>
 
+#include "labelling/anomaly_detection.h"
 #include "labelling/review_queue.h"
 #include "ui/panels.h"
 
@@ -58,6 +59,16 @@ void DrawReviewPanel(AppState& app) {
   const std::vector<AnomalyRecord> queue = ReviewQueue(s.anomalies(), filter);
   const size_t open = OpenReviewQueue(app).size();
   ImGui::TextDisabled("%zu open of %zu flags  (N / Shift+N: next / previous)", open, s.anomalies().size());
+  if (ImGui::CollapsingHeader("Legend")) {
+    ImGui::TextDisabled("Run check uses the stored poses; frame-content flags come from `twinlabel check` (it decodes");
+    ImGui::TextDisabled("the video) and are kept here. Open flags keep their frames out of exports.");
+    for (const AnomalyType type : AllAnomalyTypes()) {
+      const std::string name = AnomalyTypeName(type);
+      ImGui::BulletText("%s", AnomalyTypeLabel(name).c_str());
+      ImGui::SameLine();
+      ImGui::TextDisabled("%s", AnomalyTypeDescription(name));
+    }
+  }
 
   // The flags under the scrubber, with the review buttons.
   const std::vector<AnomalyRecord> here = FlagsAt(queue, s.frame());
@@ -68,13 +79,15 @@ void DrawReviewPanel(AppState& app) {
     ImGui::InputTextWithHint("##note", "note (optional)", st.note, sizeof st.note);
     for (const AnomalyRecord& a : here) {
       ImGui::PushID(static_cast<int>(a.id));
+      const std::string label = AnomalyTypeLabel(a.type);
       if (a.first == a.last) {
-        ImGui::TextColored(ReviewColor(a.review), "%s at %lld: %.2f (x%.1f the limit)", a.type.c_str(),
+        ImGui::TextColored(ReviewColor(a.review), "%s at %lld: %.2f (x%.1f the limit)", label.c_str(),
                            static_cast<long long>(a.first), a.value, a.severity);
       } else {
-        ImGui::TextColored(ReviewColor(a.review), "%s %lld-%lld: %.2f (x%.1f the limit)", a.type.c_str(),
+        ImGui::TextColored(ReviewColor(a.review), "%s %lld-%lld: %.2f (x%.1f the limit)", label.c_str(),
                            static_cast<long long>(a.first), static_cast<long long>(a.last), a.value, a.severity);
       }
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s: %s", a.type.c_str(), AnomalyTypeDescription(a.type));
       struct Choice { const char* label; ReviewState state; };
       const Choice choices[] = {{"Accept", ReviewState::kAccepted}, {"Fixed", ReviewState::kFixed},
                                 {"Exclude", ReviewState::kExcluded}, {"Reopen", ReviewState::kOpen}};
@@ -87,7 +100,7 @@ void DrawReviewPanel(AppState& app) {
           Status status = s.ReviewFlag(a.id, c.state, st.note);
           app.Report(status);
           if (status.ok()) {
-            app.Flash(std::string(a.type) + " " + ReviewStateName(c.state) + " (Ctrl+Z undoes)");
+            app.Flash(label + " " + ReviewStateName(c.state) + " (Ctrl+Z undoes)");
             st.note[0] = '\0';
           }
         }
@@ -122,7 +135,8 @@ void DrawReviewPanel(AppState& app) {
         if (ImGui::Selectable(label, current, ImGuiSelectableFlags_SpanAllColumns)) GoToFrame(app, a.first);
         if (ImGui::IsItemHovered() && !a.note.empty()) ImGui::SetTooltip("%s", a.note.c_str());
         ImGui::TableNextColumn();
-        ImGui::TextUnformatted(a.type.c_str());
+        ImGui::TextUnformatted(AnomalyTypeLabel(a.type).c_str());
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s: %s", a.type.c_str(), AnomalyTypeDescription(a.type));
         ImGui::TableNextColumn();
         ImGui::Text("%.1f", a.severity);
         ImGui::TableNextColumn();

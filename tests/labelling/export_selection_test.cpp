@@ -113,5 +113,71 @@ TEST_F(ExportSelectionTest, OpenFlagsDropFramesUnlessIncludedAndExcludedRangesAl
   EXPECT_EQ(Frames(include).size(), 98u);
 }
 
+// Issue 19: interpolated poses, poses under the confidence floor and frames in tracking gaps are left out by
+// default, each range with its reason; content flags name a frame's reason before the pose rules.
+TEST_F(ExportSelectionTest, FramesWithoutTrackingEvidenceAreLeftOutWithTheirReasons) {
+  std::vector<FramePose> rewrite;
+  for (int64_t f = 10; f <= 19; ++f) {  // a bridged span (interpolated, confidence 0.1)
+    FramePose p{f, Rigid3::Identity(), PoseSource::kInterpolated, {}};
+    p.quality.confidence = 0.1;
+    rewrite.push_back(p);
+  }
+  for (int64_t f = 30; f <= 32; ++f) {  // tracked but unsure
+    FramePose p{f, Rigid3::Identity(), PoseSource::kFused, {}};
+    p.quality.confidence = 0.2;
+    rewrite.push_back(p);
+  }
+  FramePose sure{33, Rigid3::Identity(), PoseSource::kFused, {}};
+  sure.quality.confidence = 0.9;
+  rewrite.push_back(sure);
+  ASSERT_TRUE(store_->WriteFramePoses(sequence_.id, rewrite).ok());
+  ASSERT_TRUE(store_->DeleteFramePoses(sequence_.id, 80, 84, PoseSource::kFused).ok());  // gap without poses
+  ASSERT_TRUE(store_->ReplaceTrackGaps(sequence_.id, 0, 99, {{80, 89, "no_content"}}).ok());
+  AnomalyRecord black;
+  black.type = "black_frames";
+  black.first = 15;
+  black.last = 16;
+  black.severity = 1;
+  ASSERT_TRUE(store_->ReplaceAnomalies(sequence_.id, {black}).ok());
+
+  auto selection = SelectExportFrames(*store_, sequence_, ExportFilter());
+  ASSERT_TRUE(selection.ok()) << selection.status().message();
+  const ExportExclusions& ex = selection->exclusions;
+  EXPECT_EQ(ex.frames_considered, 100);
+  EXPECT_EQ(ex.frames_selected, 100 - 10 - 3 - 10);
+  EXPECT_EQ(static_cast<int64_t>(selection->frames.size()), ex.frames_selected);
+  const std::map<std::string, int64_t> want_counts = {
+      {"flag:black_frames", 2}, {"interpolated", 8}, {"low_confidence", 3}, {"tracking_gap", 10}};
+  EXPECT_EQ(ex.counts, want_counts);
+  std::vector<std::tuple<int64_t, int64_t, std::string, std::string>> ranges;
+  for (const ExcludedRange& r : ex.ranges) ranges.emplace_back(r.first, r.last, r.reason, r.detail);
+  const std::vector<std::tuple<int64_t, int64_t, std::string, std::string>> want_ranges = {
+      {10, 14, "interpolated", ""}, {15, 16, "flag:black_frames", ""}, {17, 19, "interpolated", ""},
+      {30, 32, "low_confidence", ""}, {80, 89, "tracking_gap", "no_content"}};
+  EXPECT_EQ(ranges, want_ranges);
+  EXPECT_EQ(selection->excluded_flagged, 2);
+
+  // Opting back in; a tracking gap stays out (frames 85-89 still hold poses of an older track).
+  ExportFilter all;
+  all.include_flagged = true;
+  all.include_interpolated = true;
+  all.min_confidence = 0;
+  auto everything = SelectExportFrames(*store_, sequence_, all);
+  ASSERT_TRUE(everything.ok());
+  EXPECT_EQ(everything->exclusions.counts, (std::map<std::string, int64_t>{{"tracking_gap", 10}}));
+  ExportFilter lower;
+  lower.min_confidence = 0.15;
+  EXPECT_EQ(SelectExportFrames(*store_, sequence_, lower)->exclusions.counts.count("low_confidence"), 0u);
+  lower.min_confidence = 1.5;
+  EXPECT_FALSE(SelectExportFrames(*store_, sequence_, lower).ok());
+
+  const nlohmann::json doc = ExclusionsJson({ex}, ExportFilter());
+  EXPECT_EQ(doc["frames_excluded"], 23);
+  EXPECT_EQ(doc["counts"]["interpolated"], 8);
+  EXPECT_EQ(doc["sequences"][0]["ranges"][4]["detail"], "no_content");
+  EXPECT_EQ(doc["rules"]["min_confidence"], 0.3);
+  EXPECT_FALSE(doc["sequences"][0]["content_checked"].get<bool>());
+}
+
 }  // namespace
 }  // namespace twinlabel
