@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <opencv2/imgproc.hpp>
+#include <set>
 #include <sstream>
 
 #include "assets/video_writer.h"
@@ -246,6 +249,31 @@ TEST(PoseEvidenceAnomalies, LongInterpolatedRunsGapsAndLowConfidenceRuns) {
   const std::vector<std::tuple<std::string, int64_t, int64_t, double>> want = {
       {"interpolated_span", 10, 19, 10.0}, {"low_confidence", 60, 62, 0.1}, {"tracking_gap", 80, 89, 10.0}};
   EXPECT_EQ(got, want);
+}
+
+// The real laparoscopic clip (circular scope view with black corners, specular highlights, camera motion) is not
+// flagged all over: the relative rules adapt to its own levels.
+TEST(FrameContentAnomalies, TheRealClipIsNotFlaggedAllOver) {
+  const fs::path path = fs::path(TWINLABEL_SHARED_DATA_DIR) / "lap-video-rvim" / "endo.mp4";
+  if (!fs::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
+  VideoOpenOptions vo;
+  vo.grey = true;
+  vo.index_cache_path = (fs::temp_directory_path() / ("twinlabel_evidence_index_" + std::to_string(::getpid()))).string();
+  auto video = VideoSource::Open(path.string(), vo);
+  ASSERT_TRUE(video.ok()) << video.status().message();
+  auto scan = ScanVideoContent(**video, FrameContentOptions());
+  ASSERT_TRUE(scan.ok()) << scan.status().message();
+  ASSERT_EQ(scan->frames.size(), 250u);
+  int64_t flagged = 0;
+  std::string listed;
+  for (const AnomalyFlag& f : DetectFrameContentAnomalies(*scan, AnomalyOptions())) {
+    flagged += f.last - f.first + 1;
+    listed += std::string(" ") + AnomalyTypeName(f.type) + " " + std::to_string(f.first) + "-" + std::to_string(f.last);
+  }
+  std::printf("[ figures  ] endo.mp4: %lld of 250 frames under frame-content flags (%s ), scan %.0f frames/s\n",
+              static_cast<long long>(flagged), listed.c_str(), scan->frames_per_second);
+  EXPECT_LE(flagged, 12) << listed;  // under 5 %
+  fs::remove(vo.index_cache_path);
 }
 
 TEST(AnomalyTypes, EveryTypeHasAReadableLabelAndDescription) {
