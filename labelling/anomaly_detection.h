@@ -126,7 +126,7 @@ struct AnomalyOptions {
   double scene_cut_min_difference = 25;  // ... and above this many grey levels
   // Pose evidence.
   double interpolated_span_s = 0.25;     // longest run of interpolated poses (s of the sequence's fps) not flagged
-  double low_confidence = 0.3;           // tracked poses with a measured confidence under this ...
+  double low_confidence = 0.2;           // tracked poses with a measured confidence under this ...
   double low_confidence_frames = 3;      // ... in a run of at least this many frames
   bool Check() const;
 };

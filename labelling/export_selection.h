@@ -27,7 +27,7 @@ struct ExportFilter {
   bool include_interpolated = false;
   // Tracked, fused or registered poses with a measured confidence under this are left out (0 keeps all). Keyframes,
   // poses without a measured confidence and (with include_interpolated) interpolated poses are not judged by it.
-  double min_confidence = 0.3;
+  double min_confidence = 0.2;
   bool Check() const {
     return stride > 0 && first >= 0 && last >= first && min_confidence >= 0 && min_confidence <= 1;
   }

@@ -124,7 +124,7 @@ TEST_F(ExportSelectionTest, FramesWithoutTrackingEvidenceAreLeftOutWithTheirReas
   }
   for (int64_t f = 30; f <= 32; ++f) {  // tracked but unsure
     FramePose p{f, Rigid3::Identity(), PoseSource::kFused, {}};
-    p.quality.confidence = 0.2;
+    p.quality.confidence = 0.15;
     rewrite.push_back(p);
   }
   FramePose sure{33, Rigid3::Identity(), PoseSource::kFused, {}};
@@ -166,7 +166,7 @@ TEST_F(ExportSelectionTest, FramesWithoutTrackingEvidenceAreLeftOutWithTheirReas
   ASSERT_TRUE(everything.ok());
   EXPECT_EQ(everything->exclusions.counts, (std::map<std::string, int64_t>{{"tracking_gap", 10}}));
   ExportFilter lower;
-  lower.min_confidence = 0.15;
+  lower.min_confidence = 0.1;
   EXPECT_EQ(SelectExportFrames(*store_, sequence_, lower)->exclusions.counts.count("low_confidence"), 0u);
   lower.min_confidence = 1.5;
   EXPECT_FALSE(SelectExportFrames(*store_, sequence_, lower).ok());
@@ -175,7 +175,7 @@ TEST_F(ExportSelectionTest, FramesWithoutTrackingEvidenceAreLeftOutWithTheirReas
   EXPECT_EQ(doc["frames_excluded"], 23);
   EXPECT_EQ(doc["counts"]["interpolated"], 8);
   EXPECT_EQ(doc["sequences"][0]["ranges"][4]["detail"], "no_content");
-  EXPECT_EQ(doc["rules"]["min_confidence"], 0.3);
+  EXPECT_EQ(doc["rules"]["min_confidence"], 0.2);
   EXPECT_FALSE(doc["sequences"][0]["content_checked"].get<bool>());
 }
 
