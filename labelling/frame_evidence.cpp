@@ -118,7 +118,7 @@ std::vector<AnomalyFlag> DetectFrameContentAnomalies(const VideoContentScan& sca
       continue;
     }
     if (cls[i] == FrameContentClass::kBlank) {
-      runs.Hit(AnomalyType::kBlankFrames, f, Below(o.content.blank_contrast + 1, c.contrast + 1, 1.0), c.contrast);
+      runs.Hit(AnomalyType::kBlankFrames, f, Below(o.content.blank_contrast + 1, c.spread + 1, 1.0), c.spread);
       continue;
     }
     clean[i] = true;
