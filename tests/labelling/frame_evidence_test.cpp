@@ -209,6 +209,7 @@ TEST(FrameContentAnomalies, ExposureCutsAndRepeatsAgainstTheSequencesOwnFigures)
     c.dark_fraction = 0.2;  // a scope's dark corners
     c.bright_fraction = 0.02;
     c.contrast = 100 + (i % 3);
+    c.spread = 70 + (i % 3);
     c.sharpness = 8 + 0.1 * (i % 4);
     scan.frames.push_back(c);
     scan.difference.push_back(i == 0 ? 0.0 : 4.0 + 0.2 * (i % 3));
