@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "app/command.h"
+#include "app/progress.h"
 #include "labelling/anomaly_check.h"
 
 namespace twinlabel::app {
@@ -11,6 +12,7 @@ namespace {
 struct CheckArgs {
   std::string project, sequence;
   bool json = false;
+  bool no_video = false;
 };
 
 int RunCheck(const CheckArgs& a) {
@@ -32,7 +34,15 @@ int RunCheck(const CheckArgs& a) {
   nlohmann::json summary = nlohmann::json::object();
   std::vector<std::string> reviewed_lines;
   for (const SequenceRecord& seq : sequences) {
-    auto result = RunAnomalyCheck(**store, seq);
+    Job job("check");
+    FrameEvidenceOptions evidence;
+    evidence.measure_content = !a.no_video;
+    evidence.job = &job;
+    StatusOr<AnomalyCheckResult> result = Status::Error("check did not run");
+    {
+      ProgressPrinter progress(job, "check " + seq.name + (a.no_video ? "" : ": frame content"));
+      result = RunAnomalyCheck(**store, seq, evidence);
+    }
     if (!result.ok()) return Fail(result.status().WithContext("sequence " + seq.name));
     std::map<std::string, int> counts;
     auto add = [&](const AnomalyRecord& r, bool reopened) {
@@ -58,6 +68,13 @@ int RunCheck(const CheckArgs& a) {
     reviewed_lines.push_back("sequence " + seq.name + ": reviewed flags " + std::to_string(result->reviewed_kept) +
                              " kept, " + std::to_string(result->reopened.size()) + " re-opened (poses changed), " +
                              std::to_string(result->reviewed_not_detected) + " no longer detected (kept)");
+    if (result->evidence.content_measured)
+      summary[seq.name]["frame_content"] = {{"frames", result->evidence.content_frames},
+                                            {"seconds", result->evidence.content_seconds},
+                                            {"frames_per_second", result->evidence.content_frames_per_second}};
+    else
+      summary[seq.name]["frame_content"] = {{"skipped", true},
+                                            {"flags_kept_from_earlier_check", result->evidence.content_flags_kept}};
   }
   if (a.json) {
     // The document stays the list of open flags; the review counts go to stderr (and are in the text output).
@@ -85,6 +102,8 @@ void SetupCheck(CLI::App& command, Runner& run) {
   command.add_flag("--json", a->json,
                    "print the open flags as a JSON list of {sequence, id, type, first, last, severity, value, "
                    "review} (re-opened ones add reopened and note); review counts go to stderr");
+  command.add_flag("--no-video", a->no_video,
+                   "skip the frame-content detectors (no decoding); keeps their open flags from an earlier check");
   run = [a] { return RunCheck(*a); };
 }
 

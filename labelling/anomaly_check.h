@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "labelling/anomaly_detection.h"
+#include "labelling/frame_evidence.h"
 #include "labelling/project_store.h"
 
 namespace twinlabel {
@@ -33,8 +34,11 @@ struct AnomalyCheckResult {
   // now is recorded, so later changes re-open them.
   int64_t digests_recorded = 0;
   int64_t frames_checked = 0;
+  FrameEvidenceReport evidence;         // the frame-content scan (when run) and carried-over content flags
 };
 
-StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence);
+// Pose detectors and frame evidence (labelling/frame_evidence.h); `evidence` says whether the video is decoded.
+StatusOr<AnomalyCheckResult> RunAnomalyCheck(ProjectStore& store, const SequenceRecord& sequence,
+                                             const FrameEvidenceOptions& evidence = {});
 
 }  // namespace twinlabel
