@@ -41,6 +41,19 @@ int RunNew(const NewOptions& o) {
       }
     }
   }
+  if (o.add.calibration_path.empty() == (o.add.fov_deg <= 0.0)) {
+    discard();
+    Fail(o.add.calibration_path.empty()
+             ? "give the camera: --calib C (a calibration file) or --fov DEG (an estimated pinhole camera from the "
+               "horizontal field of view, e.g. --fov 70 for a typical 0-degree laparoscope)"
+             : "--calib and --fov exclude each other: give a calibration file or a field of view, not both");
+    return kExitUsage;
+  }
+  if (o.add.fov_deg > 0.0 && !o.stereo.right_video_path.empty()) {
+    discard();
+    Fail("--fov estimates a mono camera; a stereo sequence (--right-video) needs --calib");
+    return kExitUsage;
+  }
   if (o.stereo.right_video_path.empty() && !o.stereo.calibration_path.empty()) {
     discard();
     Fail("--stereo-calib needs --right-video");
@@ -67,6 +80,8 @@ int RunNew(const NewOptions& o) {
   doc["project"] = o.project;
   doc["created"] = created;
   doc["sequence"] = SequenceToJson(added->sequence);
+  doc["sequence"]["intrinsics_estimated"] = !added->calibration_mark.empty();
+  doc["sequence"]["intrinsics_source"] = added->calibration_mark.empty() ? "calibration" : added->calibration_mark;
   doc["twin"] = TwinToJson(added->twin);
   doc["twin_reused"] = added->twin_reused;
   if (stereo)
@@ -85,8 +100,15 @@ void SetupNew(CLI::App& command, Runner& run) {
   command.add_option("PROJECT", o->project, "project file (*.twinlabel); created when it does not exist")
       ->required();
   command.add_option("--video", o->add.video_path, "video file or image folder")->required();
-  command.add_option("--calib", o->add.calibration_path, "camera calibration (OpenCV YAML/XML, ...)")->required();
+  command.add_option("--calib", o->add.calibration_path, "camera calibration (OpenCV YAML/XML, ...); or --fov");
+  command.add_option("--fov", o->add.fov_deg,
+                     "no calibration: estimate a pinhole camera from this horizontal field of view in degrees "
+                     "(70 suits a typical 0-degree laparoscope); stored as estimated, replace it with `calib set`")
+      ->check(CLI::Range(1.0, 179.0));
   command.add_option("--twin", o->add.twin_path, "patient twin (*.twin.json, mesh folder or mesh file)")->required();
+  command.add_flag("--allow-outside-paths", o->add.allow_outside_paths,
+                   "the twin.json is your own: let it name structure files by absolute path or outside its folder "
+                   "('..'), as `twin init` writes them for meshes elsewhere");
   command.add_option("--patient", o->add.patient_id, "patient identifier");
   command.add_option("--side", o->add.side, "kidney side")->check(CLI::IsMember({"left", "right"}));
   command.add_option("--name", o->add.name, "sequence name (default: the video's file name)");

@@ -37,6 +37,8 @@ void SetupPoses(CLI::App& command, Runner& run);
 void SetupExport(CLI::App& command, Runner& run);
 void SetupRender(CLI::App& command, Runner& run);
 void SetupRegister(CLI::App& command, Runner& run);
+void SetupCalib(CLI::App& command, Runner& run);
+void SetupTwin(CLI::App& command, Runner& run);
 
 // Prints "twinlabel: <message>" on stderr and returns kExitFailed.
 int Fail(const std::string& message);

@@ -1,6 +1,7 @@
 #include <filesystem>
 
 #include "app/describe.h"
+#include "labelling/project_setup.h"
 #include "labelling/project_summary.h"
 #include "labelling/sequence_stereo.h"
 
@@ -46,6 +47,10 @@ StatusOr<nlohmann::json> DescribeProject(const std::string& path) {
       StatusOr<std::optional<SequenceStereoRecord>> record = (*store)->GetSequenceStereo(id);
       if (!record.ok()) return record.status();
       if (record->has_value()) j["stereo"] = StereoToJson(**store, s, **record);
+      StatusOr<std::string> mark = SequenceCalibrationMark(**store, id);
+      if (!mark.ok()) return mark.status();
+      j["intrinsics_estimated"] = !mark->empty();
+      j["intrinsics_source"] = mark->empty() ? std::string("calibration") : *mark;
     }
   }
   (*doc)["path"] = path;

@@ -15,6 +15,8 @@ const CommandEntry kCommands[] = {
     {"frame", "Write exactly decoded frame N of a video as PNG", SetupFrame},
     {"synth", "Make a synthetic scene with exact ground truth", SetupSynth},
     {"new", "Create a project, or add a sequence to one", SetupNew},
+    {"calib", "Replace a sequence's calibration (calib set)", SetupCalib},
+    {"twin", "Guess an editable twin description from meshes (twin init)", SetupTwin},
     {"keyframes", "Manage keyframes (import from pose-track JSON)", SetupKeyframes},
     {"track", "Propagate keyframe poses to every frame", SetupTrack},
     {"check", "Run anomaly detection and store the flags", SetupCheck},

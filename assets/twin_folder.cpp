@@ -119,7 +119,7 @@ StatusOr<TwinStructure> StructureFromFile(const fs::path& file) {
   TwinStructure s;
   s.name = file.stem().string();
   s.file = file.filename().string();
-  s.role = RoleFromName(s.name);
+  s.role = GuessStructureRole(s.name);
   s.color = DefaultRoleColor(s.role);
   if (parts->size() == 1 && parts->front().has_color) s.color = parts->front().color;
   if (parts->size() == 1) {
@@ -136,7 +136,44 @@ StatusOr<TwinStructure> StructureFromFile(const fs::path& file) {
   return s;
 }
 
+// Name tokens that say "the organ itself" (anything else, e.g. "cysts" in "liver_cysts", is a part of it).
+bool IsOrganWord(const std::string& token) {
+  static const char* const kWords[] = {"liver",  "kidney", "renal", "parenchyma", "cortex", "organ", "left",
+                                       "right",  "l",      "r",     "model",      "mesh",   "surface", "seg",
+                                       "segmentation", "whole", "full", "hepatic", "hepar"};
+  if (token.empty()) return true;
+  if (std::all_of(token.begin(), token.end(), [](unsigned char c) { return std::isdigit(c); })) return true;
+  for (const char* w : kWords)
+    if (token == w) return true;
+  return false;
+}
+
 }  // namespace
+
+}  // namespace twinlabel::internal
+
+namespace twinlabel {
+
+StructureRole GuessStructureRole(const std::string& name) {
+  const StructureRole role = RoleFromName(name);
+  if (role != StructureRole::kParenchyma) return role;
+  // RoleFromName sees "liver" in "liver_cysts": parenchyma only when every word names the organ itself.
+  std::string token;
+  for (char c : name + "_") {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (std::isalnum(u)) {
+      token.push_back(static_cast<char>(std::tolower(u)));
+      continue;
+    }
+    if (!internal::IsOrganWord(token)) return StructureRole::kOther;
+    token.clear();
+  }
+  return role;
+}
+
+}  // namespace twinlabel
+
+namespace twinlabel::internal {
 
 Eigen::Vector3f DefaultRoleColor(StructureRole role) {
   switch (role) {
@@ -166,20 +203,30 @@ StatusOr<PatientTwin> ReadTwinMeshFile(const std::string& path) {
 }
 
 StatusOr<PatientTwin> ReadTwinFolder(const std::string& dir, TwinLoadReport* report) {
-  std::vector<fs::path> files;
+  std::vector<std::string> files;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    if (entry.is_regular_file(ec)) files.push_back(entry.path());
+    if (entry.is_regular_file(ec)) files.push_back(entry.path().string());
   }
   if (ec) return Status::Error("cannot list the folder: " + ec.message()).WithContext(dir);
   std::sort(files.begin(), files.end());
+  std::string name = fs::path(dir).filename().string();
+  if (name.empty()) name = fs::path(dir).parent_path().filename().string();
+  StatusOr<PatientTwin> twin = ReadTwinFiles(files, name, report);
+  if (!twin.ok()) return twin.status().WithContext(dir);
+  for (TwinStructure& s : twin->structures) s.file = fs::path(s.file).filename().string();
+  return twin;
+}
+
+StatusOr<PatientTwin> ReadTwinFiles(const std::vector<std::string>& paths, const std::string& twin_name,
+                                    TwinLoadReport* report) {
   std::vector<std::string> warnings;
   std::map<std::string, Eigen::Vector3f> colours;
   std::map<std::string, StyleOverride> defaults;
   PatientTwin twin;
-  twin.name = fs::path(dir).filename().string();
-  if (twin.name.empty()) twin.name = fs::path(dir).parent_path().filename().string();
-  for (const fs::path& file : files) {
+  twin.name = twin_name;
+  for (const std::string& path : paths) {
+    const fs::path file(path);
     const std::string name = Lower(file.filename().string());
     const std::string ext = LowerExtension(file.string());
     if (name == "colours.txt" || name == "colors.txt") {
@@ -189,12 +236,14 @@ StatusOr<PatientTwin> ReadTwinFolder(const std::string& dir, TwinLoadReport* rep
     } else if (IsMeshExtension(ext)) {
       StatusOr<TwinStructure> s = StructureFromFile(file);
       if (!s.ok()) return s.status();
+      s->file = path;
       if (twin.FindName(s->name) >= 0) {
         const std::string base = s->name;
         int k = 2;
         while (twin.FindName(base + "_" + std::to_string(k)) >= 0) ++k;
         s->name = base + "_" + std::to_string(k);
-        warnings.push_back("two meshes are named '" + base + "'; " + s->file + " is called '" + s->name + "'");
+        warnings.push_back("two meshes are named '" + base + "'; " + file.filename().string() + " is called '" +
+                           s->name + "'");
       }
       twin.structures.push_back(std::move(s).value());
     } else if (ext == ".vtp" || ext == ".vtu" || ext == ".xyz") {
@@ -202,16 +251,17 @@ StatusOr<PatientTwin> ReadTwinFolder(const std::string& dir, TwinLoadReport* rep
     }
   }
   if (twin.structures.empty())
-    return Status::Error("the folder holds no mesh files (.stl .obj .ply .vtk .gltf .glb ...)").WithContext(dir);
+    return Status::Error("no mesh files (.stl .obj .ply .vtk .gltf .glb ...) among the inputs");
   for (TwinStructure& s : twin.structures) {
-    const std::string key = MatchKey(s.name);
+    std::string key = MatchKey(s.name);
+    if (defaults.count(key) == 0) key = MatchKey(fs::path(s.file).stem().string());  // "liver_2" from liver.vtk
     if (auto it = defaults.find(key); it != defaults.end()) {
       if (it->second.has_color) s.color = it->second.color;
       if (it->second.has_opacity) s.opacity = it->second.opacity;
       if (it->second.has_visible) s.visible = it->second.visible;
     }
     // colours.txt names the files themselves, so it wins over the generic defaults.
-    if (auto it = colours.find(key); it != colours.end()) s.color = it->second;
+    if (auto it = colours.find(MatchKey(fs::path(s.file).stem().string())); it != colours.end()) s.color = it->second;
   }
   if (report != nullptr)
     report->warnings.insert(report->warnings.end(), warnings.begin(), warnings.end());

@@ -2,6 +2,7 @@
 // Twin readers and writers behind LoadTwin / SaveTwin (assets-internal).
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "assets/twin_io.h"
 
@@ -14,6 +15,10 @@ nlohmann::json TwinToJson(const PatientTwin& twin);
 // Reads every mesh file in a folder as one structure each, with scikit-surgery colours.txt and
 // patient_defaults.json applied when present.
 StatusOr<PatientTwin> ReadTwinFolder(const std::string& dir, TwinLoadReport* report);
+// The same for a list of files (mesh files, colours.txt, patient_defaults.json; others are skipped with a warning
+// when they look like meshes); each structure's `file` is the path as given.
+StatusOr<PatientTwin> ReadTwinFiles(const std::vector<std::string>& files, const std::string& twin_name,
+                                    TwinLoadReport* report);
 // One mesh file as a one-structure twin.
 StatusOr<PatientTwin> ReadTwinMeshFile(const std::string& path);
 // A display colour for a structure role (RGB 0-1).

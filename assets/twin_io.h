@@ -33,6 +33,10 @@ struct TwinLoadReport {
 StatusOr<PatientTwin> LoadTwin(const std::string& path, const TwinLoadOptions& options,
                                TwinLoadReport* report = nullptr);
 StatusOr<PatientTwin> LoadTwin(const std::string& path);
+// The role a structure's name suggests, for meshes without a description: RoleFromName, except that a name with
+// words beyond the organ's ("liver_cysts", "kidney_stone") is "other", not "parenchyma".
+StructureRole GuessStructureRole(const std::string& name);
+
 // Writes every structure as binary PLY into `dir` and a `twin.json` beside them; returns the json path.
 StatusOr<std::string> SaveTwin(const std::string& dir, const PatientTwin& twin);
 

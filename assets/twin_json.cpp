@@ -30,12 +30,13 @@ Status CheckRelative(const std::string& file, bool allow_outside) {
   if (allow_outside) return Status::Ok();
   if (p.is_absolute() || p.has_root_name() || p.has_root_directory())
     return Status::Error("structure file '" + file +
-                         "' is an absolute path; use a path relative to the twin.json (or allow outside paths)");
+                         "' is an absolute path; use a path relative to the twin.json, or, for a twin.json of your own, pass "
+                         "--allow-outside-paths to `twinlabel new`");
   for (const fs::path& part : p)
     if (part == "..")
       return Status::Error("structure file '" + file +
-                           "' climbs out of the twin's folder with '..'; move it beside the twin.json (or allow "
-                           "outside paths)");
+                           "' climbs out of the twin's folder with '..'; move it beside the twin.json, or, for a "
+                           "twin.json of your own, pass --allow-outside-paths to `twinlabel new`");
   return Status::Ok();
 }
 

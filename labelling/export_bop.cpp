@@ -1,4 +1,5 @@
 #include "labelling/export_bop.h"
+#include "labelling/project_setup.h"
 
 #include <deque>
 #include <filesystem>
@@ -81,6 +82,8 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
   const CameraModel cam0 = contexts.front().camera.WithoutDistortion();
   if (Status s = WriteBopCameraJson((out / "camera.json").string(), cam0.K(), cam0.width, cam0.height); !s.ok())
     return s;
+  if (Status s = export_util::WriteTextAtomic((out / "intrinsics.json").string(),  // calibration or estimated:fov=..
+                                              IntrinsicsSources(store, sequences).dump(1) + "\n"); !s.ok()) return s;
 
   ThreadPool pool(options.threads);
   for (size_t si = 0; si < contexts.size(); ++si) {

@@ -1,4 +1,5 @@
 #include "labelling/export_csv.h"
+#include "labelling/project_setup.h"
 
 #include <filesystem>
 
@@ -29,6 +30,7 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
     PoseTrack track;
     track.camera = SequenceCamera(seq);
     track.fps = seq.fps;
+    track.extra["intrinsics"] = IntrinsicsSources(store, {seq})[seq.name];  // "calibration" or "estimated:fov=.."
     for (const ExportFrame& f : sel->frames) {
       const PoseQuality& q = f.quality;
       csv += seq.name + "," + seq.patient_id + "," + std::to_string(f.frame) + "," + PoseSourceName(f.source) + "," +

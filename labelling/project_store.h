@@ -87,6 +87,10 @@ class ProjectStore {
   StatusOr<SequenceRecord> GetSequence(int64_t sequence_id) const;
   // By name or numeric id; an empty selector picks the only sequence (error when there are several or none).
   StatusOr<SequenceRecord> FindSequence(const std::string& selector) const;
+  // Replaces a sequence's calibration file (absolute or cwd-relative, stored relative; empty: none) and its
+  // intrinsics (pixels, OpenCV distortion order, for the sequence's image size); audited with both states.
+  Status SetSequenceCalibration(int64_t sequence_id, const std::string& calibration_path, double fx, double fy,
+                                double cx, double cy, const std::vector<double>& dist);
 
   // The right view of a stereo sequence (labelling/sequence_stereo.h checks the files before calling this).
   // Inserts or replaces; paths may be absolute or cwd-relative and are stored relative to the project; audited.

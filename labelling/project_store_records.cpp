@@ -259,6 +259,40 @@ StatusOr<int64_t> ProjectStore::AddSequence(const SequenceRecord& sequence) {
   });
 }
 
+Status ProjectStore::SetSequenceCalibration(int64_t sequence_id, const std::string& calibration_path, double fx,
+                                            double fy, double cx, double cy, const std::vector<double>& dist) {
+  std::lock_guard lock(mutex_);
+  if (Status s = CheckWritable("change the sequence's calibration"); !s.ok()) return s;
+  if (!Finite(fx) || !Finite(fy) || !Finite(cx) || !Finite(cy) || fx <= 0 || fy <= 0)
+    return Status::Error("the calibration needs positive, finite focal lengths and a finite principal point");
+  for (double d : dist)
+    if (!Finite(d)) return Status::Error("the calibration's distortion has NaN/inf values");
+  return Guarded("change the sequence's calibration", [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    const SequenceRecord before = LoadSequence(sequence_id);
+    SequenceRecord after = before;
+    after.calibration_path = calibration_path.empty() ? std::string() : RelativePath(calibration_path);
+    after.fx = fx;
+    after.fy = fy;
+    after.cx = cx;
+    after.cy = cy;
+    after.dist = dist;
+    sqlite::Statement put(db_, "UPDATE sequences SET calibration_path = ?, fx = ?, fy = ?, cx = ?, cy = ?, dist = ? "
+                               "WHERE id = ?");
+    put.BindText(1, after.calibration_path).BindReal(2, fx).BindReal(3, fy).BindReal(4, cx).BindReal(5, cy);
+    put.BindText(6, nlohmann::json(dist).dump()).BindInt(7, sequence_id);
+    put.Run();
+    auto camera_json = [](const SequenceRecord& r) {
+      return nlohmann::json{{"calibration_path", r.calibration_path}, {"fx", r.fx}, {"fy", r.fy},
+                            {"cx", r.cx},  {"cy", r.cy}, {"dist", r.dist}};
+    };
+    Audit("set_sequence_calibration", "sequence " + std::to_string(sequence_id), camera_json(before).dump(),
+          camera_json(after).dump());
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
 StatusOr<std::vector<SequenceRecord>> ProjectStore::ListSequences() const {
   std::lock_guard lock(mutex_);
   return Guarded("read sequences", [&]() -> StatusOr<std::vector<SequenceRecord>> {

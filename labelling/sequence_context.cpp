@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "assets/twin_io.h"
+#include "labelling/project_setup.h"
 
 namespace twinlabel {
 
@@ -34,7 +35,9 @@ StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const S
   if (!std::filesystem::exists(twin_path))
     return Status::Error("twin '" + twin_record->description_path + "' not found (looked for " + twin_path +
                          "); relink it");
-  auto twin = LoadTwin(twin_path);
+  TwinLoadOptions twin_options;
+  twin_options.allow_outside_paths = TwinAllowsOutsidePaths(store, twin_record->id);
+  auto twin = LoadTwin(twin_path, twin_options);
   if (!twin.ok()) return twin.status().WithContext(twin_path);
   ctx.twin = std::move(*twin);
   // The store's display state wins over the description's, matched by structure name.
