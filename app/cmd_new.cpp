@@ -19,6 +19,17 @@ struct NewOptions {
 };
 
 int RunNew(const NewOptions& o) {
+  if (o.add.calibration_path.empty() == (o.add.fov_deg <= 0.0)) {
+    Fail(o.add.calibration_path.empty()
+             ? "give the camera: --calib C (a calibration file) or --fov DEG (an estimated pinhole camera from the "
+               "horizontal field of view, e.g. --fov 70 for a typical 0-degree laparoscope)"
+             : "--calib and --fov exclude each other: give a calibration file or a field of view, not both");
+    return kExitUsage;
+  }
+  if (o.add.fov_deg > 0.0 && !o.stereo.right_video_path.empty()) {
+    Fail("--fov estimates a mono camera; a stereo sequence (--right-video) needs --calib");
+    return kExitUsage;
+  }
   std::error_code ec;
   const bool created = !std::filesystem::exists(o.project, ec);
   StatusOr<std::unique_ptr<ProjectStore>> store =
@@ -40,19 +51,6 @@ int RunNew(const NewOptions& o) {
         return Fail(s);
       }
     }
-  }
-  if (o.add.calibration_path.empty() == (o.add.fov_deg <= 0.0)) {
-    discard();
-    Fail(o.add.calibration_path.empty()
-             ? "give the camera: --calib C (a calibration file) or --fov DEG (an estimated pinhole camera from the "
-               "horizontal field of view, e.g. --fov 70 for a typical 0-degree laparoscope)"
-             : "--calib and --fov exclude each other: give a calibration file or a field of view, not both");
-    return kExitUsage;
-  }
-  if (o.add.fov_deg > 0.0 && !o.stereo.right_video_path.empty()) {
-    discard();
-    Fail("--fov estimates a mono camera; a stereo sequence (--right-video) needs --calib");
-    return kExitUsage;
   }
   if (o.stereo.right_video_path.empty() && !o.stereo.calibration_path.empty()) {
     discard();

@@ -136,13 +136,11 @@ StatusOr<TwinStructure> StructureFromFile(const fs::path& file) {
   return s;
 }
 
-// Name tokens that say "the organ itself" (anything else, e.g. "cysts" in "liver_cysts", is a part of it).
-bool IsOrganWord(const std::string& token) {
-  static const char* const kWords[] = {"liver",  "kidney", "renal", "parenchyma", "cortex", "organ", "left",
-                                       "right",  "l",      "r",     "model",      "mesh",   "surface", "seg",
-                                       "segmentation", "whole", "full", "hepatic", "hepar"};
-  if (token.empty()) return true;
-  if (std::all_of(token.begin(), token.end(), [](unsigned char c) { return std::isdigit(c); })) return true;
+// Name words that make an organ-named structure a part of the organ rather than its parenchyma ("liver_cysts").
+bool IsPartWord(std::string token) {
+  static const char* const kWords[] = {"cyst", "stone", "calculu", "duct", "bile", "biliary", "gallbladder", "gall",
+                                       "ligament", "drain", "fat", "capsule", "hilum", "fissure", "nodule"};
+  while (token.size() > 3 && token.back() == 's') token.pop_back();
   for (const char* w : kWords)
     if (token == w) return true;
   return false;
@@ -157,7 +155,7 @@ namespace twinlabel {
 StructureRole GuessStructureRole(const std::string& name) {
   const StructureRole role = RoleFromName(name);
   if (role != StructureRole::kParenchyma) return role;
-  // RoleFromName sees "liver" in "liver_cysts": parenchyma only when every word names the organ itself.
+  // RoleFromName sees "liver" in "liver_cysts": not the parenchyma when a word names a part of the organ.
   std::string token;
   for (char c : name + "_") {
     const unsigned char u = static_cast<unsigned char>(c);
@@ -165,7 +163,7 @@ StructureRole GuessStructureRole(const std::string& name) {
       token.push_back(static_cast<char>(std::tolower(u)));
       continue;
     }
-    if (!internal::IsOrganWord(token)) return StructureRole::kOther;
+    if (internal::IsPartWord(token)) return StructureRole::kOther;
     token.clear();
   }
   return role;

@@ -34,7 +34,7 @@ StatusOr<PatientTwin> LoadTwin(const std::string& path, const TwinLoadOptions& o
                                TwinLoadReport* report = nullptr);
 StatusOr<PatientTwin> LoadTwin(const std::string& path);
 // The role a structure's name suggests, for meshes without a description: RoleFromName, except that a name with
-// words beyond the organ's ("liver_cysts", "kidney_stone") is "other", not "parenchyma".
+// a word naming a part of the organ ("liver_cysts", "kidney_stones", "bile_duct") is "other", not "parenchyma".
 StructureRole GuessStructureRole(const std::string& name);
 
 // Writes every structure as binary PLY into `dir` and a `twin.json` beside them; returns the json path.

@@ -16,16 +16,17 @@ namespace twinlabel {
 struct AddSequenceOptions {
   std::string video_path;        // video file or image folder (required)
   std::string calibration_path;  // OpenCV YAML/XML or another supported calibration (or fov_deg)
-  // Uncalibrated video: a pinhole guess from this horizontal field of view (degrees), stored as *estimated*.
-  // Exactly one of calibration_path and fov_deg (> 0) is given.
-  double fov_deg = 0.0;
   std::string twin_path;         // *.twin.json, mesh folder or mesh file (required)
-  // The twin.json is the user's own: its structure files may be absolute or climb out with "..". Remembered for
-  // the twin (project setting twin.<id>.allow_outside_paths) so that later commands load it the same way.
-  bool allow_outside_paths = false;
   std::string name;              // sequence name; empty: the video's stem
   std::string patient_id;
   std::string side;              // "left", "right" or ""
+  // (Last, so that existing aggregate initialisers keep their meaning.)
+  // Uncalibrated video: a pinhole guess from this horizontal field of view (degrees), stored as *estimated*.
+  // Exactly one of calibration_path and fov_deg (> 0) is given.
+  double fov_deg = 0.0;
+  // The twin.json is the user's own: its structure files may be absolute or climb out with "..". Remembered for
+  // the twin (project setting twin.<id>.allow_outside_paths) so that later commands load it the same way.
+  bool allow_outside_paths = false;
   bool Check() const {
     return !video_path.empty() && !twin_path.empty() && (calibration_path.empty() != (fov_deg <= 0.0));
   }

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "assets/calibration_io.h"
+#include "assets/mesh_io.h"
 #include "assets/pose_track.h"
 #include "assets/twin_io.h"
 #include "assets/video_writer.h"
@@ -208,11 +209,25 @@ TEST_F(TwinInitCliTest, RealLiverFolderDoubtsAreInTheJson) {
   int parenchyma = 0;
   for (const auto& s : doc["structures"]) {
     if (s["role"] == "parenchyma") ++parenchyma;
-    if (s["name"] == "liver_cysts") EXPECT_EQ(s["role"], "other");
-    if (s["name"] == "liver_tumours") EXPECT_EQ(s["role"], "tumour");
+    if (s["name"] == "liver_cysts") {
+      EXPECT_EQ(s["role"], "other");
+    }
+    if (s["name"] == "liver_tumours") {
+      EXPECT_EQ(s["role"], "tumour");
+    }
     EXPECT_TRUE(fs::path(s["file"].get<std::string>()).is_absolute());
   }
   EXPECT_EQ(parenchyma, 1);
+}
+
+TEST(TwinInitRoleTest, PartsOfTheOrganAreNotItsParenchyma) {
+  EXPECT_EQ(GuessStructureRole("liver"), StructureRole::kParenchyma);
+  EXPECT_EQ(GuessStructureRole("Kidney_left"), StructureRole::kParenchyma);
+  EXPECT_EQ(GuessStructureRole("0_small_liver_phantom_patch"), StructureRole::kParenchyma);
+  EXPECT_EQ(GuessStructureRole("liver_cysts"), StructureRole::kOther);
+  EXPECT_EQ(GuessStructureRole("kidney stones"), StructureRole::kOther);
+  EXPECT_EQ(GuessStructureRole("liver_tumours"), StructureRole::kTumour);
+  EXPECT_EQ(GuessStructureRole("hepatic_veins"), StructureRole::kVein);
 }
 
 TEST(OnboardRealDataTest, TwoCommandsFromTheRealVideoAndLiverFolder) {

@@ -44,7 +44,7 @@ TEST(CalibrationCommandTest, ReplacesKClearsTheMarkAndUndoRestoresBoth) {
   const int64_t id = *(*store)->AddSequence(seq);
   ASSERT_TRUE((*store)->SetSetting(CalibrationSettingKey(id), "estimated:fov=70").ok());
   const CameraModel real =
-      *CameraModel::FromK((Eigen::Matrix3d() << 60, 0, 31, 0, 61, 24, 0, 0, 1).finished(), 64, 48, {-0.05, 0.01});
+      *CameraModel::FromK((Eigen::Matrix3d() << 60, 0, 31, 0, 61, 24, 0, 0, 1).finished(), 64, 48, {-0.05, 0.01, 0, 0, 0});
 
   UndoStack history(**store);
   ASSERT_TRUE(history.Apply(std::make_unique<CalibrationCommand>(id, dir.File("calib.yaml"), real)).ok());
