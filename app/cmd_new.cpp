@@ -31,6 +31,9 @@ int RunNew(const NewOptions& o) {
     return kExitUsage;
   }
   std::error_code ec;
+  if (!o.add.calibration_path.empty() && !std::filesystem::exists(o.add.calibration_path, ec))
+    return Fail("no such calibration file: " + o.add.calibration_path +
+                " (without a calibration, give --fov DEG instead of --calib, e.g. --fov 70)");
   const bool created = !std::filesystem::exists(o.project, ec);
   StatusOr<std::unique_ptr<ProjectStore>> store =
       created ? ProjectStore::Create(o.project) : ProjectStore::Open(o.project, OpenMode::kReadWrite);

@@ -194,10 +194,10 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
   nlohmann::json manifest = {
       {"format", "twinlabel-regression-1"},
       {"size", options.size},
+      {"intrinsics", IntrinsicsSources(store, sequences)},  // "calibration" or "estimated:fov=<deg>" per sequence
       {"K_default", {{(*K_default)(0, 0), 0.0, (*K_default)(0, 2)}, {0.0, (*K_default)(1, 1), (*K_default)(1, 2)}, {0, 0, 1}}},
       {"label", "cam_from_prototype: 12 values, R row-major then t (mm); OpenCV camera of K_default"},
       {"prototype_mesh", "prototype.ply"},
-      {"intrinsics", IntrinsicsSources(store, sequences)},  // "calibration" or "estimated:fov=<deg>" per sequence
       {"frames", frames}};
   if (Status s = export_util::WriteTextAtomic((out / "manifest.csv").string(), csv); !s.ok()) return s;
   if (Status s = export_util::WriteTextAtomic((out / "manifest.json").string(), manifest.dump(1) + "\n"); !s.ok())

@@ -129,6 +129,10 @@ TEST_F(FovCliTest, CalibAndFovExcludeEachOtherAndOneIsNeeded) {
   EXPECT_NE(neither.err.find("--fov"), std::string::npos) << neither.err;
   EXPECT_FALSE(fs::exists(P("p.twinlabel")));
   EXPECT_EQ(Run(NewFov() + " --right-video " + P("video.mp4")).code, 2);
+  const CliResult none =
+      Run("new " + P("p.twinlabel") + " --video " + P("video.mp4") + " --calib none --twin " + twin_json_);
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.err.find("--fov"), std::string::npos) << none.err;
 }
 
 TEST_F(CalibSetCliTest, ReplacesTheEstimateAndReportsOverlayMotion) {
