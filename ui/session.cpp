@@ -6,6 +6,7 @@
 #include "assets/calibration_io.h"
 #include "assets/twin_io.h"
 #include "labelling/anomaly_check.h"
+#include "labelling/project_setup.h"
 #include "labelling/review_commands.h"
 #include "labelling/sequence_context.h"
 #include "ui/manipulation.h"
@@ -132,7 +133,10 @@ void Session::LoadAssets(Job* job) {
     }
     std::string twin_path = store_->ResolvePath(record->description_path);
     if (auto relinked = UiState("relink.twin")) twin_path = *relinked;
-    auto twin = LoadTwin(twin_path);
+    // As every command loads it (labelling/sequence_context.cpp): a twin added with --allow-outside-paths keeps it.
+    TwinLoadOptions twin_options;
+    twin_options.allow_outside_paths = TwinAllowsOutsidePaths(*store_, record->id);
+    auto twin = LoadTwin(twin_path, twin_options);
     if (!twin.ok()) {
       problems_.push_back({LoadProblem::Kind::kTwin, twin_path, twin.status().message()});
       return;
