@@ -122,7 +122,8 @@ TEST_F(FrameEvidenceTest, CheckFlagsEveryDegradedFrameAndNothingElseFromTheImage
   }
   for (const Span& s : kSpans)
     for (int64_t f = s.first; f <= s.last; ++f) EXPECT_TRUE(content_at[f].count(s.type)) << s.type << " at " << f;
-  for (const auto& [frame, types] : content_at) {
+  for (const auto& [flagged_frame, types] : content_at) {
+    const int64_t frame = flagged_frame;  // clang 14 (the sanitizer build) cannot capture a structured binding
     const bool degraded = std::any_of(std::begin(kSpans), std::end(kSpans),
                                       [&](const Span& s) { return frame >= s.first && frame <= s.last; });
     EXPECT_TRUE(degraded) << *types.begin() << " at clean frame " << frame;
