@@ -128,6 +128,7 @@ int RunTrack(const TrackCliOptions& o) {
                               {"interpolated", result->num_interpolated},
                               {"reacquired", result->num_reacquired},
                               {"reacquisitions", result->reacquisitions},
+                              {"loop_closures", result->loop_closures},
                               {"reacquire_attempts", result->reacquire_attempts},
                               {"reacquire_ms_per_attempt", result->reacquire_ms_per_attempt},
                               {"lost", {{"no_content", result->num_lost_no_content},

@@ -5,6 +5,7 @@
 // Usage: bench_tracking [--frames N] [--threads T] [--interval K] [--video PATH (kept between runs)]
 //                       [--klt-window PX] [--klt-levels L] [--klt-iterations N] [--klt-epsilon PX] [--klt-fast-levels L]
 //                       [--max-features N] [--fb-check 0|1] [--max-tracking-width PX] [--refresh-every N]
+//                       [--loop-closure-every N (0: off)] [--reacquire 0|1]
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -77,6 +78,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--fb-check")) options.tracker.forward_backward_check = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--max-tracking-width")) options.max_tracking_width = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--refresh-every")) options.tracker.refresh_every = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--loop-closure-every")) options.loop_closure_every = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--reacquire")) options.reacquire = std::atoi(argv[i + 1]) != 0;
     else return std::fprintf(stderr, "unknown option %s\n", argv[i]), 2;
   }
   const tl::testing::TrackingSceneOptions so = SceneOptions(frames);

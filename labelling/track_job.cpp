@@ -25,12 +25,14 @@ struct PassFigures {
   int64_t reacquisitions = 0;
   int64_t attempts = 0;
   double ms = 0.0;
+  int64_t loop_closures = 0;
 };
 
 void AddPassFigures(const PropagationResult& pass, PassFigures& figures) {
   figures.reacquisitions += pass.relocalisations;
   figures.attempts += pass.reacquire_attempts;
   figures.ms += pass.reacquire_ms;
+  figures.loop_closures += pass.loop_closures;
 }
 
 // Frames processed by a task (both directions count for intervals): the unit of progress.
@@ -239,6 +241,7 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
         report.frames_written = static_cast<int64_t>(rows.size());
         result.reacquisitions += stats.reacquisitions;
         result.reacquire_attempts += stats.attempts;
+        result.loop_closures += stats.loop_closures;
         result.reacquire_ms_per_attempt += stats.ms;  // a sum until the end of the run
         for (const TrackGap& g : gap_rows) {
           const int64_t n = g.last - g.first + 1;

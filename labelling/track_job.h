@@ -65,6 +65,8 @@ struct TrackJobResult {
   int64_t reacquisitions = 0;        // poses found again after a loss, over both directions
   int64_t reacquire_attempts = 0;    // view-database searches
   double reacquire_ms_per_attempt = 0.0;
+  // Tracked poses reset onto a keyframe view's match (loop closure; stored as re-acquired, in num_reacquired).
+  int64_t loop_closures = 0;
   double mean_confidence = 0.0;  // over written poses
   double seconds = 0.0;
   double frames_per_second = 0.0;  // video frames covered by the run tasks per wall second

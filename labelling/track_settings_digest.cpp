@@ -8,14 +8,14 @@ namespace {
 // Adding a field to one of these structs changes its size on the project's platform (x86-64 Linux, GCC): the
 // static_asserts stop the build here until the field is written below (or listed in kExcluded), and the size
 // is updated. The digest test checks each listed field by changing it.
-static_assert(sizeof(PropagationOptions) == 688, "PropagationOptions changed: update TrackSettingsFields");
+static_assert(sizeof(PropagationOptions) == 792, "PropagationOptions changed: update TrackSettingsFields");
 static_assert(sizeof(FeatureTrackerOptions) == 304, "FeatureTrackerOptions changed: update TrackSettingsFields");
 static_assert(sizeof(FusionOptions) == 80, "FusionOptions changed: update TrackSettingsFields");
 static_assert(sizeof(PnpOptions) == 40, "PnpOptions changed: update TrackSettingsFields");
 static_assert(sizeof(TwinViewOptions) == 56, "TwinViewOptions changed: update TrackSettingsFields");
 static_assert(sizeof(TemplateRefineOptions) == 32, "TemplateRefineOptions changed: update TrackSettingsFields");
 static_assert(sizeof(FrameContentOptions) == 32, "FrameContentOptions changed: update TrackSettingsFields");
-static_assert(sizeof(ViewDatabaseOptions) == 192, "ViewDatabaseOptions changed: update TrackSettingsFields");
+static_assert(sizeof(ViewDatabaseOptions) == 264, "ViewDatabaseOptions changed: update TrackSettingsFields");
 static_assert(sizeof(StaticOverlayOptions) == 48, "StaticOverlayOptions changed: update TrackSettingsFields");
 
 class Fields {
@@ -133,6 +133,12 @@ void AddDatabase(Fields& f, const std::string& p, const ViewDatabaseOptions& o) 
   f.Add(p + "max_median_px", o.max_median_px);
   f.Add(p + "min_spread", o.min_spread);
   f.Add(p + "min_visible_fraction", o.min_visible_fraction);
+  f.Add(p + "keyframe_preference", o.keyframe_preference);
+  f.Add(p + "refine_matches", o.refine_matches);
+  AddRefine(f, p + "refine.", o.refine);
+  f.Add(p + "closure_min_inliers", o.closure_min_inliers);
+  f.Add(p + "closure_max_median_px", o.closure_max_median_px);
+  f.Add(p + "closure_min_spread", o.closure_min_spread);
   AddPnp(f, p + "pnp.", o.pnp);
   AddView(f, p + "view.", o.view);
 }
@@ -167,6 +173,10 @@ std::vector<std::pair<std::string, std::string>> TrackSettingsFields(const Propa
   f.Add("max_tracking_width", o.max_tracking_width);
   f.Add("reacquire", o.reacquire);
   f.Add("max_reacquire_stride", o.max_reacquire_stride);
+  f.Add("loop_closure_every", o.loop_closure_every);
+  f.Add("loop_closure_min_mm", o.loop_closure_min_mm);
+  f.Add("loop_closure_max_mm", o.loop_closure_max_mm);
+  f.Add("loop_closure_sigmas", o.loop_closure_sigmas);
   f.Add("mask_static_overlay", o.mask_static_overlay);
   AddContent(f, "content.", o.content);
   AddDatabase(f, "database.", o.database);

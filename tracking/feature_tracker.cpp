@@ -203,6 +203,29 @@ Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) 
   return Status::Ok();
 }
 
+Status FeatureTracker::Resume(const cv::Mat& image, const Rigid3& cam_from_twin,
+                              const std::vector<TemplatedPoint>& matches, bool keep_motion) {
+  if (static_cast<int>(matches.size()) < options_.pnp.min_inliers)
+    return Status::Error("only " + std::to_string(matches.size()) + " view matches to resume from");
+  const cv::Mat gray = ToGray(image);
+  if (!keep_motion) velocity_ = Rigid3::Identity();
+  pose_ = cam_from_twin;
+  features_.clear();
+  for (const TemplatedPoint& m : matches)
+    features_.push_back({m.pixel, m.p_in_twin, options_.promote_age, options_.refine_templates ? m.tmpl : nullptr});
+  if (!excluded_.empty()) SetExcluded(excluded_);
+  BuildPyramid(gray, prev_pyramid_);
+  detected_count_ = features_.size();
+  RefreshFeatures(gray);
+  if (!started_) {
+    MakeAnchor(gray, key_anchor_);
+    started_ = true;
+  }
+  recent_anchor_ = Anchor();
+  frames_since_anchor_ = 0;
+  return Status::Ok();
+}
+
 StatusOr<PnpResult> FeatureTracker::SolveEstablished(const std::vector<Feature>& features, const Rigid3& prior,
                                                      std::vector<Eigen::Vector3d>* points,
                                                      std::vector<Eigen::Vector2d>* pixels) const {

@@ -99,6 +99,13 @@ class FeatureTracker {
   // After a failure: finds the twin by descriptor matching around the last good pose; on success tracking
   // resumes from this image.
   StatusOr<TrackedPose> Relocalise(const cv::Mat& image, int64_t index);
+  // Continues from a pose found by matching this image against a stored view (re-acquisition, loop closure): the
+  // matches (raw pixels in this image, twin points, the view's appearance as templates) become the established
+  // features, so the next steps are pulled onto the view's appearance and inherit no error of the old features;
+  // fresh features are added as usual. The motion model is kept when `keep_motion` (a loop closure while tracking).
+  // Fails like Start when too few matches are given.
+  [[nodiscard]] Status Resume(const cv::Mat& image, const Rigid3& cam_from_twin,
+                              const std::vector<TemplatedPoint>& matches, bool keep_motion);
 
   // Pixels (0/255 CV_8U mask of the image's size, or empty) where no feature may be: a burned-in overlay. Features
   // already inside it are dropped.

@@ -93,7 +93,8 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && content.Check() &&
+         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && loop_closure_every >= 0 &&
+         loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 && content.Check() &&
          database.Check() && overlay.Check();
 }
 
@@ -127,8 +128,10 @@ StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int
   result.reacquire_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ++result.reacquire_attempts;
   if (!found.ok()) return Status::Error("frame " + std::to_string(index) + ": " + found.status().message());
-  if (Status started = tracker.Start(image, found->cam_from_twin); !started.ok())
-    return Status::Error("frame " + std::to_string(index) + ": re-acquired but " + started.message());
+  // Resume from the refined matches (the view's appearance) when there are enough, else from fresh features.
+  Status started = tracker.Resume(image, found->cam_from_twin, found->points, /*keep_motion=*/false);
+  if (!started.ok()) started = tracker.Start(image, found->cam_from_twin);
+  if (!started.ok()) return Status::Error("frame " + std::to_string(index) + ": re-acquired but " + started.message());
   tracker.SetExcluded(excluded);
   TrackedPose out;
   out.index = index;
@@ -138,6 +141,50 @@ StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int
   out.quality.relocalised = true;
   ++result.reacquisitions;
   return out;
+}
+
+// Spreads the correction a pose needed at frame `at` (closure = tracked * correction, about the twin's pivot) over
+// the poses of this pass since `from` (the last restart: the start or an earlier re-acquisition or closure),
+// growing linearly from none at `from` to all of it at `at`: the drift built up along the way.
+void SpreadCorrection(std::vector<TrackedPose>& poses, int64_t from, int64_t at, const Rigid3& tracked,
+                      const Rigid3& closure, const Eigen::Vector3d& pivot_in_twin) {
+  const Rigid3 pivot(Eigen::Quaterniond::Identity(), pivot_in_twin);
+  const Rigid3 correction = pivot.Inverse() * tracked.Inverse() * closure * pivot;
+  const double span = static_cast<double>(std::llabs(at - from));
+  if (span <= 0) return;
+  for (auto it = poses.rbegin(); it != poses.rend(); ++it) {
+    const double done = static_cast<double>(std::llabs(it->index - from));
+    const bool between = (it->index - from) * (at - from) > 0 && done < span;
+    if (!between) break;
+    const Rigid3 partial = InterpolateScrew(Rigid3::Identity(), correction, done / span);
+    it->cam_from_twin = it->cam_from_twin * pivot * partial * pivot.Inverse();
+  }
+}
+
+// Loop closure on a tracked frame: when a keyframe view matches and its pose differs from the tracked one by more
+// than the noise of a match, the tracker resumes from the match (the keyframe view's appearance) and the correction
+// is spread back over the poses since the last restart. Returns whether the pose was replaced.
+bool CloseLoop(FeatureTracker& tracker, const cv::Mat& image, TrackedPose& pose, int64_t keyframe,
+               int64_t last_restart, TrackingMemory& memory, const cv::Mat& excluded, const PatientTwin& twin,
+               const PropagationOptions& options, PropagationResult& result) {
+  const auto t0 = std::chrono::steady_clock::now();
+  StatusOr<Reacquisition> closure = memory.database().MatchKeyframe(image, keyframe, pose.cam_from_twin, excluded);
+  result.loop_closure_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ++result.loop_closure_attempts;
+  if (!closure.ok()) return false;
+  const double moved = PoseDifferenceMm(closure->cam_from_twin, pose.cam_from_twin, twin.Centroid(),
+                                        std::max(1.0, 0.5 * twin.Bounds().Diagonal()));
+  if (moved <= std::max(options.loop_closure_min_mm, options.loop_closure_sigmas * closure->sigma_mm) ||
+      moved >= options.loop_closure_max_mm)
+    return false;
+  // Resuming replaces the tracker's features; when it fails the tracker goes on as it was.
+  if (!tracker.Resume(image, closure->cam_from_twin, closure->points, /*keep_motion=*/true).ok()) return false;
+  SpreadCorrection(result.poses, last_restart, pose.index, pose.cam_from_twin, closure->cam_from_twin,
+                   twin.Centroid());
+  pose.cam_from_twin = closure->cam_from_twin;
+  pose.quality.relocalised = true;
+  ++result.loop_closures;
+  return true;
 }
 
 }  // namespace
@@ -183,6 +230,8 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
   bool tracking = true;
   int lost_run = 0;     // consecutive frames without a pose
   int content_run = 0;  // of which with content
+  int since_closure = 0;  // tracked frames since the last loop-closure attempt
+  int64_t last_restart = start;  // the start, or the last frame the tracker restarted at (re-acquisition, closure)
   int64_t done = 0;
   for (int64_t i = start + step;; i += step) {
     if (hooks.cancel && hooks.cancel->load()) {
@@ -221,7 +270,14 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     const bool accepted =
         pose.ok() && (pose->quality.confidence >= options.min_confidence || (memory && pose->quality.relocalised));
     if (accepted) {
-      if (pose->quality.relocalised) ++result.relocalisations;
+      if (pose->quality.relocalised) {
+        ++result.relocalisations;
+        last_restart = i;
+      } else if (memory && options.loop_closure_every > 0 && ++since_closure >= options.loop_closure_every) {
+        since_closure = 0;
+        if (CloseLoop(tracker, tracked_image, *pose, start, last_restart, *memory, excluded, twin, options, result))
+          last_restart = i;
+      }
       result.poses.push_back(*pose);
       tracking = true;
       lost_run = 0;

@@ -41,6 +41,21 @@ struct PropagationOptions {
   // frames with content, every 2nd up to 40, then every `max_reacquire_stride`-th (1: every frame). A frame skipped
   // stays lost; the other direction of an interval usually covers it.
   int max_reacquire_stride = 4;
+  // Loop closure: while tracking (with re-acquisition on), every this many frames the image is matched against the
+  // view of the keyframe the pass started from, whose pose is exact (ViewDatabase::MatchKeyframe: verified, inliers
+  // refined against the view's appearance). A match that differs from the tracked pose by more than
+  // loop_closure_min_mm, and less than loop_closure_max_mm, restarts the tracker there and spreads the correction
+  // back over the frames since the last restart: the drift built up since the keyframe (or inherited from a
+  // re-acquisition against a tracked view) is reset. The frame is stored as re-acquired. Only the pass's own
+  // keyframe is used, never the far one: the arrival at the far keyframe stays an independent check of it (a
+  // misplaced keyframe is flagged, not followed). 0: off.
+  // A closure is taken only when the tracked pose is off by more than loop_closure_sigmas times the match's own
+  // expected error (ViewDatabase: Reacquisition::sigma_mm): a closure that cannot tell drift from its own noise
+  // would add noise to a good track.
+  int loop_closure_every = 60;
+  double loop_closure_min_mm = 0.5;
+  double loop_closure_max_mm = 20.0;
+  double loop_closure_sigmas = 3.0;
   // Learn a burned-in overlay (static pixels on strong edges) and keep features and matches off it.
   bool mask_static_overlay = true;
   FrameContentOptions content;
@@ -73,6 +88,9 @@ struct PropagationResult {
   int reacquisitions = 0;          // of which by the view database
   double reacquire_ms = 0.0;       // time spent searching for the twin after losses (view database)
   int reacquire_attempts = 0;
+  int loop_closures = 0;           // tracked poses reset onto a keyframe view's match
+  int loop_closure_attempts = 0;
+  double loop_closure_ms = 0.0;
 };
 
 // What the passes over one stretch of video share: the view database that re-acquisition matches against and

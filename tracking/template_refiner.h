@@ -34,6 +34,13 @@ struct FeatureTemplate {
   Rigid3 cam_from_twin;
 };
 
+// A twin point found in an image (raw pixel) with the appearance it is matched against.
+struct TemplatedPoint {
+  cv::Point2f pixel;
+  Eigen::Vector3d p_in_twin = Eigen::Vector3d::Zero();
+  std::shared_ptr<const FeatureTemplate> tmpl;
+};
+
 // Refines the raw pixel of twin point p_in_twin in `grey` (CV_8U, raw geometry) from `start`, with the template
 // warped by the pose `cam_from_twin` of the current image. nullopt when the search fails the checks.
 std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const Eigen::Vector2d& start,

@@ -12,6 +12,9 @@
 namespace twinlabel {
 namespace {
 
+// Inliers re-aligned per found pose at most (spread evenly over them): a pose from 120 sub-pixel points is as good
+// as from all, and each refinement is a small Gauss-Newton search.
+constexpr size_t kMaxRefined = 120;
 constexpr int kThumbWidth = 32;
 constexpr int kThumbHeight = 24;
 
@@ -28,13 +31,64 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Extent of the points over the extent of the twin's silhouette (0/255 mask), the smaller of the two sides.
+double Spread(const std::vector<TemplatedPoint>& points, const cv::Mat& silhouette) {
+  const cv::Rect box = cv::boundingRect(silhouette);
+  if (points.empty() || box.area() <= 0) return 0.0;
+  float x0 = points[0].pixel.x, x1 = x0, y0 = points[0].pixel.y, y1 = y0;
+  for (const TemplatedPoint& p : points) {
+    x0 = std::min(x0, p.pixel.x);
+    x1 = std::max(x1, p.pixel.x);
+    y0 = std::min(y0, p.pixel.y);
+    y1 = std::max(y1, p.pixel.y);
+  }
+  return std::min((x1 - x0) / box.width, (y1 - y0) / box.height);
+}
+
+// Standard deviation (mm) of the displacement PoseDifferenceMm would measure between the pose solved from these
+// correspondences and the true one, from the Gauss-Newton covariance sigma^2 (J^T J)^-1 of a 6-DOF pose perturbation
+// (rotation, translation applied in the camera frame), with sigma the robust spread of the reprojection errors.
+double PoseSigmaMm(const Rigid3& cam_from_twin, const std::vector<Eigen::Vector3d>& points,
+                   const std::vector<double>& errors_px, const std::vector<int>& inliers, const Eigen::Matrix3d& K,
+                   const Eigen::Vector3d& pivot_in_twin, double radius_mm) {
+  if (inliers.size() < 6) return 0.0;
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  std::vector<double> e;
+  for (int i : inliers) {
+    const Eigen::Vector3d X = cam_from_twin * points[static_cast<size_t>(i)];
+    if (X.z() <= 1e-6) continue;
+    Eigen::Matrix<double, 2, 3> du;
+    du << K(0, 0) / X.z(), 0, -K(0, 0) * X.x() / (X.z() * X.z()), 0, K(1, 1) / X.z(), -K(1, 1) * X.y() / (X.z() * X.z());
+    Eigen::Matrix<double, 3, 6> dX;
+    dX << 0, X.z(), -X.y(), 1, 0, 0, -X.z(), 0, X.x(), 0, 1, 0, X.y(), -X.x(), 0, 0, 0, 1;
+    const Eigen::Matrix<double, 2, 6> J = du * dX;
+    H += J.transpose() * J;
+    e.push_back(errors_px[static_cast<size_t>(i)]);
+  }
+  if (e.size() < 6) return 0.0;
+  std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+  // The median of |error| of a 2-D Gaussian residual is 1.18 sigma; never below a hundredth of a pixel.
+  const double sigma = std::max(0.01, e[e.size() / 2] / 1.18);
+  const Eigen::Matrix<double, 6, 6> cov = sigma * sigma * H.inverse();
+  if (!cov.allFinite()) return 0.0;
+  const Eigen::Vector3d P = cam_from_twin * pivot_in_twin;
+  Eigen::Matrix<double, 3, 6> dP;
+  dP << 0, P.z(), -P.y(), 1, 0, 0, -P.z(), 0, P.x(), 0, 1, 0, P.y(), -P.x(), 0, 0, 0, 1;
+  const double var_t = (dP * cov * dP.transpose()).trace();
+  const double r = radius_mm * M_PI / 4.0;
+  const double var_r = cov.block<3, 3>(0, 0).trace() * r * r;
+  return std::sqrt(std::max(0.0, var_t + var_r));
+}
+
 }  // namespace
 
 bool ViewDatabaseOptions::Check() const {
   return orb_features > 0 && fast_threshold > 0 && max_views >= 1 && min_view_confidence >= 0 &&
          min_view_confidence <= 1 && min_view_spacing >= 1 && min_sharpness_ratio >= 0 && shortlist >= 1 && match_ratio > 0 && match_ratio <= 1 &&
          min_inliers >= 4 && min_inlier_share >= 0 && min_inlier_share <= 1 && max_median_px > 0 && min_spread >= 0 &&
-         min_visible_fraction >= 0 && pnp.Check() && view.Check();
+         min_visible_fraction >= 0 && keyframe_preference >= 0 && keyframe_preference <= 1 && refine.Check() &&
+         closure_min_inliers >= 4 && closure_max_median_px > 0 &&
+         closure_min_spread >= 0 && pnp.Check() && view.Check();
 }
 
 ViewDatabase::ViewDatabase(const CameraModel& camera, const PatientTwin& twin, const ViewDatabaseOptions& options)
@@ -74,14 +128,23 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
   v.keyframe = keyframe;
   v.cam_from_twin = cam_from_twin;
   for (size_t i = 0; i < keypoints.size(); ++i) {
-    if (auto p = view_.Lift(keypoints[i].pt)) {
-      v.points.push_back(*p);
+    if (auto p = view_.LiftSurface(keypoints[i].pt)) {
+      v.points.push_back(p->p_in_twin);
+      v.normals.push_back(p->normal_in_twin);
+      v.pixels.push_back(keypoints[i].pt);
       v.descriptors.push_back(descriptors.row(static_cast<int>(i)));
     }
   }
   if (static_cast<int>(v.points.size()) < options_.min_inliers) return false;
+  v.image = std::make_shared<const cv::Mat>(gray.clone());
   v.thumbnail = Thumbnail(gray);
   v.sharpness = MeasureFrameContent(gray).sharpness;
+  for (auto it = views_.begin(); it != views_.end(); ++it) {
+    if (it->frame != frame) continue;
+    v.keyframe = v.keyframe || it->keyframe;
+    *it = std::move(v);
+    return true;
+  }
   if (static_cast<int>(views_.size()) >= options_.max_views) {
     auto oldest = views_.end();
     for (auto it = views_.begin(); it != views_.end(); ++it)
@@ -134,6 +197,95 @@ StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::ve
   return r;
 }
 
+bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  std::vector<TemplatedPoint> matched;
+  const size_t n = c.inliers.size();
+  const size_t take = std::min(n, kMaxRefined);
+  for (size_t j = 0; j < take; ++j) {
+    const size_t k = static_cast<size_t>(c.inliers[j * n / take]);
+    const size_t t = static_cast<size_t>(c.train[k]);
+    auto tmpl = std::make_shared<FeatureTemplate>();
+    tmpl->image = view.image;
+    tmpl->pixel = Eigen::Vector2d(view.pixels[t].x, view.pixels[t].y);
+    tmpl->normal_in_twin = view.normals[t];
+    tmpl->cam_from_twin = view.cam_from_twin;
+    const Eigen::Vector2d start = camera_.Project(c.found.cam_from_twin * c.points[k]);
+    const std::optional<Eigen::Vector2d> x =
+        RefineAgainstTemplate(gray, start, *tmpl, c.points[k], c.found.cam_from_twin, camera_, options_.refine);
+    if (!x) continue;
+    points.push_back(c.points[k]);
+    pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(*x) : *x);
+    matched.push_back({cv::Point2f(static_cast<float>(x->x()), static_cast<float>(x->y())), c.points[k], tmpl});
+  }
+  if (static_cast<int>(points.size()) < options_.min_inliers) return false;
+  PnpOptions o = options_.pnp;
+  o.ransac_threshold_px = std::min(o.ransac_threshold_px, 1.0);
+  o.prior_inlier_fraction_to_skip_ransac = 0.5;
+  StatusOr<PnpResult> pnp = SolvePnpPose(points, pixels, K_, c.found.cam_from_twin, o);
+  if (!pnp.ok() || static_cast<int>(pnp->inliers.size()) < options_.min_inliers) return false;
+  c.found.cam_from_twin = pnp->cam_from_twin;
+  c.found.median_px = pnp->median_reprojection_px;
+  c.found.refined = static_cast<int>(pnp->inliers.size());
+  c.found.points.clear();
+  for (int i : pnp->inliers) c.found.points.push_back(matched[static_cast<size_t>(i)]);
+  c.found.refined_spread = Spread(c.found.points, view_.FeatureMask());
+  c.found.sigma_mm = PoseSigmaMm(pnp->cam_from_twin, points, pnp->errors_px, pnp->inliers, K_, twin_.Centroid(),
+                                 std::max(1.0, 0.5 * twin_.Bounds().Diagonal()));
+  return true;
+}
+
+StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                             const std::vector<size_t>& views, const cv::Mat& gray) {
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  std::string why = "no view matched";
+  std::optional<Reacquisition> best_tracked, best_key;
+  for (size_t vi : views) {
+    const View& v = views_[vi];
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher.knnMatch(descriptors, v.descriptors, knn, 2);
+    Candidate c;
+    std::vector<Eigen::Vector2d> pixels;
+    for (const auto& m : knn) {
+      if (m.empty()) continue;
+      if (m.size() == 2 && m[0].distance > options_.match_ratio * m[1].distance) continue;
+      const cv::Point2f& kp = keypoints[static_cast<size_t>(m[0].queryIdx)].pt;
+      const Eigen::Vector2d r(kp.x, kp.y);
+      c.points.push_back(v.points[static_cast<size_t>(m[0].trainIdx)]);
+      c.train.push_back(m[0].trainIdx);
+      c.raw.push_back(r);
+      pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(r) : r);
+    }
+    const int matches = static_cast<int>(c.points.size());
+    if (matches < options_.min_inliers) {
+      why = "view of frame " + std::to_string(v.frame) + ": " + std::to_string(matches) + " matches";
+      continue;
+    }
+    StatusOr<PnpResult> pnp = SolvePnpPoseWithoutPrior(c.points, pixels, K_, options_.pnp);
+    if (!pnp.ok()) {
+      why = "view of frame " + std::to_string(v.frame) + ": " + pnp.status().message();
+      continue;
+    }
+    StatusOr<Reacquisition> verified = Verify(*pnp, c.raw, matches);
+    if (!verified.ok()) {
+      why = "view of frame " + std::to_string(v.frame) + ": " + verified.status().message();
+      continue;
+    }
+    c.found = *verified;
+    c.found.view_frame = v.frame;
+    c.found.keyframe_view = v.keyframe;
+    c.inliers = pnp->inliers;
+    if (options_.refine_matches) Refine(v, gray, c);
+    std::optional<Reacquisition>& slot = v.keyframe ? best_key : best_tracked;
+    if (!slot || c.found.inliers > slot->inliers) slot = c.found;
+  }
+  if (best_key && (!best_tracked || best_key->inliers >= options_.keyframe_preference * best_tracked->inliers))
+    return *best_key;
+  if (best_tracked) return *best_tracked;
+  return Status::Error("re-acquisition failed (" + why + ")");
+}
+
 StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::Mat& exclude) {
   if (views_.empty()) return Status::Error("no views to re-acquire from");
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
@@ -156,7 +308,7 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   if (static_cast<int>(keypoints.size()) < options_.min_inliers)
     return Status::Error("only " + std::to_string(keypoints.size()) + " features in the image");
 
-  // Shortlist: the views most alike in global appearance, and the newest view.
+  // Shortlist: the views most alike in global appearance, the newest view and the keyframe views.
   const cv::Mat thumb = Thumbnail(gray);
   std::vector<std::pair<double, size_t>> ranked;
   size_t newest = 0;
@@ -168,47 +320,44 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   std::vector<size_t> shortlist;
   for (size_t k = 0; k < ranked.size() && static_cast<int>(shortlist.size()) < options_.shortlist; ++k)
     shortlist.push_back(ranked[k].second);
-  if (std::find(shortlist.begin(), shortlist.end(), newest) == shortlist.end()) shortlist.push_back(newest);
+  auto add = [&shortlist](size_t i) {
+    if (std::find(shortlist.begin(), shortlist.end(), i) == shortlist.end()) shortlist.push_back(i);
+  };
+  add(newest);
+  for (size_t i = 0; i < views_.size(); ++i)
+    if (views_[i].keyframe) add(i);
+  return Search(keypoints, descriptors, shortlist, gray);
+}
 
-  cv::BFMatcher matcher(cv::NORM_HAMMING);
-  std::string why = "no view matched";
-  std::optional<Reacquisition> best;
-  for (size_t vi : shortlist) {
-    const View& v = views_[vi];
-    std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(descriptors, v.descriptors, knn, 2);
-    std::vector<Eigen::Vector3d> points;
-    std::vector<Eigen::Vector2d> pixels, raw;
-    for (const auto& m : knn) {
-      if (m.empty()) continue;
-      if (m.size() == 2 && m[0].distance > options_.match_ratio * m[1].distance) continue;
-      const cv::Point2f& kp = keypoints[static_cast<size_t>(m[0].queryIdx)].pt;
-      const Eigen::Vector2d r(kp.x, kp.y);
-      points.push_back(v.points[static_cast<size_t>(m[0].trainIdx)]);
-      raw.push_back(r);
-      pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(r) : r);
-    }
-    const int matches = static_cast<int>(points.size());
-    if (matches < options_.min_inliers) {
-      why = "view of frame " + std::to_string(v.frame) + ": " + std::to_string(matches) + " matches";
-      continue;
-    }
-    StatusOr<PnpResult> pnp = SolvePnpPoseWithoutPrior(points, pixels, K_, options_.pnp);
-    if (!pnp.ok()) {
-      why = "view of frame " + std::to_string(v.frame) + ": " + pnp.status().message();
-      continue;
-    }
-    StatusOr<Reacquisition> verified = Verify(*pnp, raw, matches);
-    if (!verified.ok()) {
-      why = "view of frame " + std::to_string(v.frame) + ": " + verified.status().message();
-      continue;
-    }
-    Reacquisition r = *verified;
-    r.view_frame = v.frame;
-    if (!best || r.inliers > best->inliers) best = r;
-  }
-  if (!best) return Status::Error("re-acquisition failed (" + why + ")");
-  return *best;
+StatusOr<Reacquisition> ViewDatabase::MatchKeyframe(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
+                                                    const cv::Mat& exclude) {
+  if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
+    throw std::invalid_argument("ViewDatabase::MatchKeyframe: a grey image of the camera's size is needed");
+  std::vector<size_t> keys;
+  for (size_t i = 0; i < views_.size(); ++i)
+    if (views_[i].keyframe && views_[i].frame == keyframe) keys.push_back(i);
+  if (keys.empty()) return Status::Error("no keyframe view of frame " + std::to_string(keyframe));
+  view_.Render(prior);
+  cv::Mat mask = view_.FeatureMask();
+  if (cv::countNonZero(mask) == 0) return Status::Error("the twin covers no pixel at the tracked pose");
+  cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(31, 31)));
+  mask = WithoutExcluded(mask, exclude);
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  orb_->detectAndCompute(gray, mask, keypoints, descriptors);
+  if (static_cast<int>(keypoints.size()) < options_.closure_min_inliers)
+    return Status::Error("only " + std::to_string(keypoints.size()) + " features on the twin");
+  StatusOr<Reacquisition> found = Search(keypoints, descriptors, keys, gray);
+  if (!found.ok()) return found;
+  if (found->refined < options_.closure_min_inliers)
+    return Status::Error(std::to_string(found->refined) + " refined inliers (" +
+                         std::to_string(options_.closure_min_inliers) + " needed)");
+  if (found->median_px > options_.closure_max_median_px)
+    return Status::Error("refined median reprojection " + std::to_string(found->median_px) + " px");
+  if (found->refined_spread < options_.closure_min_spread)
+    return Status::Error("the refined inliers cover " + std::to_string(static_cast<int>(100 * found->refined_spread)) +
+                         "% of the twin");
+  return found;
 }
 
 }  // namespace twinlabel

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "core/status.h"
 #include "core/twin.h"
 #include "tracking/pnp_pose.h"
+#include "tracking/template_refiner.h"
 #include "tracking/twin_view.h"
 
 namespace twinlabel {
@@ -47,6 +49,26 @@ struct ViewDatabaseOptions {
   double max_median_px = 1.6;
   double min_spread = 0.25;
   double min_visible_fraction = 0.05;
+  // A verified keyframe view (exact pose) is preferred over a tracked view (which carries the track's drift) that
+  // has up to 1 / keyframe_preference times its inliers: once refined, a match against an exact view is more accurate
+  // than one against a view that may have drifted, whatever the counts.
+  double keyframe_preference = 0.2;
+  // The inliers of a found pose are re-aligned with their appearance in the view (the tracker's template search,
+  // warped through the twin's surface from the view's pose), and the pose solved again from them: ORB keypoints are
+  // only good to a pixel or so, and a pose restarted from them would carry that error into the track.
+  bool refine_matches = true;
+  TemplateRefineOptions refine = [] {
+    TemplateRefineOptions o;
+    o.max_shift_px = 3.0;
+    o.min_ncc = 0.75;
+    return o;
+  }();
+  // Loop closure (MatchKeyframes) against the keyframe views while tracking: it must refine at least this many
+  // inliers to at most this median reprojection error (px of the tracking image), spread over at least this share of
+  // the twin's projected extent (a match on a corner of the organ leaves its depth and tilt loose).
+  int closure_min_inliers = 60;
+  double closure_max_median_px = 0.6;
+  double closure_min_spread = 0.4;
   PnpOptions pnp = [] {
     PnpOptions o;
     o.ransac_threshold_px = 2.5;
@@ -67,6 +89,14 @@ struct Reacquisition {
   double median_px = 0.0;   // median reprojection error of the inliers (tracking-image px)
   double spread = 0.0;      // extent of the inliers / extent of the twin's projection (smaller side)
   double visible_fraction = 0.0;
+  bool keyframe_view = false;  // the view matched is a keyframe's (exact pose)
+  int refined = 0;             // inliers re-aligned with the view's appearance (0: pose from the keypoints)
+  double refined_spread = 0.0; // extent of the refined inliers / extent of the twin's projection (smaller side)
+  // Expected error of the refined pose (mm, in the measure of PoseDifferenceMm about the twin's centroid): from the
+  // pose covariance of the refined inliers' reprojection errors. 0 when not refined.
+  double sigma_mm = 0.0;
+  // The refined inliers (raw pixels of the query, twin points, the view's appearance): a tracker resumes from them.
+  std::vector<TemplatedPoint> points;
 };
 
 class ViewDatabase {
@@ -77,11 +107,18 @@ class ViewDatabase {
   // Whether a tracked frame should become a view (confidence and spacing).
   bool WantsView(int64_t frame, double confidence) const;
   // Adds the view of a grey image at a known pose; `exclude` (optional 0/255 mask of the image's size) marks
-  // pixels that must not give features (a burned-in overlay). Returns false when the twin gave too few features.
+  // pixels that must not give features (a burned-in overlay). A view of a frame already held replaces it.
+  // Returns false when the twin gave too few features.
   bool AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int64_t frame, bool keyframe,
                const cv::Mat& exclude = cv::Mat());
   // Finds the twin in a grey image with no prior pose; fails with the reason when no view gives a verified pose.
   StatusOr<Reacquisition> Reacquire(const cv::Mat& gray, const cv::Mat& exclude = cv::Mat());
+  // Loop closure while tracking: matches the image against the keyframe view of `keyframe` only (its pose is
+  // exact, so the pose found carries no drift), looking for the twin near `prior` (the tracked pose). Fails unless
+  // the pose is verified and refined to the closure limits of the options, or when no keyframe view of that frame
+  // is held.
+  StatusOr<Reacquisition> MatchKeyframe(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
+                                        const cv::Mat& exclude = cv::Mat());
 
   size_t size() const { return views_.size(); }
   const CameraModel& camera() const { return camera_; }
@@ -93,12 +130,28 @@ class ViewDatabase {
     Rigid3 cam_from_twin;
     std::vector<Eigen::Vector3d> points;  // twin points of the descriptors' rows
     cv::Mat descriptors;
+    std::vector<Eigen::Vector3d> normals; // twin-frame surface normals at those points
+    std::vector<cv::Point2f> pixels;      // where the view saw them (raw tracking-image px)
+    std::shared_ptr<const cv::Mat> image; // the view's grey image, for the template refinement
     cv::Mat thumbnail;                    // CV_32F, zero mean, unit norm: global appearance
     double sharpness = 0.0;               // MeasureFrameContent(image).sharpness
+  };
+  // One view's correspondences with the query, its verified pose and (refined) figures.
+  struct Candidate {
+    Reacquisition found;
+    std::vector<Eigen::Vector3d> points;
+    std::vector<Eigen::Vector2d> raw;
+    std::vector<int> train;  // index into the view's features per correspondence
+    std::vector<int> inliers;
   };
   cv::Mat Thumbnail(const cv::Mat& gray) const;
   StatusOr<Reacquisition> Verify(const PnpResult& pnp, const std::vector<Eigen::Vector2d>& raw_pixels,
                                  int matches);
+  // Matches the query's features against `views`, returns the best verified candidate (keyframe views preferred).
+  StatusOr<Reacquisition> Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                 const std::vector<size_t>& views, const cv::Mat& gray);
+  // Re-aligns a candidate's inliers with the view's appearance and solves again; false when too few refine.
+  bool Refine(const View& view, const cv::Mat& gray, Candidate& candidate);
 
   CameraModel camera_;
   Eigen::Matrix3d K_;
