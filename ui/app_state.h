@@ -16,6 +16,7 @@
 #include "core/job.h"
 #include "ui/frame_fetcher.h"
 #include "ui/landmark_registration_view.h"
+#include "ui/layout.h"
 #include "ui/pose_preview.h"
 #include "ui/roi_drawing.h"
 #include "ui/session.h"
@@ -27,6 +28,8 @@ struct ViewState {
   float zoom = 1.0f;            // screen pixels per image pixel
   float pan_x = 0, pan_y = 0;   // screen offset of the image's top-left corner from the canvas corner
   bool fit_pending = true;      // fit the image into the canvas at the next draw
+  bool auto_fit = false;        // the view is the fitted one: refit when the canvas changes size (a proposal bar
+                                // appears, the window or a splitter moves); cleared by zooming or panning by hand
   bool undistort = true;        // show the undistorted frame (the overlay is the pinhole image of K)
   bool show_overlay = true;
   float overlay_opacity = 0.65f;
@@ -117,13 +120,15 @@ struct AppState {
   bool overlay_dirty = true;
   bool force_overlay_render = false;  // benchmarks: render the twin every frame
 
-  // Layout (resizable splitters).
-  float left_width = 330.0f;
-  float bottom_height = 250.0f;
+  // Layout (sections, tabs, splitters; kept between runs) and what the last frame measured of it.
+  LayoutState layout;
+  LayoutReport layout_report;
   bool show_help = false;
+  bool show_guide = false;   // Help > Workflow guide
+  bool show_about = false;   // Help > About
+  bool show_legend = false;  // Help > Legend (timeline colours)
+  bool show_goto = false;    // Ctrl+G: go to a frame or time
   bool show_project_browser = false;
-  bool show_film_strip = true;
-  bool show_plots = true;
 
   // Messages: a short-lived flash line and a log of errors.
   std::string flash;

@@ -2,12 +2,15 @@
 // stored pose, rendered into separate renderer slots. Click a thumbnail to go there.
 #include <imgui.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "ui/gl.h"
 #include "ui/gl_program.h"
 #include "ui/panels.h"
 #include "ui/thumbnail_fetcher.h"
+#include "ui/workstation_layout.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -47,7 +50,6 @@ void DrawFilmStripPanel(AppState& app) {
     strip.session = nullptr;
     return;
   }
-  if (!ImGui::CollapsingHeader("Film strip", ImGuiTreeNodeFlags_DefaultOpen)) return;
   Session& s = *app.session;
   if (strip.session != &s) {
     strip.fetcher = std::make_unique<ThumbnailFetcher>(s.video(), kThumbWidth);
@@ -84,15 +86,23 @@ void DrawFilmStripPanel(AppState& app) {
                      done.image.step);
   }
   const CameraModel pinhole = s.camera().WithoutDistortion();
+  // Thumbnails as large as the pane allows (at most their decoded width), so that the strip and the frame numbers
+  // under it are never below the pane's edge.
+  const ImGuiStyle& style = ImGui::GetStyle();
+  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  const float aspect = pinhole.width > 0 && pinhole.height > 0 ? static_cast<float>(pinhole.height) / pinhole.width
+                                                               : 0.75f;
+  const float fit_h = avail.y - ImGui::GetTextLineHeightWithSpacing() - style.ItemSpacing.y;
+  const float fit_w = (avail.x - style.ItemSpacing.x * (kThumbs - 1)) / kThumbs;
+  const float thumb_w = std::max(24.0f, std::min({static_cast<float>(kThumbWidth), fit_w, fit_h / aspect}));
+  LayoutRect strip_rect{1e9f, 1e9f, -1e9f, -1e9f};
   for (size_t i = 0; i < frames.size(); ++i) {
     const int64_t f = frames[i];
     ImGui::PushID(static_cast<int>(f));
     if (i > 0) ImGui::SameLine();
     ImGui::BeginGroup();
     auto it = strip.thumbs.find(f);
-    const float w = kThumbWidth, h = it != strip.thumbs.end() && it->second.w > 0
-                                         ? kThumbWidth * static_cast<float>(it->second.h) / it->second.w
-                                         : kThumbWidth * 0.75f;
+    const float w = std::floor(thumb_w), h = std::floor(thumb_w * aspect);
     const ImVec2 p0 = ImGui::GetCursorScreenPos(), p1(p0.x + w, p0.y + h);
     if (ImGui::InvisibleButton("##thumb", ImVec2(w, h))) GoToFrame(app, f);
     ImDrawList* dl = ImGui::GetWindowDrawList();
@@ -123,8 +133,12 @@ void DrawFilmStripPanel(AppState& app) {
     else if (key) dl->AddRect(p0, p1, IM_COL32(255, 200, 40, 255), 0, 0, 2.0f);
     ImGui::Text("%lld%s", static_cast<long long>(f), key ? " K" : "");
     ImGui::EndGroup();
+    const LayoutRect r = LastItemRect();
+    strip_rect = {std::min(strip_rect.x0, r.x0), std::min(strip_rect.y0, r.y0), std::max(strip_rect.x1, r.x1),
+                  std::max(strip_rect.y1, r.y1)};
     ImGui::PopID();
   }
+  if (!frames.empty()) app.layout_report.film_strip = strip_rect;
 }
 
 }  // namespace twinlabel::ui

@@ -42,6 +42,14 @@ void DrawJobsPanel(AppState& app);
 void DrawProjectPanel(AppState& app);
 // The '?' overlay with the shortcuts (help_overlay.cpp).
 void DrawHelpOverlay(AppState& app);
+// Help > Workflow guide: calibrate, twin, keyframes, track, review, export (workflow_guide.cpp).
+void DrawWorkflowGuide(AppState& app);
+// Help > About: the program's and its libraries' versions (about_window.cpp).
+void DrawAboutWindow(AppState& app);
+// Help > Colour legend: provenance, keyframe, gap, flag and scrubber colours of the timeline (legend_window.cpp).
+void DrawLegendWindow(AppState& app);
+// Ctrl+G: a field for a frame index or a time (goto_frame_window.cpp).
+void DrawGotoFrameWindow(AppState& app);
 // Global keyboard shortcuts, handled once per frame when no text field has focus (shortcuts.cpp).
 void HandleShortcuts(AppState& app);
 
@@ -52,6 +60,9 @@ void OpenProject(AppState& app, const std::string& path);
 void OnSessionChanged(AppState& app);
 // Formats seconds as m:ss.mmm.
 std::string FormatTime(double seconds);
+// "12 / 299": a 0-based frame index and the last index of a sequence of frame_count frames (the numbering of the
+// timeline, the status bar and the pose-track JSON).
+std::string FormatFrameOf(int64_t frame, int64_t frame_count);
 // Moves to a frame and asks the decoder for it.
 void GoToFrame(AppState& app, int64_t frame);
 

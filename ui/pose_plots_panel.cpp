@@ -66,7 +66,6 @@ void PlotSeries(AppState& app, const char* name, ImU32 color, const std::vector<
 
 void DrawPosePlotsPanel(AppState& app) {
   if (!app.session) return;
-  if (!ImGui::CollapsingHeader("Pose plots", ImGuiTreeNodeFlags_DefaultOpen)) return;
   Session& s = *app.session;
   Series tx{"tx (mm)", IM_COL32(240, 100, 100, 255), {}}, ty{"ty (mm)", IM_COL32(100, 220, 100, 255), {}},
       tz{"tz (mm)", IM_COL32(100, 150, 255, 255), {}}, rot{"rotation to first pose (deg)", IM_COL32(230, 200, 90, 255), {}},
@@ -85,7 +84,11 @@ void DrawPosePlotsPanel(AppState& app) {
     rot.points.push_back({f, RotationDistance(*first, p) * 180.0 / M_PI});
     quality.points.push_back({f, pq.second});
   }
-  const float h = 38.0f;
+  // Every series in the pane's height (at least 20 px each, at most 38).
+  int rows = 5;
+  for (const ExtraPlotSeries& extra : app.extra_plots) rows += extra.sequence_id == s.sequence().id;
+  const float fit = (ImGui::GetContentRegionAvail().y - ImGui::GetStyle().ItemSpacing.y * rows) / rows;
+  const float h = std::clamp(std::floor(fit), 20.0f, 38.0f);
   for (const Series* series : {&tx, &ty, &tz, &rot, &quality}) PlotSeries(app, *series, h);
   // Series other tools added for this sequence (e.g. the Learned tab's errors against the labels).
   for (const ExtraPlotSeries& extra : app.extra_plots)

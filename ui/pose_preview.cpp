@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "ui/panels.h"
+#include "ui/workstation_layout.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -22,7 +23,8 @@ std::string FrameRefusal(const PosePreview& preview, const Session& session) {
 }  // namespace
 
 void ShowPosePreviewAt(PosePreview& preview, int64_t sequence_id, int64_t frame, const Rigid3& cam_from_twin,
-                       const std::string& owner, PoseSource provenance, const std::string& figures) {
+                       const std::string& owner, PoseSource provenance, const std::string& figures,
+                       const std::string& doubt) {
   const uint64_t serial = preview.serial + 1;
   preview = PosePreview();
   preview.active = true;
@@ -32,13 +34,18 @@ void ShowPosePreviewAt(PosePreview& preview, int64_t sequence_id, int64_t frame,
   preview.sequence_id = sequence_id;
   preview.frame = frame;
   preview.figures = figures;
+  preview.doubt = doubt;
   preview.serial = serial;
 }
 
 void ShowPosePreview(PosePreview& preview, const Session& session, const Rigid3& cam_from_twin,
-                     const std::string& owner, PoseSource provenance, const std::string& figures) {
-  ShowPosePreviewAt(preview, session.sequence().id, session.frame(), cam_from_twin, owner, provenance, figures);
+                     const std::string& owner, PoseSource provenance, const std::string& figures,
+                     const std::string& doubt) {
+  ShowPosePreviewAt(preview, session.sequence().id, session.frame(), cam_from_twin, owner, provenance, figures,
+                    doubt);
 }
+
+void ConfirmPosePreviewDoubt(PosePreview& preview) { preview.doubt_confirmed = true; }
 
 void ClearPosePreview(PosePreview& preview) {
   preview.active = false;
@@ -51,6 +58,9 @@ bool PosePreviewApplies(const PosePreview& preview, const Session& session) {
 
 Status AcceptPosePreviewAsKeyframe(PosePreview& preview, Session& session) {
   if (!PosePreviewApplies(preview, session)) return Status::Error(FrameRefusal(preview, session));
+  if (!preview.doubt.empty() && !preview.doubt_confirmed)
+    return Status::Error("the " + preview.owner + " proposal is doubtful (" + preview.doubt +
+                         "): confirm to store it anyway");
   const bool replacing = session.keyframes().count(session.frame()) > 0;
   const std::string label = std::string(replacing ? "replace keyframe " : "add keyframe ") +
                             std::to_string(session.frame()) + " from " + preview.owner;
@@ -96,25 +106,47 @@ void DrawPosePreviewGhost(AppState& app, ImDrawList* draw_list, const ImVec2& p0
                       p0, p1, ImVec2(0, 0), ImVec2(1, 1), IM_COL32(255, 255, 255, 255));
 }
 
+namespace {
+
+int Lines(const std::string& text) {
+  if (text.empty()) return 0;
+  int n = 1;
+  for (char c : text) n += c == '\n';
+  return n;
+}
+
+}  // namespace
+
+float PosePreviewBarHeight(const AppState& app) {
+  if (!app.session || !app.preview.active) return 0;
+  const PosePreview& preview = app.preview;
+  const int lines = 1 + (preview.doubt.empty() ? 0 : 1) + Lines(preview.figures) +
+                    (PosePreviewApplies(preview, *app.session) && app.session->has_pose() ? 1 : 0);
+  const ImGuiStyle& style = ImGui::GetStyle();
+  return lines * ImGui::GetTextLineHeightWithSpacing() + ImGui::GetFrameHeight() + 2 * style.WindowPadding.y + 2;
+}
+
 void DrawPosePreviewBar(AppState& app) {
-  if (!app.session || !app.preview.active) return;
+  const float height = PosePreviewBarHeight(app);
+  if (height <= 0) return;
   Session& s = *app.session;
   PosePreview& preview = app.preview;
-  const ViewState& v = app.view;
-  ImGui::SetNextWindowPos(ImVec2(v.canvas_x + 6, v.canvas_y + v.canvas_h - 6), ImGuiCond_Always, ImVec2(0, 1));
-  ImGui::SetNextWindowBgAlpha(0.82f);
-  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
-                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
-                                 ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoMove;
-  if (!ImGui::Begin("##pose_preview_bar", nullptr, flags)) {
-    ImGui::End();
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(6, 4));
+  const bool open = ImGui::BeginChild("##pose_preview_bar", ImVec2(0, height), true,
+                                      ImGuiWindowFlags_NoScrollbar);
+  ImGui::PopStyleVar();
+  if (!open) {
+    ImGui::EndChild();
     return;
   }
+  app.layout_report.preview_bar = CurrentWindowRect();
   const bool applies = PosePreviewApplies(preview, s);
   ImGui::TextColored(ImVec4(kGhostColor.x(), kGhostColor.y(), kGhostColor.z(), 1), "ghost: %s preview",
                      preview.owner.c_str());
   ImGui::SameLine();
   ImGui::TextDisabled("frame %lld", static_cast<long long>(preview.frame));
+  const ImVec4 kDoubtColor(1.0f, 0.6f, 0.2f, 1.0f);
+  if (!preview.doubt.empty()) ImGui::TextColored(kDoubtColor, "DOUBTFUL: %s", preview.doubt.c_str());
   if (!preview.figures.empty()) ImGui::TextUnformatted(preview.figures.c_str());
   if (applies && s.has_pose()) {
     ImGui::Text("to the working pose: %.2f mm, %.2f deg", TranslationDistance(preview.cam_from_twin, s.pose()),
@@ -122,13 +154,29 @@ void DrawPosePreviewBar(AppState& app) {
   }
   if (applies) {
     const bool is_keyframe = s.keyframes().count(s.frame()) > 0;
-    if (ImGui::Button(is_keyframe ? "Accept into keyframe" : "Accept as keyframe")) {
-      if (app.Report(AcceptPosePreviewAsKeyframe(preview, s))) {
+    const bool doubtful = !preview.doubt.empty();
+    if (doubtful && preview.doubt_confirmed) {
+      ImGui::PushStyleColor(ImGuiCol_Button, ImVec4(0.75f, 0.38f, 0.1f, 1.0f));
+      const bool clicked = ImGui::Button("Confirm: store the doubtful pose");
+      ImGui::PopStyleColor();
+      if (clicked && app.Report(AcceptPosePreviewAsKeyframe(preview, s))) {
+        app.overlay_dirty = true;
+        app.Flash(std::string("doubtful pose stored as a keyframe (") + PoseSourceName(preview.provenance) + ")");
+      }
+    } else if (ImGui::Button(doubtful ? (is_keyframe ? "Accept into keyframe..." : "Accept as keyframe...")
+                                      : (is_keyframe ? "Accept into keyframe" : "Accept as keyframe"))) {
+      if (doubtful) {
+        ConfirmPosePreviewDoubt(preview);
+        app.Flash("the proposal is doubtful: click Confirm to store it anyway", 4.0);
+      } else if (app.Report(AcceptPosePreviewAsKeyframe(preview, s))) {
         app.overlay_dirty = true;
         app.Flash(std::string("keyframe stored as ") + PoseSourceName(preview.provenance));
       }
     }
-    if (ImGui::IsItemHovered())
+    if (ImGui::IsItemHovered() && doubtful)
+      ImGui::SetTooltip("doubtful (%s): store it as the keyframe of frame %lld only after a second look",
+                        preview.doubt.c_str(), static_cast<long long>(preview.frame));
+    else if (ImGui::IsItemHovered())
       ImGui::SetTooltip("store this pose as the keyframe of frame %lld, provenance %s (undoable)",
                         static_cast<long long>(preview.frame), PoseSourceName(preview.provenance));
     ImGui::SameLine();
@@ -143,7 +191,7 @@ void DrawPosePreviewBar(AppState& app) {
   }
   ImGui::SameLine();
   if (ImGui::Button("Discard")) ClearPosePreview(preview);
-  ImGui::End();
+  ImGui::EndChild();
 }
 
 }  // namespace twinlabel::ui

@@ -10,6 +10,9 @@
 // A preview belongs to the frame and sequence that were current when it was set; it is drawn only there. Calling
 // ShowPosePreview again replaces it (same owner or not); ClearPosePreview(app.preview) removes it, and a panel
 // can test app.preview.owner to clear only its own.
+//
+// A doubtful preview (a registration that did not converge or matched under half of its points: `doubt` says
+// why) is shown as such, and "Accept as keyframe" needs a confirming second click (ConfirmPosePreviewDoubt).
 #include <cstdint>
 #include <string>
 
@@ -31,20 +34,27 @@ struct PosePreview {
   int64_t sequence_id = 0;                          // the sequence and frame it was computed for
   int64_t frame = -1;
   std::string figures;                              // quality figures shown in the bar (a line or two)
+  std::string doubt;                                // why the proposal is doubtful (empty: it is not)
+  bool doubt_confirmed = false;                     // the user clicked once to accept it anyway
   uint64_t serial = 0;                              // bumped by every ShowPosePreview (the ghost's render cache)
 };
 
 // Sets the preview for the session's current frame and sequence, replacing any previous one.
 void ShowPosePreview(PosePreview& preview, const Session& session, const Rigid3& cam_from_twin,
-                     const std::string& owner, PoseSource provenance, const std::string& figures = "");
+                     const std::string& owner, PoseSource provenance, const std::string& figures = "",
+                     const std::string& doubt = "");
 // As above for an explicit frame (a worker's result for a frame the user may have left since).
 void ShowPosePreviewAt(PosePreview& preview, int64_t sequence_id, int64_t frame, const Rigid3& cam_from_twin,
-                       const std::string& owner, PoseSource provenance, const std::string& figures = "");
+                       const std::string& owner, PoseSource provenance, const std::string& figures = "",
+                       const std::string& doubt = "");
 void ClearPosePreview(PosePreview& preview);
 // True when the preview is active and belongs to the session's current frame and sequence.
 bool PosePreviewApplies(const PosePreview& preview, const Session& session);
+// The first click on "Accept" of a doubtful preview: the next accept stores it.
+void ConfirmPosePreviewDoubt(PosePreview& preview);
 // Stores the preview as the keyframe of the current frame with its provenance (Session::SetKeyframePose, one
-// undo step) and clears it. Fails, keeping it, when it belongs to another frame or sequence.
+// undo step) and clears it. Fails, keeping it, when it belongs to another frame or sequence, or when it is
+// doubtful and not confirmed.
 Status AcceptPosePreviewAsKeyframe(PosePreview& preview, Session& session);
 // Makes the preview the working pose (Session::SetPose: a draft, or the keyframe's new pose; one undo step) and
 // clears it. Fails, keeping it, when it belongs to another frame or sequence.
@@ -57,8 +67,10 @@ inline constexpr int kPosePreviewSlot = 64;
 // no preview applies to the current frame. pinhole: the camera without distortion (the overlay's camera).
 void DrawPosePreviewGhost(AppState& app, ImDrawList* draw_list, const ImVec2& p0, const ImVec2& p1,
                           const CameraModel& pinhole);
-// The bar with the preview's owner, figures, distance to the working pose and the three actions, as a small window
-// at the bottom-left of the viewport canvas (canvas geometry from app.view). Nothing when no preview is active.
+// The height (screen pixels) of the bar DrawPosePreviewBar draws; 0 when no preview is active.
+float PosePreviewBarHeight(const AppState& app);
+// The bar with the preview's owner, doubt, figures, distance to the working pose and the three actions, at the
+// cursor (under the viewport's canvas, which leaves it PosePreviewBarHeight). Nothing when no preview is active.
 void DrawPosePreviewBar(AppState& app);
 
 }  // namespace twinlabel::ui

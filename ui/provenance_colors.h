@@ -21,5 +21,11 @@ inline ImU32 ProvenanceColor(PoseSource source) {
 }
 inline constexpr ImU32 kKeyframeColor = IM_COL32(255, 200, 40, 255);
 inline constexpr ImU32 kNoPoseColor = IM_COL32(55, 55, 60, 255);
+// Timeline marks: tracking gaps (no content / lost), re-acquired frames, open anomaly flags, the scrubber.
+inline constexpr ImU32 kGapNoContentColor = IM_COL32(8, 8, 8, 255);
+inline constexpr ImU32 kGapLostColor = IM_COL32(215, 45, 45, 255);
+inline constexpr ImU32 kReacquiredColor = IM_COL32(250, 220, 40, 255);
+inline constexpr ImU32 kFlagColor = IM_COL32(235, 70, 235, 255);
+inline constexpr ImU32 kScrubberColor = IM_COL32(255, 80, 80, 255);
 
 }  // namespace twinlabel::ui

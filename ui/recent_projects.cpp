@@ -1,20 +1,15 @@
 #include "ui/recent_projects.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+
+#include "ui/config_paths.h"
 
 namespace twinlabel::ui {
 namespace {
 
-std::filesystem::path RecentFile() {
-  namespace fs = std::filesystem;
-  if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) return fs::path(xdg) / "twinlabel" / "recent.txt";
-  if (const char* home = std::getenv("HOME"); home && *home)
-    return fs::path(home) / ".config" / "twinlabel" / "recent.txt";
-  return fs::temp_directory_path() / "twinlabel-recent.txt";
-}
+std::filesystem::path RecentFile() { return ConfigFilePath("recent.txt"); }
 
 }  // namespace
 

@@ -76,7 +76,7 @@ void Drain(AppState& app, PanelState& st) {
       char time[64];
       std::snprintf(time, sizeof(time), ", %.0f ms", r.ms);
       ShowPosePreviewAt(app.preview, r.sequence_id, r.frame, *r.cam_from_twin, r.owner, r.provenance,
-                        r.figures + time);
+                        r.figures + time, r.doubt);
     }
   }
   st.last = std::move(r);
@@ -342,6 +342,11 @@ void DrawRegistrationPanel(AppState& app) {
     ImGui::TextWrapped("%s", r.status.message().c_str());
     ImGui::PopStyleColor();
     return;
+  }
+  if (!r.doubt.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.6f, 0.2f, 1));
+    ImGui::TextWrapped("DOUBTFUL: %s", r.doubt.c_str());
+    ImGui::PopStyleColor();
   }
   ImGui::TextWrapped("%s", r.figures.c_str());
   if (r.cam_from_twin)

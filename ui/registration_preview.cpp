@@ -41,6 +41,7 @@ void ContourSnapRun(const RegistrationInputs& in, RegistrationOutcome* out) {
                  Format(", %.0f of %.0f points matched", r->matched, r->sampled) + (r->converged ? "" : ", not converged") +
                  Format("\nrotation +-%.1f deg about its least constrained axis (from the edges)",
                         r->weakest_rotation_sigma_deg);
+  out->doubt = RegistrationDoubt(r->converged, r->matched, r->sampled);
 }
 
 void StereoCloudRun(const RegistrationInputs& in, RegistrationOutcome* out) {
@@ -101,6 +102,8 @@ void CloudIcpRun(const RegistrationInputs& in, RegistrationOutcome* out) {
                         r->icp.fitness) +
                  "\n" + std::to_string(r->icp.iterations) + " iterations" + (r->icp.converged ? "" : " (cap)") +
                  Format(", %.0f points (voxel %.1f mm)", r->icp_points, r->icp_voxel_mm);
+  // ICP's fitness is the fraction of the cloud's points it matched.
+  out->doubt = RegistrationDoubt(r->icp.converged, r->icp.fitness, 1.0);
 }
 
 void GlobalRun(const RegistrationInputs& in, RegistrationOutcome* out) {
@@ -115,6 +118,8 @@ void GlobalRun(const RegistrationInputs& in, RegistrationOutcome* out) {
   out->cam_from_twin = r->cam_from_twin;  // twin -> camera-frame cloud
   out->provenance = PoseSource::kRegisteredIcp;  // FPFH + RANSAC, refined by point-to-plane ICP
   out->owner = r->trusted ? "global" : "global (NOT trusted)";
+  if (!r->trusted)
+    out->doubt = "not trusted: too little of the cloud on the twin's visible side, or too close a runner-up";
   out->figures = (r->trusted ? std::string()
                              : Format("NOT trusted (needs %.0f %% on the visible side and %.0f points more than the "
                                       "next hypothesis)\n",
@@ -129,6 +134,17 @@ void GlobalRun(const RegistrationInputs& in, RegistrationOutcome* out) {
 }
 
 }  // namespace
+
+std::string RegistrationDoubt(bool converged, double matched, double sampled) {
+  std::string doubt;
+  if (!converged) doubt = "did not converge";
+  if (sampled > 0 && matched < 0.5 * sampled) {
+    const std::string part = sampled == 1.0 ? Format("matched only %.0f %% of its points", 100 * matched)
+                                            : Format("matched only %.0f of %.0f points", matched, sampled);
+    doubt += (doubt.empty() ? "" : ", ") + part + " (under half)";
+  }
+  return doubt;
+}
 
 const char* RegistrationKindName(RegistrationKind kind) {
   switch (kind) {

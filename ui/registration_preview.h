@@ -63,6 +63,8 @@ struct RegistrationOutcome {
   PoseSource provenance = PoseSource::kManual;
   std::string owner;                          // shown in the preview bar
   std::string figures;                        // for the preview bar and the panel (lines)
+  std::string doubt;                          // why the answer is doubtful (empty: not); accepting it needs a
+                                              // confirming click (ui/pose_preview.h)
   std::shared_ptr<const FrameCloud> cloud;    // kStereoCloud
   double ms = 0;                              // wall time of the worker
 };
@@ -77,6 +79,10 @@ std::string RegistrationRefusal(const RegistrationInputs& in);
 
 // Runs one registration (blocking; call it on a worker). Never throws.
 RegistrationOutcome RunRegistration(const RegistrationInputs& in);
+
+// Why a registration's answer is doubtful, empty when it is not: it did not converge, or it matched under half of
+// the points it tried (matched of sampled; sampled <= 0: not counted).
+std::string RegistrationDoubt(bool converged, double matched, double sampled);
 
 // RunRegistration on a std::async thread.
 std::future<RegistrationOutcome> StartRegistration(RegistrationInputs in);

@@ -5,8 +5,10 @@
 #include <imgui.h>
 
 #include <cstdio>
+#include <string>
 
 #include "labelling/anomaly_detection.h"
+#include "labelling/check_summary.h"
 #include "labelling/review_queue.h"
 #include "ui/panels.h"
 
@@ -16,6 +18,8 @@ namespace {
 struct ReviewPanelState {
   bool show_all = false;
   char note[256] = "";
+  std::string last_check;  // what the last Run check found, in words
+  int64_t last_check_sequence = 0;
 };
 
 ReviewPanelState& State() {
@@ -48,25 +52,38 @@ void DrawReviewPanel(AppState& app) {
   Session& s = *app.session;
   ReviewPanelState& st = State();
   if (ImGui::Button("Run check")) {
-    Status status = s.RunCheck();
-    app.Report(status);
-    if (status.ok()) app.Flash(std::to_string(OpenReviewQueue(app).size()) + " open flags");
+    StatusOr<AnomalyCheckResult> result = s.RunCheck();
+    if (app.Report(result.status())) {
+      st.last_check = SummarizeAnomalyCheck(*result) + "; " + std::to_string(OpenReviewQueue(app).size()) +
+                      " open in all";
+      st.last_check_sequence = s.sequence().id;
+      app.Flash(st.last_check, 5.0);
+    }
   }
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("run the anomaly detectors over the stored poses");
   ImGui::SameLine();
   ImGui::Checkbox("show reviewed", &st.show_all);
+  if (!st.last_check.empty() && st.last_check_sequence == s.sequence().id) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(0.75f, 0.9f, 0.75f, 1.0f));
+    ImGui::TextWrapped("%s", st.last_check.c_str());
+    ImGui::PopStyleColor();
+  }
   ReviewFilter filter;
   filter.open_only = !st.show_all;
   const std::vector<AnomalyRecord> queue = ReviewQueue(s.anomalies(), filter);
   const size_t open = OpenReviewQueue(app).size();
-  ImGui::TextDisabled("%zu open of %zu flags  (N / Shift+N: next / previous)", open, s.anomalies().size());
+  ImGui::TextDisabled("%zu open of %zu flags  (N / Shift+N)", open, s.anomalies().size());
   if (ImGui::CollapsingHeader("Legend")) {
     ImGui::TextDisabled("Run check uses the stored poses; frame-content flags come from `twinlabel check` (it decodes");
     ImGui::TextDisabled("the video) and are kept here. Open flags keep their frames out of exports.");
     for (const AnomalyType type : AllAnomalyTypes()) {
       const std::string name = AnomalyTypeName(type);
       ImGui::BulletText("%s", AnomalyTypeLabel(name).c_str());
-      ImGui::SameLine();
-      ImGui::TextDisabled("%s", AnomalyTypeDescription(name));
+      ImGui::Indent();
+      ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
+      ImGui::TextWrapped("%s", AnomalyTypeDescription(name));
+      ImGui::PopStyleColor();
+      ImGui::Unindent();
     }
   }
 
@@ -80,13 +97,16 @@ void DrawReviewPanel(AppState& app) {
     for (const AnomalyRecord& a : here) {
       ImGui::PushID(static_cast<int>(a.id));
       const std::string label = AnomalyTypeLabel(a.type);
+      // Wrapped, so that a long flag line stays readable in a narrow panel.
+      ImGui::PushStyleColor(ImGuiCol_Text, ReviewColor(a.review));
       if (a.first == a.last) {
-        ImGui::TextColored(ReviewColor(a.review), "%s at %lld: %.2f (x%.1f the limit)", label.c_str(),
-                           static_cast<long long>(a.first), a.value, a.severity);
+        ImGui::TextWrapped("%s at %lld: %.2f (x%.1f the limit)", label.c_str(), static_cast<long long>(a.first),
+                           a.value, a.severity);
       } else {
-        ImGui::TextColored(ReviewColor(a.review), "%s %lld-%lld: %.2f (x%.1f the limit)", label.c_str(),
-                           static_cast<long long>(a.first), static_cast<long long>(a.last), a.value, a.severity);
+        ImGui::TextWrapped("%s %lld-%lld: %.2f (x%.1f the limit)", label.c_str(), static_cast<long long>(a.first),
+                           static_cast<long long>(a.last), a.value, a.severity);
       }
+      ImGui::PopStyleColor();
       if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s: %s", a.type.c_str(), AnomalyTypeDescription(a.type));
       struct Choice { const char* label; ReviewState state; };
       const Choice choices[] = {{"Accept", ReviewState::kAccepted}, {"Fixed", ReviewState::kFixed},
@@ -111,14 +131,27 @@ void DrawReviewPanel(AppState& app) {
   ImGui::Separator();
 
   // The queue.
-  if (ImGui::BeginTable("##flags", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_BordersInnerV,
-                        ImVec2(0, 0))) {
-    ImGui::TableSetupScrollFreeze(0, 1);
+  // Columns as wide as their contents (never cut), resizable, scrolling sideways when the panel is narrow.
+  const ImGuiTableFlags table_flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_ScrollX |
+                                      ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_Resizable |
+                                      ImGuiTableFlags_SizingFixedFit;
+  if (ImGui::BeginTable("##flags", 4, table_flags, ImVec2(0, 0))) {
+    ImGui::TableSetupScrollFreeze(1, 1);
     ImGui::TableSetupColumn("frames");
     ImGui::TableSetupColumn("type");
     ImGui::TableSetupColumn("sev");
     ImGui::TableSetupColumn("state");
-    ImGui::TableHeadersRow();
+    // Headers with tooltips saying what each column holds.
+    static const char* kHeaderTips[4] = {"the flag's frames (click a row to go to its first frame)",
+                                         "what was detected (hover a type for its description)",
+                                         "severity: the measured value over its limit (x1 = at the limit)",
+                                         "review state: open, accepted, fixed or excluded"};
+    ImGui::TableNextRow(ImGuiTableRowFlags_Headers);
+    for (int c = 0; c < 4; ++c) {
+      ImGui::TableSetColumnIndex(c);
+      ImGui::TableHeader(ImGui::TableGetColumnName(c));
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", kHeaderTips[c]);
+    }
     ImGuiListClipper clipper;
     clipper.Begin(static_cast<int>(queue.size()));
     while (clipper.Step()) {

@@ -6,6 +6,7 @@
 #include "assets/calibration_io.h"
 #include "assets/twin_io.h"
 #include "labelling/anomaly_check.h"
+#include "labelling/keyframe_suggestions.h"
 #include "labelling/project_setup.h"
 #include "labelling/review_commands.h"
 #include "labelling/sequence_context.h"
@@ -228,12 +229,25 @@ Status Session::ReloadAnomalies() {
   return Status::Ok();
 }
 
-Status Session::RunCheck() {
+StatusOr<AnomalyCheckResult> Session::RunCheck() {
   if (sequence_.id == 0) return Status::Error("no sequence is open");
   auto result = RunAnomalyCheck(*store_, sequence_);
   if (!result.ok()) return result.status();
-  return ReloadAnomalies();
+  if (Status s = ReloadAnomalies(); !s.ok()) return s;
+  return result;
 }
+
+StatusOr<std::vector<KeyframeSuggestion>> Session::KeyframeSuggestions() const {
+  if (sequence_.id == 0) return Status::Error("no sequence is open");
+  auto samples = LoadPoseSamples(*store_, sequence_);
+  if (!samples.ok()) return samples.status();
+  std::vector<KeyframeSuggestion> out = SuggestKeyframes(*samples, frame_count());
+  std::sort(out.begin(), out.end(),
+            [](const KeyframeSuggestion& a, const KeyframeSuggestion& b) { return a.frame < b.frame; });
+  return out;
+}
+
+std::vector<FrameSpan> Session::WeakSpans() const { return WeakPoseSpans(frame_poses_, keyframes_); }
 
 Status Session::ReviewFlag(int64_t anomaly_id, ReviewState state, const std::string& note) {
   Status s = history_->Apply(MakeReviewAnomaly(sequence_.id, anomaly_id, state, note));

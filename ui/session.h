@@ -13,6 +13,9 @@
 #include "core/camera_model.h"
 #include "core/job.h"
 #include "core/twin.h"
+#include "labelling/anomaly_check.h"
+#include "labelling/keyframe_suggestions.h"
+#include "labelling/pose_spans.h"
 #include "labelling/project_store.h"
 #include "labelling/undo_stack.h"
 
@@ -103,8 +106,13 @@ class Session {
 
   // Anomaly flags of the sequence (as stored; re-read by Reload, review edits, undo and redo).
   const std::vector<AnomalyRecord>& anomalies() const { return anomalies_; }
-  // Runs the anomaly check over the stored poses (replaces the open flags, keeps reviewed ones).
-  Status RunCheck();
+  // Runs the anomaly check over the stored poses (replaces the open flags, keeps reviewed ones); the result says
+  // what it found (labelling/check_summary.h words it).
+  StatusOr<AnomalyCheckResult> RunCheck();
+  // Where a new keyframe would help most (labelling/keyframe_suggestions.h), from the stored poses, in frame order.
+  StatusOr<std::vector<KeyframeSuggestion>> KeyframeSuggestions() const;
+  // Interpolated or low-confidence spans of the poses held (labelling/pose_spans.h), in frame order.
+  std::vector<FrameSpan> WeakSpans() const;
   // Sets the review state and note of a flag. One undo step.
   Status ReviewFlag(int64_t anomaly_id, ReviewState state, const std::string& note = "");
 

@@ -167,7 +167,7 @@ void DrawShapeWindow(AppState& app) {
   ShapeState& st = State();
   if (!st.window_open || !st.result) return;
   ImGui::SetNextWindowSize(ImVec2(420, 520), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowPos(ImVec2(app.left_width + 40, 60), ImGuiCond_FirstUseEver);  // over the viewport
+  ImGui::SetNextWindowPos(ImVec2(app.layout.left_width + 40, 60), ImGuiCond_FirstUseEver);  // over the viewport
   if (!ImGui::Begin("Shape residual", &st.window_open)) {
     ImGui::End();
     return;

@@ -2,8 +2,8 @@
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 
-#include "labelling/review_queue.h"
 #include "ui/manipulation.h"
+#include "ui/navigation.h"
 #include "ui/panels.h"
 
 namespace twinlabel::ui {
@@ -40,7 +40,7 @@ void HandleShortcuts(AppState& app) {
   if (question || Pressed(GLFW_KEY_F1, false)) app.show_help = !app.show_help;
   if (ctrl && Pressed(GLFW_KEY_Q, false)) app.quit_requested = true;
   if (ctrl && Pressed(GLFW_KEY_O, false)) app.show_project_browser = true;
-  if (Pressed(GLFW_KEY_ESCAPE, false)) app.show_help = false;
+  if (Pressed(GLFW_KEY_ESCAPE, false)) app.show_help = app.show_guide = app.show_about = app.show_legend = false;
   if (!app.session) return;
   Session& s = *app.session;
   if (ctrl && Pressed(GLFW_KEY_S, false)) {
@@ -54,6 +54,7 @@ void HandleShortcuts(AppState& app) {
     app.Flash(shift ? "redo" : "undo", 1.0);
   }
   if (ctrl && Pressed(GLFW_KEY_Y)) app.Report(s.Redo());
+  if (ctrl && Pressed(GLFW_KEY_G, false)) app.show_goto = true;
   if (alt) {
     Nudges(app);
     return;
@@ -68,8 +69,10 @@ void HandleShortcuts(AppState& app) {
   if (Pressed(GLFW_KEY_LEFT)) GoToFrame(app, f - (shift ? 10 : 1));
   if (Pressed(GLFW_KEY_HOME, false)) GoToFrame(app, 0);
   if (Pressed(GLFW_KEY_END, false)) GoToFrame(app, s.frame_count() - 1);
-  if (Pressed(GLFW_KEY_PAGE_UP)) if (auto k = s.PrevKeyframe(f)) GoToFrame(app, *k);
-  if (Pressed(GLFW_KEY_PAGE_DOWN)) if (auto k = s.NextKeyframe(f)) GoToFrame(app, *k);
+  if (Pressed(GLFW_KEY_PAGE_UP)) Navigate(app, NavTarget::kKeyframe, false);
+  if (Pressed(GLFW_KEY_PAGE_DOWN)) Navigate(app, NavTarget::kKeyframe, true);
+  if (Pressed(GLFW_KEY_S)) Navigate(app, NavTarget::kSuggestion, !shift);
+  if (Pressed(GLFW_KEY_W)) Navigate(app, NavTarget::kWeakSpan, !shift);
   if (Pressed(GLFW_KEY_K, false)) {
     if (s.editing()) app.Report(s.EndPoseEdit("align twin"));
     const bool had = s.keyframes().count(s.frame()) > 0;
@@ -77,23 +80,8 @@ void HandleShortcuts(AppState& app) {
     app.Report(st);
     if (st.ok()) app.Flash(had ? "keyframe removed" : "keyframe set at frame " + std::to_string(s.frame()));
   }
-  if (Pressed(GLFW_KEY_N)) {
-    if (auto flag = NextFlag(OpenReviewQueue(app), f, !shift)) {
-      GoToFrame(app, flag->first);
-      app.Flash(flag->type + " at frame " + std::to_string(flag->first));
-    } else {
-      app.Flash("no open flags (Review tab: Run check)");
-    }
-  }
-  if (Pressed(GLFW_KEY_G)) {
-    const std::optional<int64_t> gap = shift ? s.PrevGap(f) : s.NextGap(f);
-    if (gap) {
-      GoToFrame(app, *gap);
-      app.Flash("tracking gap at frame " + std::to_string(*gap));
-    } else {
-      app.Flash("no tracking gap " + std::string(shift ? "before" : "after") + " this frame");
-    }
-  }
+  if (Pressed(GLFW_KEY_N)) Navigate(app, NavTarget::kFlag, !shift);
+  if (Pressed(GLFW_KEY_G)) Navigate(app, NavTarget::kGap, !shift);
   if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
   if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;
   for (int i = 0; i < 9; ++i) {

@@ -49,9 +49,14 @@ void Transport(AppState& app) {
   const double fps = s.fps();
   ImGui::Text(" / %lld   %s / %s   %.2f fps", static_cast<long long>(std::max<int64_t>(n - 1, 0)),
               FormatTime(f / fps).c_str(), FormatTime(n / fps).c_str(), fps);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("0-based frame index / last frame, time / duration (Ctrl+G: go to a frame or time)");
   ImGui::SameLine();
   const bool key = s.keyframes().count(f) > 0;
   if (ImGui::Button(key ? "Remove keyframe (K)" : "Set keyframe (K)")) app.Report(s.ToggleKeyframe());
+  ImGui::SameLine();
+  if (ImGui::Button("Legend")) app.show_legend = !app.show_legend;
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("what the timeline's colours mean");
 }
 
 }  // namespace
@@ -111,13 +116,13 @@ void DrawTimelinePanel(AppState& app) {
   for (const TrackGap& g : s.gaps()) {
     if (g.last < t.view_first || g.first > t.view_last) continue;
     const float x0 = x_of(static_cast<double>(g.first)), x1 = std::max(x_of(g.last + 1.0), x0 + 1.0f);
-    const ImU32 color = g.reason == "no_content" ? IM_COL32(8, 8, 8, 255) : IM_COL32(215, 45, 45, 255);
+    const ImU32 color = g.reason == "no_content" ? kGapNoContentColor : kGapLostColor;
     dl->AddRectFilled(ImVec2(x0, cov_y0), ImVec2(x1, cov_y1), color);
   }
   for (auto p = poses.lower_bound(t.view_first); p != poses.end() && p->first <= t.view_last; ++p) {
     if (!p->second.quality.reacquired) continue;
     const float x = x_of(p->first + 0.5);
-    dl->AddLine(ImVec2(x, cov_y0 - 3), ImVec2(x, cov_y1), IM_COL32(250, 220, 40, 255), 2.0f);
+    dl->AddLine(ImVec2(x, cov_y0 - 3), ImVec2(x, cov_y1), kReacquiredColor, 2.0f);
   }
   // Keyframe markers (diamonds).
   const float mk_y = cov_y1 + marker_h * 0.5f + 2;
@@ -129,11 +134,11 @@ void DrawTimelinePanel(AppState& app) {
   for (const AnomalyRecord& a : OpenReviewQueue(app)) {
     if (a.last < t.view_first || a.first > t.view_last) continue;
     const float x0 = x_of(static_cast<double>(a.first)), x1 = std::max(x_of(a.last + 1.0), x0 + 2.0f);
-    dl->AddRectFilled(ImVec2(x0, origin.y + height - 4), ImVec2(x1, origin.y + height), IM_COL32(235, 70, 235, 255));
+    dl->AddRectFilled(ImVec2(x0, origin.y + height - 4), ImVec2(x1, origin.y + height), kFlagColor);
   }
-    // Scrubber.
+  // Scrubber.
   const float cx = x_of(s.frame() + 0.5);
-  dl->AddLine(ImVec2(cx, origin.y), ImVec2(cx, origin.y + height), IM_COL32(255, 80, 80, 255), 2.0f);
+  dl->AddLine(ImVec2(cx, origin.y), ImVec2(cx, origin.y + height), kScrubberColor, 2.0f);
   if (app.shown_frame >= 0 && app.shown_frame != s.frame()) {
     const float sx = x_of(app.shown_frame + 0.5);
     dl->AddLine(ImVec2(sx, origin.y), ImVec2(sx, origin.y + height), IM_COL32(255, 80, 80, 90), 1.0f);

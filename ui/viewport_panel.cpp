@@ -9,6 +9,7 @@
 
 #include "ui/manipulation.h"
 #include "ui/panels.h"
+#include "ui/workstation_layout.h"
 #include "ui/registration_preview.h"
 #include "ui/view_crop.h"
 #include "ui/residual_colors.h"
@@ -66,6 +67,7 @@ void Toolbar(AppState& app, int img_w, int img_h) {
     v.pan_x = std::floor(cx - (cx - v.pan_x) / v.zoom);
     v.pan_y = std::floor(cy - (cy - v.pan_y) / v.zoom);
     v.zoom = 1.0f;
+    v.auto_fit = false;
   }
   ImGui::SameLine();
   ImGui::Text("%.0f%%  %dx%d", v.zoom * 100.0f, img_w, img_h);
@@ -117,6 +119,7 @@ void ApplyCrop(AppState& app, const CameraModel& pinhole) {
     v.pan_x = fit.pan_x;
     v.pan_y = fit.pan_y;
     v.fit_pending = false;
+    v.auto_fit = false;
   }
 }
 
@@ -184,6 +187,7 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
   if (drag.kind == DragState::Kind::kPan) {
     v.pan_x += io.MouseDelta.x;
     v.pan_y += io.MouseDelta.y;
+    v.auto_fit = false;
     if (!ImGui::IsMouseDown(ImGuiMouseButton_Middle)) drag.kind = DragState::Kind::kNone;
   }
   if (hovered && io.MouseWheel != 0 && io.KeyAlt) {
@@ -194,6 +198,7 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
     v.pan_y = my - (my - v.pan_y) * new_zoom / v.zoom;
     v.zoom = new_zoom;
     v.fit_pending = false;
+    v.auto_fit = false;
   }
   // Drawing a region of interest (the Register tab): left click adds a vertex (on the first one: closes), right
   // click closes, Backspace drops the last vertex, Esc cancels. Nothing else reacts to the mouse meanwhile.
@@ -380,9 +385,14 @@ void DrawViewportPanel(AppState& app) {
 
   ImVec2 origin = ImGui::GetCursorScreenPos();
   ImVec2 size = ImGui::GetContentRegionAvail();
+  // A registration's proposal bar goes under the image, never over it.
+  const float bar_h = PosePreviewBarHeight(app);
+  if (bar_h > 0) size.y -= bar_h + ImGui::GetStyle().ItemSpacing.y;
   size.x = std::max(size.x, 50.0f);
   size.y = std::max(size.y, 50.0f);
   ViewState& v = app.view;
+  if (v.auto_fit && (std::abs(size.x - v.canvas_w) > 0.5f || std::abs(size.y - v.canvas_h) > 0.5f))
+    v.fit_pending = true;
   v.canvas_x = origin.x;
   v.canvas_y = origin.y;
   v.canvas_w = size.x;
@@ -392,6 +402,7 @@ void DrawViewportPanel(AppState& app) {
     v.pan_x = std::floor((size.x - img_w * v.zoom) * 0.5f);
     v.pan_y = std::floor((size.y - img_h * v.zoom) * 0.5f);
     v.fit_pending = false;
+    v.auto_fit = true;
   }
   ApplyCrop(app, pinhole);
   ImGui::InvisibleButton("##canvas", size,
@@ -428,6 +439,8 @@ void DrawViewportPanel(AppState& app) {
     dl->AddText(ImVec2(origin.x + 8, origin.y + 6), IM_COL32(255, 230, 120, 255),
                 ImGui::GetIO().KeyShift ? "fine" : (ImGui::GetIO().KeyCtrl ? "coarse" : "aligning"));
   dl->PopClipRect();
+  app.layout_report.canvas = {origin.x, origin.y, origin.x + size.x, origin.y + size.y};
+  app.layout_report.image = {p0.x, p0.y, p1.x, p1.y};
   DrawPosePreviewBar(app);
 }
 

@@ -6,6 +6,7 @@
 #include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -20,8 +21,8 @@
 #include "ui/glfw_input.h"
 #include "ui/learned_preview.h"
 #include "ui/panels.h"
-#include "ui/shape_panel.h"
-#include "ui/recent_projects.h"
+#include "ui/layout_settings.h"
+#include "ui/workstation_layout.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -29,118 +30,6 @@ namespace {
 double NowSeconds() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
-// A draggable bar between two panes; returns the drag delta along its axis (screen pixels).
-float Splitter(const char* id, bool vertical, float thickness, float length) {
-  const ImVec2 size = vertical ? ImVec2(thickness, length) : ImVec2(length, thickness);
-  ImGui::InvisibleButton(id, size);
-  const bool active = ImGui::IsItemActive();
-  if (ImGui::IsItemHovered() || active)
-    ImGui::SetMouseCursor(vertical ? ImGuiMouseCursor_ResizeEW : ImGuiMouseCursor_ResizeNS);
-  const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
-  ImGui::GetWindowDrawList()->AddRectFilled(a, b, ImGui::GetColorU32(active ? ImGuiCol_SeparatorActive
-                                                                           : ImGuiCol_Separator));
-  if (!active) return 0.0f;
-  return vertical ? ImGui::GetIO().MouseDelta.x : ImGui::GetIO().MouseDelta.y;
-}
-
-void DrawMenuBar(AppState& app) {
-  if (!ImGui::BeginMainMenuBar()) return;
-  if (ImGui::BeginMenu("File")) {
-    if (ImGui::MenuItem("Open / new project...", "Ctrl+O")) app.show_project_browser = true;
-    if (ImGui::BeginMenu("Recent")) {
-      for (const std::string& path : LoadRecentProjects())
-        if (ImGui::MenuItem(path.c_str())) OpenProject(app, path);
-      ImGui::EndMenu();
-    }
-    if (ImGui::MenuItem("Save", "Ctrl+S", false, app.session != nullptr)) app.Flash("saved (every edit is stored)");
-    if (ImGui::MenuItem("Quit", "Ctrl+Q")) app.quit_requested = true;
-    ImGui::EndMenu();
-  }
-  if (ImGui::BeginMenu("Edit")) {
-    const bool has = app.session != nullptr;
-    const std::string undo = has ? "Undo " + app.session->history().UndoLabel() : "Undo";
-    const std::string redo = has ? "Redo " + app.session->history().RedoLabel() : "Redo";
-    if (ImGui::MenuItem(undo.c_str(), "Ctrl+Z", false, has && app.session->history().CanUndo()))
-      app.Report(app.session->Undo()), app.overlay_dirty = true;
-    if (ImGui::MenuItem(redo.c_str(), "Ctrl+Shift+Z", false, has && app.session->history().CanRedo()))
-      app.Report(app.session->Redo()), app.overlay_dirty = true;
-    ImGui::EndMenu();
-  }
-  if (ImGui::BeginMenu("View")) {
-    ImGui::MenuItem("Pose plots", nullptr, &app.show_plots);
-    ImGui::MenuItem("Film strip", nullptr, &app.show_film_strip);
-    if (ImGui::MenuItem("Fit image", "F")) app.view.fit_pending = true;
-    if (ImGui::MenuItem("Actual pixels (100 %)")) {
-      app.view.zoom = 1.0f;
-      app.view.fit_pending = false;
-    }
-    ImGui::EndMenu();
-  }
-  if (ImGui::BeginMenu("Help")) {
-    if (ImGui::MenuItem("Shortcuts", "?")) app.show_help = true;
-    ImGui::EndMenu();
-  }
-  const std::string title = app.session ? app.project_path + "  [" + app.session->sequence().name + "]"
-                                        : std::string("no project");
-  ImGui::SameLine(ImGui::GetWindowWidth() - ImGui::CalcTextSize(title.c_str()).x - 16);
-  ImGui::TextDisabled("%s", title.c_str());
-  ImGui::EndMainMenuBar();
-}
-
-void DrawLayout(AppState& app) {
-  const ImGuiViewport* vp = ImGui::GetMainViewport();
-  ImGui::SetNextWindowPos(vp->WorkPos);
-  ImGui::SetNextWindowSize(vp->WorkSize);
-  const ImGuiWindowFlags host_flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
-                                      ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoSavedSettings |
-                                      ImGuiWindowFlags_NoScrollWithMouse;
-  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
-  ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(0, 0));
-  ImGui::Begin("##workstation", nullptr, host_flags);
-  const float status_h = ImGui::GetFrameHeight() + 4;
-  const float splitter = 5.0f;
-  const ImVec2 avail = ImGui::GetContentRegionAvail();
-  app.left_width = std::clamp(app.left_width, 150.0f, std::max(150.0f, avail.x - 200.0f));
-  app.bottom_height = std::clamp(app.bottom_height, 60.0f, std::max(60.0f, avail.y - status_h - 150.0f));
-  const float top_h = avail.y - status_h - app.bottom_height - splitter;
-  ImGui::PopStyleVar(2);
-
-  ImGui::BeginChild("##left", ImVec2(app.left_width, top_h), true);
-  if (ImGui::BeginTabBar("##lefttabs")) {
-    if (ImGui::BeginTabItem("Pose")) { DrawPosePanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Twin")) { DrawStructuresPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Landmarks")) { DrawLandmarkPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Register")) { DrawRegistrationPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Learned")) { DrawLearnedPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Review")) { DrawReviewPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Project")) { DrawProjectPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("Jobs")) { DrawJobsPanel(app); ImGui::EndTabItem(); }
-    if (ImGui::BeginTabItem("History")) { DrawHistoryPanel(app); ImGui::EndTabItem(); }
-    ImGui::EndTabBar();
-  }
-  ImGui::EndChild();
-  ImGui::SameLine(0, 0);
-  app.left_width += Splitter("##vsplit", true, splitter, top_h);
-  ImGui::SameLine(0, 0);
-  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(2, 2));
-  ImGui::BeginChild("##viewport", ImVec2(0, top_h), true, ImGuiWindowFlags_NoScrollbar |
-                                                              ImGuiWindowFlags_NoScrollWithMouse);
-  DrawViewportPanel(app);
-  ImGui::EndChild();
-  ImGui::PopStyleVar();
-  app.bottom_height -= Splitter("##hsplit", false, splitter, avail.x);
-  ImGui::BeginChild("##bottom", ImVec2(0, app.bottom_height), true);
-  DrawTimelinePanel(app);
-  if (app.show_plots) DrawPosePlotsPanel(app);
-  if (app.show_film_strip) DrawFilmStripPanel(app);
-  ImGui::EndChild();
-  ImGui::BeginChild("##status", ImVec2(0, status_h), false);
-  DrawStatusBar(app);
-  ImGui::EndChild();
-  ImGui::End();
-  DrawShapeWindow(app);  // floating, over the layout
 }
 
 // Takes the finished decode, if any, into the frame texture. While the scrubber is dragged and a scrub proxy is
@@ -258,7 +147,8 @@ void SaveUiStateOnExit(AppState& app) {
   // Leaving anyway: a project that cannot take the view state (read-only, locked) is logged, not fatal.
   for (const auto& [key, value] :
        {std::pair<std::string, std::string>{"frame", std::to_string(app.session->frame())},
-        {"zoom", std::to_string(app.view.zoom)},
+        // A fitted view is kept as "fit", so that the next run fits the image into its own window size.
+        {"zoom", app.view.auto_fit ? std::string("fit") : std::to_string(app.view.zoom)},
         {"pan", std::to_string(app.view.pan_x) + " " + std::to_string(app.view.pan_y)}}) {
     if (Status s = app.session->SaveUiState(key, value); !s.ok())
       Log().warn("the view state ({}) was not saved: {}", key, s.message());
@@ -304,6 +194,7 @@ int RunWorkstation(const WorkstationOptions& options) {
     app.author = options.author;
     app.force_overlay_render = options.force_overlay_render;
     app.renderer = std::make_unique<TwinRenderer>();
+    LoadLayoutSettings(app.layout);
     if (!options.project.empty()) OpenProject(app, options.project);
     else app.show_project_browser = true;
     app.view.show_overlay = options.show_overlay;
@@ -332,10 +223,7 @@ int RunWorkstation(const WorkstationOptions& options) {
       ImGui_ImplGlfw_NewFrame();
       input.ApplyMouse();
       ImGui::NewFrame();
-      HandleShortcuts(app);
-      DrawMenuBar(app);
-      DrawLayout(app);
-      DrawHelpOverlay(app);
+      DrawWorkstationFrame(app);
       ImGui::Render();
 
       int fb_w = 0, fb_h = 0;
@@ -355,6 +243,7 @@ int RunWorkstation(const WorkstationOptions& options) {
       if (last_frame) break;
     }
     SaveUiStateOnExit(app);
+    if (Status saved = SaveLayoutSettings(app.layout); !saved.ok()) Log().warn("{}", saved.message());
     for (BackgroundJob& job : app.jobs) {
       job.job->RequestCancel();
       if (job.thread && job.thread->joinable()) job.thread->join();

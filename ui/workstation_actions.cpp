@@ -1,4 +1,5 @@
 // Actions shared by several panels: open a project, react to a changed session, move to a frame.
+#include <algorithm>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -15,6 +16,10 @@ std::string FormatTime(double seconds) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%d:%06.3f", minutes, seconds - 60.0 * minutes);
   return buf;
+}
+
+std::string FormatFrameOf(int64_t frame, int64_t frame_count) {
+  return std::to_string(frame) + " / " + std::to_string(std::max<int64_t>(frame_count - 1, 0));
 }
 
 void GoToFrame(AppState& app, int64_t frame) {
@@ -93,6 +98,7 @@ void OpenProject(AppState& app, const std::string& path) {
         app.view.pan_x = px;
         app.view.pan_y = py;
         app.view.fit_pending = false;
+        app.view.auto_fit = false;
       }
     }
   }

@@ -2,6 +2,7 @@
 // provenance as one undo step (a draft of the frame goes and comes back with undo), "use as start" sets the
 // working pose as one undo step, and a preview of another frame or sequence is refused and kept.
 #include "ui/pose_preview.h"
+#include "ui/registration_preview.h"
 
 #include <gtest/gtest.h>
 
@@ -123,6 +124,45 @@ TEST(PosePreview, APreviewOfAnotherFrameIsRefusedAndKept) {
   EXPECT_FALSE(PosePreviewApplies(preview, s));
   ClearPosePreview(preview);
   EXPECT_FALSE(preview.active);
+}
+
+// A doubtful proposal (a snap that did not converge, or matched under half of its points) is refused until the
+// user confirms it; then it stores like any other.
+TEST(PosePreview, ADoubtfulProposalNeedsAConfirmingClick) {
+  testing::SynthProject p = testing::MakeSynthProject("ui_preview_doubt", 12, 160, 128, 6);
+  auto session = OpenSynth(p);
+  ASSERT_NE(session, nullptr);
+  Session& s = *session;
+  s.SetFrame(3);
+  const Rigid3 proposed = Moved(s.pose(), 3.0, 0.02);
+  const std::string doubt = RegistrationDoubt(false, 40, 179);
+  EXPECT_NE(doubt.find("did not converge"), std::string::npos) << doubt;
+  EXPECT_NE(doubt.find("40 of 179"), std::string::npos) << doubt;
+  PosePreview preview;
+  ShowPosePreview(preview, s, proposed, "contour snap", PoseSource::kManual, "edge RMS", doubt);
+  const size_t steps = s.history().NumUndoSteps();
+  const Status refused = AcceptPosePreviewAsKeyframe(preview, s);
+  EXPECT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("doubtful"), std::string::npos) << refused.message();
+  EXPECT_TRUE(preview.active);
+  EXPECT_EQ(s.keyframes().count(3), 0u);
+  EXPECT_EQ(s.history().NumUndoSteps(), steps);
+  ConfirmPosePreviewDoubt(preview);
+  ASSERT_TRUE(AcceptPosePreviewAsKeyframe(preview, s).ok());
+  ASSERT_EQ(s.keyframes().count(3), 1u);
+  EXPECT_TRUE(s.keyframes().at(3).cam_from_twin.IsApprox(proposed, 1e-9, 1e-9));
+  // A new proposal starts unconfirmed.
+  ShowPosePreview(preview, s, proposed, "contour snap", PoseSource::kManual, "", doubt);
+  EXPECT_FALSE(preview.doubt_confirmed);
+}
+
+TEST(RegistrationDoubt, ConvergedAndMostlyMatchedIsNotDoubtful) {
+  EXPECT_EQ(RegistrationDoubt(true, 150, 179), "");
+  EXPECT_EQ(RegistrationDoubt(true, 90, 179), "");  // just over half
+  EXPECT_NE(RegistrationDoubt(true, 89, 179), "");  // just under
+  EXPECT_EQ(RegistrationDoubt(false, 179, 179), "did not converge");
+  EXPECT_NE(RegistrationDoubt(true, 0.3, 1.0).find("30 %"), std::string::npos);  // ICP fitness
+  EXPECT_EQ(RegistrationDoubt(true, 0, 0), "");  // nothing counted
 }
 
 }  // namespace
