@@ -131,10 +131,10 @@ void DrawReviewPanel(AppState& app) {
   ImGui::Separator();
 
   // The queue.
-  // Columns as wide as their contents (never cut), resizable, scrolling sideways when the panel is narrow.
+  // Columns fitted to their contents every frame (never cut; a resizable fixed column would keep the width it got
+  // while the table was empty), scrolling sideways when the panel is narrow.
   const ImGuiTableFlags table_flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_ScrollX |
-                                      ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_Resizable |
-                                      ImGuiTableFlags_SizingFixedFit;
+                                      ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_SizingFixedFit;
   if (ImGui::BeginTable("##flags", 4, table_flags, ImVec2(0, 0))) {
     ImGui::TableSetupScrollFreeze(1, 1);
     ImGui::TableSetupColumn("frames");
