@@ -21,11 +21,14 @@ void StartButtons(AppState& app) {
   ImGui::BeginDisabled(JobRunning(app, "scrub proxy") || !app.session->video());
   if (ImGui::Button(app.proxy ? "Rebuild scrub proxy" : "Build scrub proxy")) StartScrubProxyJob(app);
   ImGui::EndDisabled();
+  // Wrapped: the side panel may be narrower than the line.
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
   if (app.proxy)
-    ImGui::TextDisabled("scrub proxy: %dx%d, shown while the timeline is dragged", app.proxy->info().width,
-                        app.proxy->info().height);
+    ImGui::TextWrapped("scrub proxy: %dx%d, shown while the timeline is dragged", app.proxy->info().width,
+                       app.proxy->info().height);
   else
-    ImGui::TextDisabled("no scrub proxy: dragging the timeline decodes full frames");
+    ImGui::TextWrapped("no scrub proxy: dragging the timeline decodes full frames");
+  ImGui::PopStyleColor();
   ImGui::Separator();
 }
 

@@ -40,7 +40,10 @@ void Browse(Target target, const std::vector<std::string>& suffixes, bool folder
 void PathField(const char* label, char* buf, size_t size, Target target, const std::vector<std::string>& suffixes,
                bool folders) {
   ImGui::PushID(label);
-  ImGui::SetNextItemWidth(-70);
+  // Room for the label and the browse button, so that neither is cut in a narrow side panel.
+  const ImGuiStyle& style = ImGui::GetStyle();
+  ImGui::SetNextItemWidth(-(ImGui::CalcTextSize(label).x + ImGui::CalcTextSize("...").x + 2 * style.FramePadding.x +
+                            style.ItemInnerSpacing.x + style.ItemSpacing.x + 2));
   ImGui::InputText(label, buf, size);
   ImGui::SameLine();
   if (ImGui::Button("...")) Browse(target, suffixes, folders);

@@ -13,7 +13,7 @@ void DrawStructuresPanel(AppState& app) {
   }
   Session& s = *app.session;
   PatientTwin& twin = *s.mutable_twin();
-  ImGui::Text("%s: %zu structures, %zu faces", twin.name.c_str(), twin.structures.size(), twin.NumFaces());
+  ImGui::TextWrapped("%s: %zu structures, %zu faces", twin.name.c_str(), twin.structures.size(), twin.NumFaces());
   int mode = static_cast<int>(app.view.mode);
   if (ImGui::Combo("mode", &mode, "solid\0transparent\0wireframe\0silhouette\0"))
     app.view.mode = static_cast<RenderMode>(mode);
@@ -31,7 +31,8 @@ void DrawStructuresPanel(AppState& app) {
     changed |= ImGui::SliderFloat("##opacity", &st.opacity, 0.0f, 1.0f, "%.2f");
     const bool commit = changed && !ImGui::IsItemActive() ? true : ImGui::IsItemDeactivatedAfterEdit();
     ImGui::SameLine();
-    ImGui::Text("%zu %s (%s)", i + 1, twin.structures[i].name.c_str(), RoleName(twin.structures[i].role));
+    ImGui::Text("%zu %s", i + 1, twin.structures[i].name.c_str());  // the role in the tooltip: the panel is narrow
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("role: %s", RoleName(twin.structures[i].role));
     twin.structures[i].visible = st.visible;  // picking follows visibility
     if (commit && record.ok()) {
       app.Report(s.store().SetStructureDisplay(s.sequence().twin_id, static_cast<int>(i), st.color, st.opacity,
@@ -40,7 +41,9 @@ void DrawStructuresPanel(AppState& app) {
     ImGui::PopID();
   }
   ImGui::Separator();
-  ImGui::TextDisabled("1-9 toggle structures; opacity is used in transparent mode");
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
+  ImGui::TextWrapped("1-9 toggle structures; opacity is used in transparent mode");
+  ImGui::PopStyleColor();
   ImGui::Separator();
   DrawShapeSection(app);
 }
