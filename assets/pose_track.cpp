@@ -117,6 +117,13 @@ StatusOr<PoseTrack> ParsePoseTrack(const nlohmann::json& doc) {
       return Status::Error("pose track: frame index " + std::to_string(frame->index) + " appears twice");
     track.frames.push_back(std::move(*frame));
   }
+  // Unknown top-level keys (e.g. "gaps", "observed_contours") are kept, as a frame's are.
+  for (auto it = doc.begin(); it != doc.end(); ++it) {
+    const std::string& key = it.key();
+    if (key != "K" && key != "width" && key != "height" && key != "fps" && key != "dist" && key != "units" &&
+        key != "convention" && key != "frames")
+      track.extra[key] = it.value();
+  }
   return track;
 }
 

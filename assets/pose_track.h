@@ -22,7 +22,8 @@ struct PoseTrack {
   CameraModel camera;
   double fps = 0.0;
   std::vector<PoseTrackFrame> frames;
-  // Further top-level keys written with the track (e.g. "gaps"); keys of the format itself are never replaced.
+  // Further top-level keys written with the track (e.g. "gaps", "observed_contours") and read back; keys of the
+  // format itself are never replaced.
   nlohmann::json extra = nlohmann::json::object();
 };
 

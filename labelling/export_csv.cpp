@@ -2,9 +2,11 @@
 #include "labelling/project_setup.h"
 
 #include <filesystem>
+#include <set>
 
 #include "assets/pose_track.h"
 #include "labelling/export_util.h"
+#include "labelling/pose_exchange.h"
 #include "labelling/sequence_context.h"
 
 namespace twinlabel {
@@ -46,6 +48,15 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
       track.frames.push_back(pf);
       ++result.frames_written;
     }
+    // The observed contours of the exported frames (raw video pixels, as the poses' camera sees them).
+    auto contours = ObservedContoursJson(store, seq.id);
+    if (!contours.ok()) return contours.status();
+    std::set<int64_t> exported;
+    for (const PoseTrackFrame& pf : track.frames) exported.insert(pf.index);
+    nlohmann::json kept = nlohmann::json::array();
+    for (const nlohmann::json& c : *contours)
+      if (exported.count(c.at("frame").get<int64_t>())) kept.push_back(c);
+    if (!kept.empty()) track.extra["observed_contours"] = std::move(kept);
     const std::string json_path = (out / (seq.name + ".pose_track.json")).string();
     if (Status s = WritePoseTrack(json_path, track); !s.ok()) return s;
     job.Advance();

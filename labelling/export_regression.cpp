@@ -3,6 +3,7 @@
 
 #include <deque>
 #include <filesystem>
+#include <map>
 #include <future>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -32,7 +33,22 @@ struct Row {
   PoseQuality quality;
   Rigid3 cam_from_prototype;
   Rigid3 cam_from_twin;
+  nlohmann::json observed_contours;  // in the exported image's pixels; null when the frame has none
 };
+
+// The frame's observed contours with their points mapped into the standardised image (as the frame's pixels are).
+nlohmann::json ContoursInImage(const std::vector<ObservedContour>& contours, const FrameStandardiser& st) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const ObservedContour& c : contours) {
+    nlohmann::json points = nlohmann::json::array();
+    for (const Eigen::Vector2d& p : c.points_px) {
+      const Eigen::Vector2d q = st.MapPixel(p);
+      points.push_back({q.x(), q.y()});
+    }
+    list.push_back({{"structure", c.structure}, {"closed", c.closed}, {"author", c.author}, {"points", points}});
+  }
+  return list;
+}
 
 std::string QualityCsv(const PoseQuality& q) {
   auto opt = [](double v) { return std::isfinite(v) ? Num(v) : std::string(); };
@@ -122,6 +138,10 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
     auto standardiser = FrameStandardiser::Create(ctx.camera, sopt);
     if (!standardiser.ok()) return standardiser.status().WithContext("sequence " + ctx.sequence.name);
     const Rigid3 twin_from_prototype = ctx.twin.prototype_from_twin.value_or(Rigid3::Identity()).Inverse();
+    auto contours = store.ListObservedContours(ctx.sequence.id);
+    if (!contours.ok()) return contours.status();
+    std::map<int64_t, std::vector<ObservedContour>> contours_by_frame;
+    for (ObservedContour& c : *contours) contours_by_frame[c.frame].push_back(std::move(c));
     const std::string seq_dir = "images/" + SafeName(ctx.sequence.name);
     if (Status s = export_util::MakeDirs((out / seq_dir).string()); !s.ok()) return s;
 
@@ -146,6 +166,8 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
       row.quality = f.quality;
       row.cam_from_twin = f.cam_from_twin;
       row.cam_from_prototype = f.cam_from_twin * twin_from_prototype;
+      if (auto it = contours_by_frame.find(f.frame); it != contours_by_frame.end())
+        row.observed_contours = ContoursInImage(it->second, *standardiser);
       rows.push_back(row);
       const std::string path = (out / row.image).string();
       if (export_util::IsFinishedImage(path, options.size, options.size)) {
@@ -189,6 +211,7 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
                       {"quality", QualityJson(r.quality)},
                       {"cam_from_prototype", PoseJson(r.cam_from_prototype)},
                       {"cam_from_twin", PoseJson(r.cam_from_twin)}});
+    if (!r.observed_contours.is_null()) frames.back()["observed_contours"] = r.observed_contours;
     patients.insert(r.patient);
   }
   nlohmann::json manifest = {
@@ -197,6 +220,7 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
       {"intrinsics", IntrinsicsSources(store, sequences)},  // "calibration" or "estimated:fov=<deg>" per sequence
       {"K_default", {{(*K_default)(0, 0), 0.0, (*K_default)(0, 2)}, {0.0, (*K_default)(1, 1), (*K_default)(1, 2)}, {0, 0, 1}}},
       {"label", "cam_from_prototype: 12 values, R row-major then t (mm); OpenCV camera of K_default"},
+      {"observed_contours", "per frame when drawn: structure, closed, points [[x, y], ...] in the exported image's pixels"},
       {"prototype_mesh", "prototype.ply"},
       {"frames", frames},
       {"excluded", ExclusionsJson(result.exclusions, options.filter)}};

@@ -54,6 +54,18 @@ std::optional<PoseSelection> PoseSelectionFromName(const std::string& name) {
   return std::nullopt;
 }
 
+StatusOr<nlohmann::json> ObservedContoursJson(const ProjectStore& store, int64_t sequence_id) {
+  StatusOr<std::vector<ObservedContour>> contours = store.ListObservedContours(sequence_id);
+  if (!contours.ok()) return contours.status();
+  nlohmann::json list = nlohmann::json::array();
+  for (const ObservedContour& c : *contours) {
+    nlohmann::json j = ObservedContourToJson(c);
+    j.erase("sequence_id");
+    list.push_back(std::move(j));
+  }
+  return list;
+}
+
 StatusOr<PoseTrack> ExportPoseTrack(const ProjectStore& store, const SequenceRecord& sequence,
                                     PoseSelection selection) {
   StatusOr<CameraModel> camera = SequenceCamera(sequence);
@@ -96,6 +108,10 @@ StatusOr<PoseTrack> ExportPoseTrack(const ProjectStore& store, const SequenceRec
     for (const TrackGap& g : *gaps) list.push_back({{"first", g.first}, {"last", g.last}, {"reason", g.reason}});
     track.extra["gaps"] = std::move(list);
   }
+  // The experts' observed contours (raw video pixels), listed whole: a frame may have contours and no pose.
+  StatusOr<nlohmann::json> contours = ObservedContoursJson(store, sequence.id);
+  if (!contours.ok()) return contours.status();
+  if (!contours->empty()) track.extra["observed_contours"] = std::move(*contours);
   track.frames.reserve(frames.size());
   for (auto& [index, frame] : frames) track.frames.push_back(std::move(frame));
   return track;

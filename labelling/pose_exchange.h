@@ -24,8 +24,13 @@ enum class PoseSelection {
 };
 std::optional<PoseSelection> PoseSelectionFromName(const std::string& name);
 
+// The sequence's observed contours as exported: a JSON array of {"id", "frame", "structure", "points": [[x, y]
+// ...] (raw video pixels), "closed", "author", "created_at"}, ordered by frame.
+StatusOr<nlohmann::json> ObservedContoursJson(const ProjectStore& store, int64_t sequence_id);
+
 // The sequence's poses as a pose-track (camera from the intrinsics stored with the sequence), ordered by frame.
 // Each frame's extra gets "source", "quality" and, for keyframes, "keyframe": true with author, note and phase.
+// The track's extra gets "observed_contours" (ObservedContoursJson) when the sequence has any.
 StatusOr<PoseTrack> ExportPoseTrack(const ProjectStore& store, const SequenceRecord& sequence,
                                     PoseSelection selection);
 

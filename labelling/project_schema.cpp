@@ -234,11 +234,31 @@ CREATE TABLE track_gaps (
 
 void MigrateV3ToV4(sqlite3* db) { sqlite::Exec(db, kSchemaV4Delta); }
 
+// Version 5: contours an expert saw on a frame (the tumour's margin, the organ's occluding outline, a vessel), per
+// sequence and frame, naming the twin structure they belong to. points: JSON [[x, y], ...] in raw (distorted) video
+// pixels, first pixel's centre at (0, 0); closed: 1 for a closed outline, 0 for an open polyline.
+constexpr const char* kSchemaV5Delta = R"sql(
+CREATE TABLE observed_contours (
+  id INTEGER PRIMARY KEY,
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  frame INTEGER NOT NULL CHECK (frame >= 0),
+  structure TEXT NOT NULL CHECK (structure <> ''),
+  points TEXT NOT NULL,
+  closed INTEGER NOT NULL DEFAULT 1 CHECK (closed IN (0, 1)),
+  author TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL
+);
+CREATE INDEX observed_contours_by_frame ON observed_contours (sequence_id, frame);
+)sql";
+
+void MigrateV4ToV5(sqlite3* db) { sqlite::Exec(db, kSchemaV5Delta); }
+
 const Migration kMigrations[] = {
     {0, "v0 -> v1: quaternion pose columns, twins, per-frame poses, anomalies, audit log", MigrateV0ToV1},
     {1, "v1 -> v2: forward/backward disagreement per frame, track arrivals at keyframes", MigrateV1ToV2},
     {2, "v2 -> v3: right view and stereo calibration of stereo sequences", MigrateV2ToV3},
     {3, "v3 -> v4: re-acquired poses, tracking gaps, review digests of anomaly flags", MigrateV3ToV4},
+    {4, "v4 -> v5: observed contours per frame", MigrateV4ToV5},
 };
 
 }  // namespace
@@ -248,6 +268,7 @@ void CreateCurrent(sqlite3* db) {
   sqlite::Exec(db, kSchemaV2Delta);
   sqlite::Exec(db, kSchemaV3Delta);
   sqlite::Exec(db, kSchemaV4Delta);
+  sqlite::Exec(db, kSchemaV5Delta);
   FillPoseSources(db);
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "labelling/observed_contour.h"
 #include "labelling/project_types.h"
 
 struct sqlite3;
@@ -137,6 +138,20 @@ class ProjectStore {
   StatusOr<std::vector<TrackGap>> ReadTrackGaps(int64_t sequence_id, int64_t first = 0,
                                                 int64_t last = std::numeric_limits<int64_t>::max()) const;
 
+  // Observed contours (schema v5, labelling/observed_contour.h). AddObservedContour checks the contour (points,
+  // frame within the sequence, structure a name of the sequence's twin) and inserts it with a new id, or with
+  // contour.id when that is set (an undo restoring a deleted contour); returns the id. Audited with the record.
+  StatusOr<int64_t> AddObservedContour(const ObservedContour& contour, const std::string& action = "add_contour");
+  // Rewrites the structure, points and closed flag of the stored contour `contour.id` (same checks); audited with
+  // the previous and new record. An error when there is no such contour.
+  Status UpdateObservedContour(const ObservedContour& contour, const std::string& action = "edit_contour");
+  // Deletes a contour by id (an error when there is none); audited with the removed record.
+  Status DeleteObservedContour(int64_t contour_id, const std::string& action = "delete_contour");
+  StatusOr<std::optional<ObservedContour>> GetObservedContour(int64_t contour_id) const;
+  // Contours of frames first..last (inclusive), ordered by frame then id.
+  StatusOr<std::vector<ObservedContour>> ListObservedContours(
+      int64_t sequence_id, int64_t first = 0, int64_t last = std::numeric_limits<int64_t>::max()) const;
+
   // Anomaly flags. ReplaceAnomalies drops the sequence's OPEN flags and adds `anomalies` (reviewed flags stay),
   // in one transaction; returns the new ids.
   StatusOr<std::vector<int64_t>> ReplaceAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
@@ -168,6 +183,8 @@ class ProjectStore {
   void Audit(const std::string& action, const std::string& target, const std::string& before_json,
              const std::string& after_json);
   SequenceRecord LoadSequence(int64_t sequence_id) const;  // throws when absent
+  // Throws a user error when `contour` cannot be stored in its sequence (see AddObservedContour).
+  void CheckContourFits(const ObservedContour& contour) const;
   std::vector<int64_t> InsertAnomalies(int64_t sequence_id, const std::vector<AnomalyRecord>& anomalies);
 
   sqlite3* db_ = nullptr;
