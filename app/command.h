@@ -41,6 +41,8 @@ void SetupRegister(CLI::App& command, Runner& run);
 void SetupCalibrate(CLI::App& command, Runner& run);
 void SetupCalib(CLI::App& command, Runner& run);
 void SetupTwin(CLI::App& command, Runner& run);
+void SetupContours(CLI::App& command, Runner& run);
+void SetupEvaluate(CLI::App& command, Runner& run);
 
 // Prints "twinlabel: <message>" on stderr and returns kExitFailed.
 int Fail(const std::string& message);

@@ -18,6 +18,8 @@ const CommandEntry kCommands[] = {
     {"calib", "Replace a sequence's calibration (calib set)", SetupCalib},
     {"twin", "Guess an editable twin description from meshes (twin init)", SetupTwin},
     {"keyframes", "Manage keyframes (import from pose-track JSON)", SetupKeyframes},
+    {"contours", "Observed contours of frames (add, list, delete)", SetupContours},
+    {"evaluate", "Per-sequence pose and contour errors against the labels and observed contours", SetupEvaluate},
     {"track", "Propagate keyframe poses to every frame", SetupTrack},
     {"check", "Run anomaly detection and store the flags", SetupCheck},
     {"review", "List anomaly flags, or accept / fix / exclude / re-open them", SetupReview},
