@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <chrono>
+#include <map>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -15,6 +17,7 @@
 #include "labelling/project_setup.h"
 #include "labelling/project_store.h"
 #include "labelling/sequence_stereo.h"
+#include "labelling/synthetic_contours.h"
 
 namespace twinlabel::app {
 namespace {
@@ -34,6 +37,8 @@ struct SynthArgs {
   bool breathing = false;
   bool distortion = false;
   std::string degrade;
+  bool observed_contours = false;
+  double contour_noise = 0.0;
   bool json = false;
 };
 
@@ -76,8 +81,10 @@ std::vector<int64_t> VisibleKeyframes(const SynthConditions& conditions, int eve
 // project.twinlabel beside the scene: one sequence (video, calibration, twin) and a ground-truth keyframe every
 // `every` frames (0, every, 2 * every, ..., each moved to the nearest visible frame). Replaces an earlier
 // project of the same name.
+// With `contours`, the keyframes also get observed contours of the organ and tumour at their true pose.
 StatusOr<std::string> WriteProject(const SynthWriteResult& files, const SynthScene& scene, int every,
-                                   int64_t* keyframes) {
+                                   const SyntheticContourOptions* contours, int64_t* keyframes,
+                                   SyntheticContourResult* contour_result) {
   namespace fs = std::filesystem;
   const fs::path path = fs::path(files.video_path).parent_path() / "project.twinlabel";
   for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix);
@@ -108,6 +115,15 @@ StatusOr<std::string> WriteProject(const SynthWriteResult& files, const SynthSce
       ImportKeyframesFromTrack(**store, added->sequence, scene.GroundTruth(), import, "gt.json");
   if (!imported.ok()) return imported.status();
   *keyframes = imported->imported;
+  if (contours) {
+    std::map<int64_t, Rigid3> truth;
+    const PoseTrack gt = scene.GroundTruth();
+    for (const PoseTrackFrame& f : gt.frames)
+      if (std::binary_search(import.frames.begin(), import.frames.end(), f.index)) truth[f.index] = f.cam_from_twin;
+    StatusOr<SyntheticContourResult> stored = StoreSyntheticContours(**store, added->sequence, truth, *contours);
+    if (!stored.ok()) return stored.status().WithContext("observed contours");
+    *contour_result = *stored;
+  }
   return path.string();
 }
 
@@ -137,8 +153,18 @@ void SetupSynth(CLI::App& command, Runner& run) {
                      "organ), blur (motion-blur burst every 10 s), exposure (x0.6 / x1.5 gain steps), flicker, overlay "
                      "(burned-in console text and clock), duplicates (the recorder repeats a frame), leave-view (camera "
                      "turns the organ out of view every 20 s); all; none. Per-frame truth goes to conditions.json");
+  command.add_flag("--observed-contours", args->observed_contours,
+                   "store observed contours (organ and tumour outlines at the true pose) on the keyframes of "
+                   "project.twinlabel (needs --keyframe-every)");
+  command.add_option("--contour-noise", args->contour_noise,
+                     "Gaussian noise (px, per point) added to the observed contours")
+      ->check(CLI::Range(0.0, 100.0));
   command.add_flag("--json", args->json, "print a JSON summary on stdout");
   run = [args]() {
+    if (args->observed_contours && args->keyframe_every <= 0) {
+      std::cerr << "twinlabel synth: --observed-contours needs --keyframe-every (contours go on the keyframes)\n";
+      return kExitUsage;
+    }
     std::smatch m;
     const std::regex size_re("^([0-9]+)[xX]([0-9]+)$");
     if (!std::regex_match(args->size, m, size_re)) {
@@ -199,10 +225,20 @@ void SetupSynth(CLI::App& command, Runner& run) {
     doc["invisible_frames"] = invisible;
     if (args->keyframe_every > 0) {
       int64_t keyframes = 0;
-      StatusOr<std::string> project = WriteProject(*result, scene, args->keyframe_every, &keyframes);
+      SyntheticContourOptions contour_options;
+      contour_options.noise_px = args->contour_noise;
+      contour_options.seed = args->seed;
+      SyntheticContourResult contours;
+      StatusOr<std::string> project = WriteProject(*result, scene, args->keyframe_every,
+                                                   args->observed_contours ? &contour_options : nullptr, &keyframes,
+                                                   &contours);
       if (!project.ok()) return Fail(project.status().WithContext("synth: writing project.twinlabel"));
       doc["project"] = *project;
       doc["keyframes"] = keyframes;
+      if (args->observed_contours) {
+        doc["observed_contours"] = contours.stored;
+        doc["contour_noise_px"] = args->contour_noise;
+      }
     }
     if (args->json) PrintJson(doc); else PrintHuman(doc);
     return kExitOk;

@@ -1,0 +1,72 @@
+// twinlabel synth --observed-contours, contours add|list|delete and evaluate, end to end.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "tests/app/cli_test_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using twinlabel::testing::CliResult;
+
+class ContoursCli : public ::testing::Test {
+ protected:
+  CliResult Run(const std::string& args) const { return twinlabel::testing::RunTwinlabel(args, scratch_.path()); }
+  twinlabel::testing::TestDir scratch_{"contours_cli"};
+};
+
+TEST_F(ContoursCli, SynthContoursEvaluateAndEdits) {
+  const std::string dir = scratch_.File("scene");
+  const CliResult synth = Run("synth --out " + dir + " --frames 12 --size 192x160 --keyframe-every 6 "
+                              "--observed-contours --json");
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  const nlohmann::json s = nlohmann::json::parse(synth.out);
+  ASSERT_GE(s["observed_contours"].get<int>(), 2);  // the organ on frames 0 and 6, the tumour where in view
+  const std::string project = (fs::path(dir) / "project.twinlabel").string();
+
+  // At the true poses (the keyframes), the contour error is near zero.
+  const CliResult eval = Run("evaluate " + project + " --source keyframes --json");
+  ASSERT_EQ(eval.code, 0) << eval.err;
+  const nlohmann::json e = nlohmann::json::parse(eval.out);
+  ASSERT_EQ(e["sequences"].size(), 1u);
+  const nlohmann::json& seq = e["sequences"][0];
+  EXPECT_EQ(seq["frames"], 2);
+  ASSERT_TRUE(seq["contour"].contains("parenchyma"));
+  EXPECT_LE(seq["contour"]["parenchyma"]["mean_px"]["max"].get<double>(), 0.5);
+  const CliResult text = Run("evaluate " + project + " --source keyframes");
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("parenchyma"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("translation error"), std::string::npos) << text.out;
+
+  // Add, list, delete.
+  const CliResult add = Run("contours add " + project + " --frame 3 --structure parenchyma --points '10,10;50,12;30,40' "
+                            "--author tester --json");
+  ASSERT_EQ(add.code, 0) << add.err;
+  const int64_t id = nlohmann::json::parse(add.out)["id"].get<int64_t>();
+  const CliResult list = Run("contours list " + project + " --frame 3 --json");
+  ASSERT_EQ(list.code, 0) << list.err;
+  const nlohmann::json l = nlohmann::json::parse(list.out);
+  ASSERT_EQ(l["contours"].size(), 1u);
+  EXPECT_EQ(l["contours"][0]["author"], "tester");
+  EXPECT_EQ(l["contours"][0]["points"].size(), 3u);
+  EXPECT_EQ(Run("contours delete " + project + " --id " + std::to_string(id)).code, 0);
+  EXPECT_EQ(nlohmann::json::parse(Run("contours list " + project + " --frame 3 --json").out)["contours"].size(), 0u);
+
+  // Refusals: exit 1 with a message, or 2 for usage.
+  const CliResult unknown = Run("contours add " + project + " --frame 3 --structure spleen --points '1,1;5,1;3,4'");
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_NE(unknown.err.find("unknown structure 'spleen'"), std::string::npos) << unknown.err;
+  const CliResult late = Run("contours add " + project + " --frame 99 --structure parenchyma --points '1,1;5,1;3,4'");
+  EXPECT_EQ(late.code, 1);
+  EXPECT_NE(late.err.find("beyond the end"), std::string::npos) << late.err;
+  EXPECT_EQ(Run("contours add " + project + " --frame 3 --structure parenchyma --points '1,1;x'").code, 1);
+  EXPECT_EQ(Run("contours add " + project + " --frame 3 --structure parenchyma").code, 2);
+  EXPECT_EQ(Run("contours delete " + project + " --id 9999").code, 1);
+  EXPECT_EQ(Run("evaluate " + project + " --source guesswork").code, 2);
+  EXPECT_EQ(Run("synth --out " + scratch_.File("x") + " --frames 4 --observed-contours").code, 2);
+}
+
+}  // namespace
