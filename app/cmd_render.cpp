@@ -1,9 +1,13 @@
+#include <cstdlib>
+#include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 
 #include "app/command.h"
 #include "app/progress.h"
 #include "labelling/review_render.h"
+#include "labelling/see_through_overlay.h"
 
 namespace twinlabel::app {
 namespace {
@@ -11,7 +15,9 @@ namespace {
 struct RenderArgs {
   std::string project, out, sequence, structures, mode = "both";
   int64_t first = 0, last = -1;
-  double opacity = 1.0;
+  std::string opacity = "1";
+  bool depth_only = false;
+  bool no_legend = false;
   bool json = false;
 };
 
@@ -20,7 +26,25 @@ int RunRender(const RenderArgs& a) {
   o.out_path = a.out;
   o.first = a.first;
   o.last = a.last;
-  o.style.opacity_scale = static_cast<float>(a.opacity);
+  // --opacity: a multiplier of every opacity (as before), or STRUCTURE=A,... per structure.
+  if (a.opacity.find('=') == std::string::npos) {
+    char* end = nullptr;
+    const double scale = std::strtod(a.opacity.c_str(), &end);
+    if (a.opacity.empty() || end != a.opacity.c_str() + a.opacity.size() || !(scale >= 0 && scale <= 1)) {
+      std::cerr << "twinlabel render: --opacity must be a multiplier from 0 to 1 or STRUCTURE=A,...\n";
+      return kExitUsage;
+    }
+    o.style.opacity_scale = static_cast<float>(scale);
+  } else {
+    StatusOr<std::map<std::string, float>> overrides = ParseOpacityOverrides(a.opacity);
+    if (!overrides.ok()) {
+      std::cerr << "twinlabel render: --opacity: " << overrides.status().message() << "\n";
+      return kExitUsage;
+    }
+    o.opacity = *overrides;
+  }
+  o.see_through = !a.depth_only;
+  o.legend = !a.no_legend;
   if (a.mode == "fill") o.style.contour = false;
   else if (a.mode == "contour") o.style.fill = false;
   else if (a.mode != "both") return Fail("--mode must be fill, contour or both");
@@ -55,7 +79,12 @@ void SetupRender(CLI::App& command, Runner& run) {
   command.add_option("--to", a->last, "last frame (inclusive)");
   command.add_option("--structures", a->structures, "comma-separated structure names (default: visible ones)");
   command.add_option("--mode", a->mode, "fill | contour | both")->capture_default_str();
-  command.add_option("--opacity", a->opacity, "opacity multiplier 0-1")->capture_default_str();
+  command.add_option("--opacity", a->opacity,
+                     "opacity multiplier 0-1, or per structure: STRUCTURE=A,... (A 0-1, replacing the twin's)")
+      ->capture_default_str();
+  command.add_flag("--depth-only", a->depth_only,
+                   "draw only what the depth test leaves (internal structures hidden by the parenchyma)");
+  command.add_flag("--no-legend", a->no_legend, "leave out the legend of structure colours and opacities");
   command.add_flag("--json", a->json, "print the summary as JSON");
   run = [a] { return RunRender(*a); };
 }

@@ -5,6 +5,7 @@
 
 #include "assets/image_standardisation.h"
 #include "assets/video_writer.h"
+#include "labelling/see_through_overlay.h"
 #include "labelling/sequence_context.h"
 
 namespace twinlabel {
@@ -24,6 +25,14 @@ StatusOr<ReviewRenderResult> RenderReviewVideo(const ProjectStore& store, const 
     if (i < 0) return Status::Error("the twin has no structure '" + name + "'");
     raster.structures.push_back(i);
   }
+  StatusOr<PatientTwin> display = TwinWithOpacities(ctx->twin, options.opacity);
+  if (!display.ok()) return display.status();
+  const std::vector<int> order = SeeThroughOrder(*display, raster.structures);
+  auto contours = store.ListObservedContours(sequence.id, options.first, last);
+  if (!contours.ok()) return contours.status();
+  std::map<int64_t, std::vector<ObservedContour>> contours_by_frame;
+  if (options.observed_contours)
+    for (ObservedContour& c : *contours) contours_by_frame[c.frame].push_back(std::move(c));
   auto keyframes = store.ListKeyframes(sequence.id);
   if (!keyframes.ok()) return keyframes.status();
   auto poses = store.ReadFramePoses(sequence.id, options.first, last);
@@ -62,8 +71,12 @@ StatusOr<ReviewRenderResult> RenderReviewVideo(const ProjectStore& store, const 
     std::vector<std::string> lines = {sequence.name + "  frame " + std::to_string(f) + " / " + std::to_string(n - 1)};
     const auto it = shown.find(f);
     if (it != shown.end()) {
-      RasterizeInto(pinhole, it->second.pose, ctx->twin, raster, &image);
-      CompositeOverlay(image, ctx->twin, options.style, bgr);
+      if (options.see_through) {
+        CompositeSeeThrough(pinhole, it->second.pose, *display, order, options.style, &image, bgr);
+      } else {
+        RasterizeInto(pinhole, it->second.pose, *display, raster, &image);
+        CompositeOverlay(image, *display, options.style, bgr);
+      }
       std::string line = it->second.source;
       const PoseQuality& q = it->second.quality;
       char buf[96];
@@ -80,6 +93,9 @@ StatusOr<ReviewRenderResult> RenderReviewVideo(const ProjectStore& store, const 
     } else {
       lines.push_back("no pose");
     }
+    if (auto c = contours_by_frame.find(f); c != contours_by_frame.end())
+      DrawObservedContours(c->second, ctx->camera, *display, bgr);
+    if (options.legend) DrawLegend(*display, order, bgr);
     std::string banner;
     for (const AnomalyRecord& a : *anomalies)
       if (a.review == ReviewState::kOpen && f >= a.first && f <= a.last) banner += (banner.empty() ? "FLAG: " : ", ") + a.type;

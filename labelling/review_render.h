@@ -1,6 +1,7 @@
 #pragma once
 // AR review video of a sequence: each frame undistorted, the twin overlay at that frame's pose burned in, with
 // frame number, provenance and quality, and a red banner on frames under open anomaly flags. H.264.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,13 @@ struct ReviewRenderOptions {
   int64_t last = -1;            // -1 = the last frame
   std::vector<std::string> structures;  // names to draw; empty = the visible ones
   OverlayStyle style;
+  // Each structure by its own silhouette, so internal ones show through the parenchyma (labelling/
+  // see_through_overlay.h); false: only what the depth test leaves (the overlay before issue 22).
+  bool see_through = true;
+  // Opacity per structure name (0-1), replacing the twin's; multiplied by style.opacity_scale like the twin's.
+  std::map<std::string, float> opacity;
+  bool observed_contours = true;  // draw the frame's observed contours
+  bool legend = true;             // structure colours and opacities at the bottom right
   int crf = 20;
   bool Check() const { return !out_path.empty() && first >= 0 && (last < 0 || last >= first) && crf >= 0 && crf <= 51; }
 };
