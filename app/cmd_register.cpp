@@ -6,6 +6,7 @@
 #include "app/command.h"
 #include "app/register_io.h"
 #include "app/register_learned.h"
+#include "app/register_contours.h"
 #include "app/register_snap.h"
 #include "app/register_stereo.h"
 #include "tracking/global_registration.h"
@@ -400,8 +401,11 @@ void SetupRegister(CLI::App& command, Runner& run) {
   auto snap_run = std::make_shared<std::function<int()>>();
   CLI::App* snap = SetupRegisterSnap(command, snap_run.get());
 
+  auto contours_run = std::make_shared<std::function<int()>>();
+  CLI::App* contours = SetupRegisterContours(command, contours_run.get());
+
   run = [a, g, l, c, al, icp, global, landmarks, canonical, align, learned, learned_run, stereo, stereo_run, snap,
-         snap_run]() {
+         snap_run, contours, contours_run]() {
     if (icp->parsed()) return RunIcp(*a);
     if (canonical->parsed()) return RunCanonical(*c);
     if (align->parsed()) return RunAlign(*al);
@@ -410,7 +414,8 @@ void SetupRegister(CLI::App& command, Runner& run) {
     if (landmarks->parsed()) return RunLandmarks(*l);
     if (stereo->parsed()) return (*stereo_run)();
     if (snap->parsed()) return (*snap_run)();
-    return Fail("choose a registration: icp, global, canonical, align, stereo, landmarks, learned, snap");
+    if (contours->parsed()) return (*contours_run)();
+    return Fail("choose a registration: icp, global, canonical, align, stereo, landmarks, learned, snap, contours");
   };
 }
 

@@ -26,7 +26,7 @@ const CommandEntry kCommands[] = {
     {"poses", "Export poses as pose-track JSON", SetupPoses},
     {"export", "Export a labelled dataset (regression, BOP, CSV)", SetupExport},
     {"render", "Render an AR review video", SetupRender},
-    {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned", SetupRegister},
+    {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned, snap, contours", SetupRegister},
     {"calibrate", "Calibrate a camera or stereo rig from board images or video", SetupCalibrate},
 };
 

@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/rigid3.h"
+#include "labelling/project_store.h"
 #include "tests/app/cli_test_util.h"
 
 namespace {
@@ -67,6 +70,40 @@ TEST_F(ContoursCli, SynthContoursEvaluateAndEdits) {
   EXPECT_EQ(Run("contours delete " + project + " --id 9999").code, 1);
   EXPECT_EQ(Run("evaluate " + project + " --source guesswork").code, 2);
   EXPECT_EQ(Run("synth --out " + scratch_.File("x") + " --frames 4 --observed-contours").code, 2);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(ContoursCli, RegisterContoursMovesAnOffsetStartBackOntoTheObservedContours) {
+  const std::string dir = scratch_.File("scene");
+  ASSERT_EQ(Run("synth --out " + dir + " --frames 4 --size 256x192 --keyframe-every 3 --observed-contours").code, 0);
+  const std::string project = (fs::path(dir) / "project.twinlabel").string();
+  twinlabel::Rigid3 truth;
+  {
+    auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
+    ASSERT_TRUE(store.ok());
+    auto k = (*store)->GetKeyframe((*store)->FindSequence("")->id, 0);
+    ASSERT_TRUE(k.ok() && k->has_value());
+    truth = (*k)->cam_from_twin;
+  }
+  twinlabel::Rigid3 start = truth;
+  start.translation += Eigen::Vector3d(3.0, -2.0, 0.0);
+  const auto r = start.RotationRowMajor();
+  const nlohmann::json init = {{"R", std::vector<double>(r.begin(), r.end())},
+                               {"t", {start.translation.x(), start.translation.y(), start.translation.z()}}};
+  const std::string init_path = scratch_.File("init.json");
+  std::ofstream(init_path) << init.dump();
+  const CliResult reg = Run("register contours " + project + " --frame 0 --init " + init_path + " --json");
+  ASSERT_EQ(reg.code, 0) << reg.err;
+  const nlohmann::json doc = nlohmann::json::parse(reg.out);
+  EXPECT_GT(doc["contour_mean_px_before"].get<double>(), 2.0);
+  EXPECT_LT(doc["contour_mean_px"].get<double>(), 0.5);
+  const Eigen::Vector3d t(doc["t"][0].get<double>(), doc["t"][1].get<double>(), doc["t"][2].get<double>());
+  EXPECT_LT((t - truth.translation).norm(), 1.0);
+  EXPECT_EQ(Run("register contours " + project + " --frame 1").code, 1);  // no contour on frame 1
+  EXPECT_EQ(Run("register contours " + project + " --frame 0 --structures spleen").code, 1);
 }
 
 }  // namespace
