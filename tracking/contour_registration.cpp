@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 
 namespace twinlabel {
 namespace {
@@ -104,10 +105,22 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
       for (OutlinePolyline& l : *outline)
         for (Eigen::Vector2d& q : l.points)
           if (camera.HasDistortion()) q = camera.UndistortPixel(q);
+      // Pixels near the outline, so that only the vertices projecting there are measured exactly.
+      cv::Mat near_outline(pinhole.height, pinhole.width, CV_8U, cv::Scalar(0));
+      const int thickness = 2 * static_cast<int>(std::ceil(options.rim_px)) + 3;
+      for (const OutlinePolyline& l : *outline) {
+        std::vector<cv::Point> line;
+        for (const Eigen::Vector2d& q : l.points)
+          if (q.allFinite()) line.emplace_back(static_cast<int>(std::lround(q.x())), static_cast<int>(std::lround(q.y())));
+        if (line.size() >= 2) cv::polylines(near_outline, line, true, cv::Scalar(255), thickness);
+      }
       for (const Eigen::Vector3f& v : twin.structures[static_cast<size_t>(p.structure)].mesh.positions) {
         const Eigen::Vector3d x = pose * v.cast<double>();
         if (x.z() <= 1.0) continue;
         const Eigen::Vector2d u = pinhole.ProjectPinhole(x);
+        const int px = static_cast<int>(std::lround(u.x())), py = static_cast<int>(std::lround(u.y()));
+        if (px < 0 || py < 0 || px >= near_outline.cols || py >= near_outline.rows || !near_outline.at<uint8_t>(py, px))
+          continue;
         const Nearest own = NearestOnOutline(u, *outline);
         if (own.distance > options.rim_px) continue;
         // The vertex stands for the outline point next to it (a vertex up to rim_px inside the outline would

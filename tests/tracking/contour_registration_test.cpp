@@ -5,8 +5,13 @@
 
 #include <Eigen/Geometry>
 #include <cstdio>
+#include <random>
 
+#include "assets/synth_render.h"
+#include "assets/synth_scene.h"
 #include "core/mesh_primitives.h"
+#include "tracking/contour_snap.h"
+#include "tracking/registration_metrics.h"
 #include "tests/tracking/tracking_scene.h"
 
 namespace twinlabel {
@@ -82,6 +87,73 @@ TEST(ContourRegistration, FromFiveMmAndFiveDegreesOffItEndsWithinOneAndAHalfMm) 
   }
   EXPECT_FALSE(RegisterToContours(camera, twin, truth, {{"spleen", observed[0].points_px, true}}).ok());
   EXPECT_FALSE(RegisterToContours(camera, twin, truth, {}).ok());
+}
+
+// On the synthetic kidney scene, from the contour snap test's 5 mm / 5 deg starts: the alignment to the organ's and
+// the exophytic tumour's observed outlines against the snap of the silhouette to the image's edges. The observed
+// outlines here are exact (rendered at the true pose): a favourable case for the contours.
+TEST(ContourRegistration, BeatsTheSilhouetteSnapOnTheSyntheticKidney) {
+  SynthSceneOptions so;
+  so.num_frames = 21;
+  so.seed = 5;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const PatientTwin& twin = scene.kidney.twin;
+  const TriangleMesh& kidney = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
+  const int frame = 20;
+  const SynthFrame image = renderer.Render(frame);
+  const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+  ContourMetricsOptions fine;
+  fine.supersample = 8;
+  std::vector<StructureContour> observed;
+  for (const char* name : {"parenchyma", "tumour_exophytic"}) {
+    auto outline = ProjectStructureOutline(scene.camera, twin, twin.FindName(name), truth, fine);
+    ASSERT_TRUE(outline.ok() && !outline->empty()) << name;
+    observed.push_back({name, (*outline)[0].points, true});
+  }
+  struct Start {
+    double deg;
+    Eigen::Vector3d axis, t_mm;
+  };
+  // Two of the snap test's four starts (all four, 640x512: snap 1.33-1.44 mm, contours 0.00 mm).
+  const Start starts[] = {{5, {1, 0, 0}, {5, 0, 0}}, {5, {1, -1, 0}, {3, 4, 0}}};
+  double snap_sum = 0, contour_sum = 0;
+  for (const Start& st : starts) {
+    const Rigid3 init =
+        truth * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(st.deg * M_PI / 180, st.axis.normalized())), st.t_mm);
+    auto snap = SnapContour(image.bgr, scene.camera, twin, init);
+    ASSERT_TRUE(snap.ok()) << snap.status().message();
+    auto aligned = RegisterToContours(scene.camera, twin, init, observed);
+    ASSERT_TRUE(aligned.ok()) << aligned.status().message();
+    const double before = MeanVertexError(kidney, init, truth);
+    const double by_snap = MeanVertexError(kidney, snap->cam_from_twin, truth);
+    const double by_contours = MeanVertexError(kidney, aligned->cam_from_twin, truth);
+    std::printf("[ contours vs snap ] mean vertex error %.2f mm -> snap %.2f mm, contours %.2f mm (%.2f -> %.2f px)\n",
+                before, by_snap, by_contours, aligned->mean_px_before, aligned->mean_px);
+    EXPECT_LE(by_contours, 1.5);
+    snap_sum += by_snap;
+    contour_sum += by_contours;
+  }
+  EXPECT_LT(contour_sum, snap_sum);
+
+  // Clicked contours are not exact: a point every 3 px with 1 px of noise each still ends within the goal.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<StructureContour> clicked;
+  for (const StructureContour& c : observed) {
+    StructureContour k{c.structure, {}, true};
+    for (const Eigen::Vector2d& p : c.points_px)
+      if (k.points_px.empty() || (p - k.points_px.back()).norm() >= 3.0) k.points_px.push_back(p);
+    for (Eigen::Vector2d& p : k.points_px) p += Eigen::Vector2d(noise(rng), noise(rng));
+    clicked.push_back(std::move(k));
+  }
+  const Rigid3 init = truth * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(5 * M_PI / 180, Eigen::Vector3d::UnitX())),
+                                     Eigen::Vector3d(5, 0, 0));
+  auto noisy = RegisterToContours(scene.camera, twin, init, clicked);
+  ASSERT_TRUE(noisy.ok()) << noisy.status().message();
+  const double by_noisy = MeanVertexError(kidney, noisy->cam_from_twin, truth);
+  std::printf("[ contours, 1 px noise ] mean vertex error %.2f mm\n", by_noisy);
+  EXPECT_LE(by_noisy, 1.5);
 }
 
 }  // namespace
