@@ -8,6 +8,7 @@
 #include "assets/bop_format.h"
 #include "labelling/project_store.h"
 #include "labelling/sequence_context.h"
+#include "tracking/contour_metrics.h"
 #include "tracking/pose_network_batch.h"
 
 namespace twinlabel::app {
@@ -82,6 +83,14 @@ int RunLearned(const LearnedArgs& a) {
   auto batch = RunPoseNetworkBatch(*network, *ctx->video, ctx->camera, ctx->twin, *frames, *labels);
   if (!batch.ok()) return Fail(batch.status().WithContext("sequence " + sequence->name));
 
+  // The contour alignment error of each predicted pose against the frame's observed contours.
+  auto observed = (*store)->ListObservedContours(sequence->id);
+  if (!observed.ok()) return Fail(observed.status());
+  std::map<int64_t, std::vector<ObservedContour>> contours_by_frame;
+  for (ObservedContour& c : *observed) contours_by_frame[c.frame].push_back(std::move(c));
+  double contour_px_sum = 0, contour_mm_sum = 0;
+  int64_t contours_measured = 0;
+
   nlohmann::json out_frames = nlohmann::json::array();
   std::vector<FramePose> poses;
   std::vector<Bop19Result> bop_rows;
@@ -95,6 +104,22 @@ int RunLearned(const LearnedArgs& a) {
       j["translation_error_mm"] = r.error->translation_mm;
       j["rotation_error_deg"] = r.error->rotation_deg;
       j["label_source"] = r.label_source;
+    }
+    if (auto it = contours_by_frame.find(r.frame); it != contours_by_frame.end()) {
+      nlohmann::json list = nlohmann::json::array();
+      for (const ObservedContour& c : it->second) {
+        auto e = ContourAlignmentError(ctx->camera, ctx->twin, c.structure, r.cam_from_twin, c.points_px, c.closed);
+        if (!e.ok()) {
+          list.push_back({{"id", c.id}, {"structure", c.structure}, {"problem", e.status().message()}});
+          continue;
+        }
+        list.push_back({{"id", c.id}, {"structure", c.structure}, {"mean_px", e->mean_px},
+                        {"hausdorff_px", e->hausdorff_px}, {"mean_mm", e->mean_mm}});
+        contour_px_sum += e->mean_px;
+        contour_mm_sum += e->mean_mm;
+        ++contours_measured;
+      }
+      j["contour_error"] = list;
     }
     out_frames.push_back(j);
     FramePose fp;
@@ -134,6 +159,11 @@ int RunLearned(const LearnedArgs& a) {
     doc["mean_vertex_error_mm"] = mean_error.vertex_mm;
     doc["mean_translation_error_mm"] = mean_error.translation_mm;
     doc["mean_rotation_error_deg"] = mean_error.rotation_deg;
+  }
+  if (contours_measured > 0) {
+    doc["contours_measured"] = contours_measured;
+    doc["mean_contour_error_px"] = contour_px_sum / static_cast<double>(contours_measured);
+    doc["mean_contour_error_mm"] = contour_mm_sum / static_cast<double>(contours_measured);
   }
   doc["frames"] = out_frames;
   if (a.json) {

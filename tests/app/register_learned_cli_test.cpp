@@ -21,7 +21,7 @@ TEST(RegisterLearnedCli, PredictsPosesNearTheLabelsAndWritesThem) {
   TestDir dir("register_learned");
   const std::string scene = dir.File("scene");
   auto synth = RunTwinlabel("synth --out '" + scene + "' --preset fast --frames 61 --size 192x160 --seed 505 "
-                            "--keyframe-every 10 --threads 1",
+                            "--keyframe-every 10 --observed-contours --threads 1",
                             dir.path());
   ASSERT_EQ(synth.code, 0) << synth.err;
   const std::string project = "'" + scene + "/project.twinlabel'";
@@ -40,6 +40,11 @@ TEST(RegisterLearnedCli, PredictsPosesNearTheLabelsAndWritesThem) {
   }
   // A loose bound: the mean-pose baseline on these scenes is about 30-40 mm (see tools/train/README.md).
   EXPECT_LT(doc.at("mean_vertex_error_mm").get<double>(), 25.0);
+  // The keyframes carry observed contours: each prediction's contour alignment error is reported.
+  ASSERT_TRUE(doc.contains("mean_contour_error_px")) << r.out;
+  EXPECT_GT(doc.at("contours_measured").get<int>(), 3);
+  EXPECT_GT(doc.at("mean_contour_error_px").get<double>(), 0.0);
+  EXPECT_TRUE(doc.at("frames")[0].contains("contour_error"));
 
   auto w = RunTwinlabel("register learned " + project + " --model '" + kModel + "' --frames 5,15 --write --json",
                         dir.path());
