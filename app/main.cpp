@@ -18,13 +18,15 @@ const CommandEntry kCommands[] = {
     {"calib", "Replace a sequence's calibration (calib set)", SetupCalib},
     {"twin", "Guess an editable twin description from meshes (twin init)", SetupTwin},
     {"keyframes", "Manage keyframes (import from pose-track JSON)", SetupKeyframes},
+    {"contours", "Observed contours of frames (add, list, delete)", SetupContours},
+    {"evaluate", "Per-sequence pose and contour errors against the labels and observed contours", SetupEvaluate},
     {"track", "Propagate keyframe poses to every frame", SetupTrack},
     {"check", "Run anomaly detection and store the flags", SetupCheck},
     {"review", "List anomaly flags, or accept / fix / exclude / re-open them", SetupReview},
     {"poses", "Export poses as pose-track JSON", SetupPoses},
     {"export", "Export a labelled dataset (regression, BOP, CSV)", SetupExport},
     {"render", "Render an AR review video", SetupRender},
-    {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned", SetupRegister},
+    {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned, snap, contours", SetupRegister},
     {"calibrate", "Calibrate a camera or stereo rig from board images or video", SetupCalibrate},
 };
 
