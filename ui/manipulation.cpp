@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "ui/twin_view.h"
+
 namespace twinlabel::ui {
 
 double ModifierScale(bool shift, bool ctrl) {
@@ -140,17 +142,10 @@ std::optional<TwinHit> PickTwin(const PatientTwin& twin, const Rigid3& cam_from_
 }
 
 Rigid3 FitView(const PatientTwin& twin, const Rigid3& cam_from_twin, const CameraModel& camera, double fill) {
-  const BoundingBox box = twin.Bounds();
-  if (box.Empty()) return cam_from_twin;
-  const double radius = std::max(0.5 * box.Diagonal(), 1e-3);
-  const double f = std::min(camera.fx, camera.fy);
-  const double side = std::min(camera.width, camera.height);
-  const double depth = std::max(2.0 * radius, f * 2.0 * radius / (std::clamp(fill, 0.05, 1.0) * side));
-  // Put the box centre on the optical axis through the image centre at that depth.
-  const Eigen::Vector3d center_cam(((camera.width - 1) * 0.5 - camera.cx) / camera.fx * depth,
-                                   ((camera.height - 1) * 0.5 - camera.cy) / camera.fy * depth, depth);
-  const Eigen::Vector3d t = center_cam - cam_from_twin.rotation * box.Center();
-  return Rigid3(cam_from_twin.rotation, t);
+  FitTwinOptions options;
+  options.fill = std::clamp(fill, 0.05, 1.0);
+  auto fit = FitTwin(twin, cam_from_twin.rotation, camera, options);
+  return fit.ok() ? fit->cam_from_twin : cam_from_twin;
 }
 
 }  // namespace twinlabel::ui

@@ -61,8 +61,9 @@ struct TwinHit {
 std::optional<TwinHit> PickTwin(const PatientTwin& twin, const Rigid3& cam_from_twin, const CameraModel& camera,
                                 const Eigen::Vector2d& pixel);
 
-// A pose that shows the whole twin centred in the image, keeping the current rotation: the twin's bounding sphere
-// fills `fill` (0-1) of the smaller image side.
+// A pose that shows the whole twin centred in the image, keeping the current rotation: the projected bounding box
+// of all (visible) structures is centred on the image centre and spans `fill` (0-1) of the image along its
+// limiting side (FitTwin of ui/twin_view.h; the pose is returned unchanged for a twin without vertices).
 Rigid3 FitView(const PatientTwin& twin, const Rigid3& cam_from_twin, const CameraModel& camera, double fill = 0.6);
 
 }  // namespace twinlabel::ui
