@@ -6,6 +6,7 @@
 
 #include "ui/manipulation.h"
 #include "ui/panels.h"
+#include "ui/twin_view_actions.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -73,8 +74,10 @@ void DrawPosePanel(AppState& app) {
     else if (s.twin()) app.Report(s.SetPose(FitView(*s.twin(), Rigid3(), s.camera().WithoutDistortion(), 0.5), "reset pose"));
   }
   ImGui::SameLine();
-  if (ImGui::Button("Fit twin") && s.twin())
-    app.Report(s.SetPose(FitView(*s.twin(), pose, s.camera().WithoutDistortion(), 0.5), "fit twin"));
+  if (ImGui::Button("Fit twin") && s.twin()) FitTwinInView(app);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("centre all visible structures at half the image, keeping the rotation (Shift+F); "
+                      "anatomical views: View menu, Shift+1..6");
   const auto prev = s.PrevKeyframe(s.frame()), next = s.NextKeyframe(s.frame());
   ImGui::BeginDisabled(!prev);
   if (ImGui::Button("Copy prev keyframe") && prev)

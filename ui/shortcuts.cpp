@@ -5,6 +5,7 @@
 #include "ui/manipulation.h"
 #include "ui/navigation.h"
 #include "ui/panels.h"
+#include "ui/twin_view_actions.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -27,6 +28,23 @@ void Nudges(AppState& app) {
   for (const Move& m : turns)
     if (Pressed(m.key))
       app.Report(s.SetPose(NudgeRotation(s.pose(), m.delta, scale * M_PI / 180.0, pivot), "nudge rotation"));
+}
+
+// View presets: Shift+1..6, and Blender's numpad keys (1 front, 3 side, 7 top; Ctrl for the opposite side).
+void ViewKeys(AppState& app, bool ctrl, bool shift) {
+  if (!ctrl && shift) {
+    for (int p = 0; p < kNumViewPresets; ++p)
+      if (Pressed(GLFW_KEY_1 + p, false)) ApplyViewPreset(app, static_cast<ViewPreset>(p));
+    if (Pressed(GLFW_KEY_F, false)) FitTwinInView(app);
+  }
+  if (shift) return;
+  const struct { int key; ViewPreset plain, with_ctrl; } numpad[] = {
+      {GLFW_KEY_KP_1, ViewPreset::kAnterior, ViewPreset::kPosterior},
+      {GLFW_KEY_KP_3, ViewPreset::kLateral, ViewPreset::kMedial},
+      {GLFW_KEY_KP_7, ViewPreset::kSuperior, ViewPreset::kInferior}};
+  for (const auto& n : numpad)
+    if (Pressed(n.key, false)) ApplyViewPreset(app, ctrl ? n.with_ctrl : n.plain);
+  if (!ctrl && Pressed(GLFW_KEY_KP_DECIMAL, false)) FitTwinInView(app);
 }
 
 }  // namespace
@@ -59,6 +77,7 @@ void HandleShortcuts(AppState& app) {
     Nudges(app);
     return;
   }
+  ViewKeys(app, ctrl, shift);
   if (ctrl) return;
   const int64_t f = s.frame();
   if (Pressed(GLFW_KEY_SPACE, false)) {
@@ -82,10 +101,10 @@ void HandleShortcuts(AppState& app) {
   }
   if (Pressed(GLFW_KEY_N)) Navigate(app, NavTarget::kFlag, !shift);
   if (Pressed(GLFW_KEY_G)) Navigate(app, NavTarget::kGap, !shift);
-  if (Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
+  if (!shift && Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
   if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;
   for (int i = 0; i < 9; ++i) {
-    if (!Pressed(GLFW_KEY_1 + i, false) || i >= static_cast<int>(app.styles.size())) continue;
+    if (shift || !Pressed(GLFW_KEY_1 + i, false) || i >= static_cast<int>(app.styles.size())) continue;
     app.styles[i].visible = !app.styles[i].visible;
     if (PatientTwin* twin = s.mutable_twin()) twin->structures[i].visible = app.styles[i].visible;
   }

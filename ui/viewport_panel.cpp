@@ -13,6 +13,7 @@
 #include "ui/registration_preview.h"
 #include "ui/view_crop.h"
 #include "ui/residual_colors.h"
+#include "ui/twin_view.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -235,36 +236,44 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
   }
 
   const Eigen::Vector3d centroid = session.twin_centroid();
-  const Eigen::Vector3d centroid_cam = session.pose() * centroid;
-  // Begin a gesture.
+  // Begin a gesture: left drag rotates, Ctrl+left drag rolls about the viewing ray (as VTK / ParaView's trackball
+  // "spin"), right drag translates; rotation and roll turn about the twin point under the press.
   if (hovered && drag.kind == DragState::Kind::kNone &&
       (ImGui::IsMouseClicked(ImGuiMouseButton_Left) || ImGui::IsMouseClicked(ImGuiMouseButton_Right))) {
-    drag.kind = ImGui::IsMouseClicked(ImGuiMouseButton_Left) ? DragState::Kind::kRotate : DragState::Kind::kTranslate;
+    const bool left = ImGui::IsMouseClicked(ImGuiMouseButton_Left);
+    drag.kind = !left ? DragState::Kind::kTranslate : io.KeyCtrl ? DragState::Kind::kRoll : DragState::Kind::kRotate;
     drag.start_x = io.MousePos.x;
     drag.start_y = io.MousePos.y;
     drag.start_pose = session.pose();
     auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px);
     drag.grabbed_in_twin = hit ? hit->point_in_twin : centroid;
     drag.grabbed_px = pinhole.ProjectPinhole(session.pose() * drag.grabbed_in_twin);
+    const ImageBox box = ProjectedBox(TwinViewPoints(*twin, 4000), session.pose(), pinhole);
+    const double diameter = box.valid ? box.Size().maxCoeff() : 0.0;
+    drag.radians_per_px = RotationDegreesPerPixel(diameter) * M_PI / 180.0;
     session.BeginPoseEdit();
   }
-  if (drag.kind == DragState::Kind::kRotate || drag.kind == DragState::Kind::kTranslate) {
-    const bool left = drag.kind == DragState::Kind::kRotate;
+  if (drag.kind == DragState::Kind::kRotate || drag.kind == DragState::Kind::kRoll ||
+      drag.kind == DragState::Kind::kTranslate) {
+    const bool left = drag.kind != DragState::Kind::kTranslate;
     const Eigen::Vector2d start_px =
         PinholePixel(app, PixelFromScreen(v, origin, ImVec2(drag.start_x, drag.start_y)));
-    if (left) {
-      const Eigen::Vector2d center_px = pinhole.ProjectPinhole(drag.start_pose * centroid);
-      const double radius_px =
-          std::max(40.0, pinhole.fx * 0.5 * twin->Bounds().Diagonal() / std::max(centroid_cam.z(), 1.0));
-      const Eigen::Quaterniond q = ArcballRotation(start_px, mouse_px, center_px, radius_px, scale);
-      session.UpdatePoseEdit(RotateAboutPivot(drag.start_pose, q, centroid));
+    const double fine = io.KeyShift ? 0.1 : 1.0;
+    if (drag.kind == DragState::Kind::kRotate) {
+      const Eigen::Quaterniond q = DragRotation(mouse_px - start_px, drag.radians_per_px * fine);
+      session.UpdatePoseEdit(RotateAboutPivot(drag.start_pose, q, drag.grabbed_in_twin));
+    } else if (drag.kind == DragState::Kind::kRoll) {
+      const double angle = RollAngle(drag.grabbed_px, start_px, mouse_px, drag.radians_per_px);
+      session.UpdatePoseEdit(RollAboutPivot(drag.start_pose, fine * angle, drag.grabbed_in_twin));
     } else {
       const Eigen::Vector2d target = drag.grabbed_px + scale * (mouse_px - start_px);
       session.UpdatePoseEdit(TranslateInImagePlane(drag.start_pose, pinhole, drag.grabbed_in_twin, target));
     }
     if (!ImGui::IsMouseDown(left ? ImGuiMouseButton_Left : ImGuiMouseButton_Right)) {
+      const char* label = drag.kind == DragState::Kind::kRotate ? "rotate twin"
+                          : drag.kind == DragState::Kind::kRoll ? "roll twin" : "move twin";
       drag.kind = DragState::Kind::kNone;
-      app.Report(session.EndPoseEdit(left ? "rotate twin" : "move twin"));
+      app.Report(session.EndPoseEdit(label));
     }
   }
   // Wheel: along the viewing ray through the surface point under the cursor (else the centroid); a burst of wheel

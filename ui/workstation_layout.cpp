@@ -10,6 +10,7 @@
 #include "ui/panels.h"
 #include "ui/recent_projects.h"
 #include "ui/shape_panel.h"
+#include "ui/twin_view_actions.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -79,6 +80,9 @@ void DrawMenuBar(AppState& app) {
       app.view.fit_pending = false;
       app.view.auto_fit = false;
     }
+    ImGui::Separator();
+    ImGui::TextDisabled("Twin view");
+    DrawTwinViewMenu(app);
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("Help")) {
