@@ -61,11 +61,12 @@ key Right Right Right
 key shift+Right
 key Left
 key Right
-# Drag to rotate: left button from the twin's centre, 120 px right and 48 px down, in small steps.
+# Drag to rotate: left button from the twin's centre, 48 px right and 24 px down, in small steps (a drag across the
+# twin turns it ~180 degrees, so this is a turn of some 20-30 degrees).
 SX=$((X + DRAG_X)); SY=$((Y + DRAG_Y))
 xdotool mousemove "$SX" "$SY"
 xdotool mousedown 1
-for i in $(seq 1 12); do xdotool mousemove $((SX + i * 10)) $((SY + i * 4)); done
+for i in $(seq 1 12); do xdotool mousemove $((SX + i * 4)) $((SY + i * 2)); done
 xdotool mouseup 1
 xdotool mousemove $((X + 5)) $((Y + HEIGHT - 5))  # off the viewport
 key k

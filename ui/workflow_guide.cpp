@@ -24,7 +24,8 @@ void DrawWorkflowGuide(AppState& app) {
       {"2. Twin", "describe the twin's meshes, then add the sequence with its video, calibration and twin: "
                   "Project > Sequences",
        "twinlabel twin init MESHES --out T.twin.json; twinlabel new PROJECT --video V --calib C --twin T"},
-      {"3. Keyframes", "align the twin by hand (drag, wheel, Alt+keys) or with Align > Landmarks / Register / "
+      {"3. Keyframes", "bring the twin into view (View > Fit twin, Shift+F; anatomical views Shift+1..6), align it "
+                       "by hand (drag, Ctrl+drag rolls, wheel, Alt+keys) or with Align > Landmarks / Register / "
                        "Learned, then K; S walks the suggested frames",
        "twinlabel keyframes import PROJECT --poses P.json (keyframes from elsewhere)"},
       {"4. Track", "propagate between keyframes: Project > Jobs > Track sequence, or from a shell beside the GUI",
