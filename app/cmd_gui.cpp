@@ -16,6 +16,9 @@ void SetupGui(CLI::App& command, Runner& run) {
   command.add_option("--screenshot", options->screenshot_path, "save the last frame as PNG on exit");
   command.add_flag("--no-vsync{false}", options->vsync, "do not wait for vertical sync");
   command.add_flag("--hide-overlay{false}", options->show_overlay, "start with the twin overlay hidden");
+  command.add_option("--script", options->script_path,
+                     "play a script of input events (keys, clicks, drags, waits for frames or jobs; see "
+                     "ui/input_script.h), then quit");
   run = [options, size]() {
     int w = 0, h = 0;
     if (std::sscanf(size->c_str(), "%dx%d", &w, &h) != 2 || w < 320 || h < 240)

@@ -21,6 +21,8 @@ class GlfwInput {
   void DeliverFrame();
   void ApplyMouse() const;
   size_t pending() const { return pending_.size(); }
+  // Queues an event as if the window had sent it (scripted input, ui/input_script.h).
+  void Inject(const InputEvent& e) { Push(e); }
 
  private:
   static GlfwInput* active_;

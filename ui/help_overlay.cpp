@@ -29,6 +29,7 @@ void DrawHelpOverlay(AppState& app) {
       {"N / Shift+N", "next / previous open anomaly flag (Review section)"},
       {"G / Shift+G", "next / previous tracking gap (frames left without a pose)"},
       {"K", "toggle a keyframe at this frame with the current pose"},
+      {"Ctrl+T", "track the sequence in the background (Project > Jobs)"},
       {"Ctrl+Z / Ctrl+Shift+Z", "undo / redo (a whole drag is one step)"},
       {"F", "fit the image in the viewport"},
       {"1 - 9", "show / hide structure 1 - 9"},

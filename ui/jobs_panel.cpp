@@ -12,7 +12,7 @@ void StartButtons(AppState& app) {
   if (!app.session) return;
   const bool tracking = JobRunning(app, "track");
   ImGui::BeginDisabled(tracking || app.session->keyframes().empty());
-  if (ImGui::Button("Track sequence")) StartTrackJob(app, /*force=*/false);
+  if (ImGui::Button("Track sequence (Ctrl+T)")) StartTrackJob(app, /*force=*/false);
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
     ImGui::SetTooltip("propagate the keyframe poses to every frame (intervals whose keyframes changed)");
   ImGui::SameLine();

@@ -2,6 +2,7 @@
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 
+#include "ui/background_jobs.h"
 #include "ui/manipulation.h"
 #include "ui/navigation.h"
 #include "ui/panels.h"
@@ -73,6 +74,7 @@ void HandleShortcuts(AppState& app) {
   }
   if (ctrl && Pressed(GLFW_KEY_Y)) app.Report(s.Redo());
   if (ctrl && Pressed(GLFW_KEY_G, false)) app.show_goto = true;
+  if (ctrl && !shift && Pressed(GLFW_KEY_T, false)) StartTrackJob(app, /*force=*/false);
   if (alt) {
     Nudges(app);
     return;

@@ -19,6 +19,7 @@
 #include "ui/background_jobs.h"
 #include "ui/gl_program.h"
 #include "ui/glfw_input.h"
+#include "ui/input_script.h"
 #include "ui/learned_preview.h"
 #include "ui/panels.h"
 #include "ui/layout_settings.h"
@@ -158,6 +159,15 @@ void SaveUiStateOnExit(AppState& app) {
 }  // namespace
 
 int RunWorkstation(const WorkstationOptions& options) {
+  std::unique_ptr<ScriptPlayer> script;
+  if (!options.script_path.empty()) {
+    auto commands = LoadInputScript(options.script_path);
+    if (!commands.ok()) {
+      std::fprintf(stderr, "twinlabel: %s\n", commands.status().message().c_str());
+      return 2;
+    }
+    script = std::make_unique<ScriptPlayer>(std::move(commands).value());
+  }
   glfwSetErrorCallback([](int code, const char* text) { std::fprintf(stderr, "glfw %d: %s\n", code, text); });
   if (!glfwInit()) {
     std::fprintf(stderr, "twinlabel: cannot open a window (no display? try xvfb-run)\n");
@@ -216,6 +226,15 @@ int RunWorkstation(const WorkstationOptions& options) {
       PollOutsideChanges(app);
       AdvancePlayback(app, dt);
       HandleFinishedJobs(app);
+      if (script) {
+        bool jobs_busy = false;
+        for (const BackgroundJob& j : app.jobs) jobs_busy |= !j.finish_handled;
+        for (const InputEvent& e : script->Next(input.pending() == 0, jobs_busy)) input.Inject(e);
+        if (script->done()) {
+          Log().info("input script played ({} frames)", frame_number);
+          app.quit_requested = true;  // this frame is still drawn (and saved as the screenshot)
+        }
+      }
       PumpDecoder(app);
       PumpLearnedPreview(app);
       input.DeliverFrame();

@@ -19,9 +19,13 @@ struct WorkstationOptions {
   bool force_overlay_render = false;
   // Benchmarks: where to write per-frame times (ms), one per line (empty: nowhere).
   std::string frame_times_path;
+  // GUI tests: a script of input events fed through the window's input queue (ui/input_script.h); the window
+  // quits when it has played. Empty: none.
+  std::string script_path;
 };
 
-// Runs the window until it is closed; returns a process exit code (1 when no window can be opened).
+// Runs the window until it is closed; returns a process exit code (1 when no window can be opened, 2 when the
+// input script cannot be read or parsed).
 int RunWorkstation(const WorkstationOptions& options);
 
 }  // namespace twinlabel::ui
