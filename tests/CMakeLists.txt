@@ -21,4 +21,10 @@ if(TWINLABEL_BUILD_GUI AND TWINLABEL_GUI_SMOKE AND TARGET twinlabel)
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_smoke.sh $<TARGET_FILE:twinlabel> ${PROJECT_BINARY_DIR}/gui_smoke)
   set_tests_properties(twinlabel_gui_smoke PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
                        ENVIRONMENT "TWINLABEL_SMOKE_OWN_XVFB=1")
+  # The same workstation driven by a script of input events (twinlabel gui --script): a labelling pass (preset
+  # view, keyframes, track, export) checked in the project afterwards (scripts/gui_script_test.sh).
+  add_test(NAME twinlabel_gui_script
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_script_test.sh $<TARGET_FILE:twinlabel>
+                   ${PROJECT_BINARY_DIR}/gui_script)
+  set_tests_properties(twinlabel_gui_script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# A short labelling pass driven by a script of input events (twinlabel gui --script, ui/input_script.h) under Xvfb:
+# on a synthetic scene without keyframes, Shift+1 turns the twin to its anterior view and fits it, K sets keyframes
+# at the first and last frame, Ctrl+T tracks, the script waits for the job, quits; then the project must hold the
+# two keyframes with the anterior rotation, tracked poses between them, an audit trail by the script's author, and
+# `twinlabel export --format csv` must write the labelled frames. Nothing here waits on wall-clock time.
+# Usage: gui_script_test.sh TWINLABEL_EXE [WORK_DIR]. Exit 77 = a tool is missing (ctest SKIP).
+set -euo pipefail
+EXE=$(realpath "$1")
+WORK=${2:-$(mktemp -d /tmp/twinlabel_gui_script.XXXXXX)}
+if [[ -z "${DISPLAY:-}" && "${TWINLABEL_SCRIPT_INNER:-}" != 1 ]]; then
+  command -v xvfb-run >/dev/null || { echo "SKIP: xvfb-run not installed"; exit 77; }
+  TWINLABEL_SCRIPT_INNER=1 exec xvfb-run -a -s "-screen 0 1280x1024x24" "$0" "$EXE" "$WORK"
+fi
+for tool in sqlite3 python3; do command -v $tool >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }; done
+fail() { echo "FAIL: $*"; exit 1; }
+mkdir -p "$WORK"
+cd "$WORK"
+rm -rf scene project.twinlabel* config export poses.json shot.png*
+export XDG_CONFIG_HOME="$WORK/config"
+"$EXE" synth --out scene --frames 24 --size 640x512 --fps 30 >/dev/null
+"$EXE" new project.twinlabel --video scene/video.mp4 --calib scene/calib.yaml --twin scene/twin/twin.json >/dev/null
+cat > pass.script <<'SCRIPT'
+wait 3
+key shift+1      # anterior view of the twin, fitted at half the image
+key k            # keyframe at frame 0
+key end
+key shift+1
+key k            # keyframe at the last frame
+key home
+key ctrl+t       # track the sequence in the background
+wait jobs
+wait 2
+quit
+SCRIPT
+# A broken script is refused before any window opens.
+printf 'key k\njump 3\n' > broken.script
+set +e
+"$EXE" gui project.twinlabel --script broken.script 2> broken.err
+rc=$?
+set -e
+[[ $rc == 2 ]] && grep -q "script line 2" broken.err || fail "a broken script gave rc $rc: $(cat broken.err)"
+
+timeout 240 "$EXE" gui project.twinlabel --size 1280x1000 --no-vsync --author script --script pass.script \
+  --screenshot shot.png || fail "the scripted run failed or timed out (rc $?)"
+[[ -f shot.png ]] || fail "no screenshot at the end of the script"
+
+"$EXE" poses export project.twinlabel --which keyframes --out keyframes.json >/dev/null
+"$EXE" poses export project.twinlabel --which tracked --out tracked.json >/dev/null
+python3 - <<'PY' || fail "the project does not hold what the script did"
+import json
+k = json.load(open("keyframes.json"))["frames"]
+t = json.load(open("tracked.json"))["frames"]
+frames = sorted(f["index"] for f in k)
+print("keyframes at", frames, "; tracked frames:", len(t))
+assert frames == [0, 23], frames
+# Both keyframes hold the same (anterior preset) rotation, fitted the same way: the same pose.
+assert max(abs(a - b) for a, b in zip(k[0]["R"], k[1]["R"])) < 1e-9
+assert max(abs(a - b) for a, b in zip(k[0]["t"], k[1]["t"])) < 1e-6
+# The anterior view of the synthetic twin (its prototype frame: superior +x, anterior -z): the camera looks along
+# +z with superior up, so R maps x to -y, y to x, z to z.
+assert max(abs(a - b) for a, b in zip(k[0]["R"], [0, 1, 0, -1, 0, 0, 0, 0, 1])) < 1e-9, k[0]["R"]
+assert len(t) >= 10, len(t)
+PY
+AUDIT=$(sqlite3 project.twinlabel "SELECT count(*) FROM audit_log WHERE author='script';")
+echo "audit rows by the script's author: $AUDIT"
+[[ $AUDIT -ge 2 ]] || fail "the keyframes were not written through the store by the script's author"
+"$EXE" export project.twinlabel --format csv --out export >/dev/null
+ROWS=$(find export -name '*.csv' -exec cat {} + | wc -l)
+echo "csv export: $ROWS lines"
+[[ $ROWS -ge 3 ]] || fail "the export wrote no labelled frames"
+echo "PASS"
