@@ -54,8 +54,8 @@ struct DragState {
   enum class Kind { kNone, kRotate, kRoll, kTranslate, kPan, kWheel } kind = Kind::kNone;
   float start_x = 0, start_y = 0;  // screen
   Rigid3 start_pose;
-  // Rotate and roll: about the twin point under the press (else the centroid), at a speed from the twin's size on
-  // screen at the press (ui/twin_view.h: a drag across it turns ~180 degrees).
+  // Rotate: about the twin point under the press (else the centroid); roll: about the ray through the centroid.
+  // Speed from the twin's size on screen at the press (ui/twin_view.h: a drag across it turns ~180 degrees).
   double radians_per_px = 0;
   Eigen::Vector3d grabbed_in_twin = Eigen::Vector3d::Zero();
   Eigen::Vector2d grabbed_px = Eigen::Vector2d::Zero();

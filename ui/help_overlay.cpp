@@ -42,7 +42,7 @@ void DrawHelpOverlay(AppState& app) {
       {"Shift+1 - 6", "view anterior, posterior, lateral, medial, superior, inferior (then fit)"},
       {"Num1 / Num3 / Num7", "anterior / lateral / superior view; with Ctrl the opposite side"},
       {"Left drag", "rotate the twin about the point under the cursor (a drag across the twin: ~180 deg)"},
-      {"Ctrl+left drag", "roll the twin about the viewing ray through the point under the cursor"},
+      {"Ctrl+left drag", "roll the twin like a dial about its centroid (follows the cursor's angle around it)"},
       {"Right drag", "move the twin in the image plane (grabbed point follows)"},
       {"Wheel", "move the twin along the viewing ray"},
       {"Shift / Ctrl while aligning", "fine (x0.1) / coarse (x10; not for rotation: Ctrl rolls)"},

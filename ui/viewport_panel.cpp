@@ -236,8 +236,9 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
   }
 
   const Eigen::Vector3d centroid = session.twin_centroid();
-  // Begin a gesture: left drag rotates, Ctrl+left drag rolls about the viewing ray (as VTK / ParaView's trackball
-  // "spin"), right drag translates; rotation and roll turn about the twin point under the press.
+  // Begin a gesture: left drag rotates about the twin point under the press (else the centroid); Ctrl+left drag
+  // rolls like a dial about the viewing ray through the centroid, the twin following the cursor's angle around it
+  // (as VTK / ParaView's trackball "spin"); right drag translates the grabbed point.
   if (hovered && drag.kind == DragState::Kind::kNone &&
       (ImGui::IsMouseClicked(ImGuiMouseButton_Left) || ImGui::IsMouseClicked(ImGuiMouseButton_Right))) {
     const bool left = ImGui::IsMouseClicked(ImGuiMouseButton_Left);
@@ -245,7 +246,7 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
     drag.start_x = io.MousePos.x;
     drag.start_y = io.MousePos.y;
     drag.start_pose = session.pose();
-    auto hit = PickTwin(*twin, session.pose(), pinhole, mouse_px);
+    auto hit = drag.kind == DragState::Kind::kRoll ? std::nullopt : PickTwin(*twin, session.pose(), pinhole, mouse_px);
     drag.grabbed_in_twin = hit ? hit->point_in_twin : centroid;
     drag.grabbed_px = pinhole.ProjectPinhole(session.pose() * drag.grabbed_in_twin);
     const ImageBox box = ProjectedBox(TwinViewPoints(*twin, 4000), session.pose(), pinhole);

@@ -1,16 +1,19 @@
 // The view presets and Fit twin driven through the workstation (every panel drawn on an offscreen GL context,
 // keys fed to ImGui as the window does): Shift+1 turns the twin to its anterior view and fits it, Ctrl+Z gives the
-// previous pose back, Num7 shows the superior view, Shift+F fits keeping the rotation.
+// previous pose back, Num7 shows the superior view, Shift+F fits keeping the rotation. Mouse drags on the image
+// rotate about the twin point under the press at the twin-size speed; Ctrl+drag rolls like a dial about the centroid.
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 #include <imgui.h>
 #include <stdlib.h>
 
 #include <filesystem>
+#include <cfloat>
 #include <initializer_list>
 
 #include "tests/labelling/export_fixture.h"
 #include "ui/gl_context.h"
+#include "ui/manipulation.h"
 #include "ui/panels.h"
 #include "ui/twin_view.h"
 #include "ui/twin_view_actions.h"
@@ -74,6 +77,37 @@ class TwinViewGui : public ::testing::Test {
     io.KeyShift = io.KeyCtrl = false;
     Draw(1);
   }
+  // Screen position of a pinhole pixel of the image, and back (the image rect the viewport measured).
+  ImVec2 ScreenFromPixel(const Eigen::Vector2d& px) const {
+    const LayoutRect& r = app_->layout_report.image;
+    const double zoom = r.width() / app_->session->camera().width;
+    return ImVec2(static_cast<float>(r.x0 + (px.x() + 0.5) * zoom), static_cast<float>(r.y0 + (px.y() + 0.5) * zoom));
+  }
+  Eigen::Vector2d PixelFromScreen(const ImVec2& p) const {
+    const LayoutRect& r = app_->layout_report.image;
+    const double zoom = r.width() / app_->session->camera().width;
+    return Eigen::Vector2d((p.x - r.x0) / zoom - 0.5, (p.y - r.y0) / zoom - 0.5);
+  }
+  // A left drag from `from` by `delta` (screen pixels) in 8 frames, optionally with Ctrl held.
+  void Drag(const ImVec2& from, const ImVec2& delta, bool ctrl) {
+    ImGuiIO& io = ImGui::GetIO();
+    io.KeyCtrl = ctrl;
+    io.KeysDown[GLFW_KEY_LEFT_CONTROL] = ctrl;
+    io.MousePos = from;
+    Draw(1);
+    io.MouseDown[0] = true;
+    Draw(1);
+    for (int i = 1; i <= 8; ++i) {
+      io.MousePos = ImVec2(from.x + delta.x * i / 8.0f, from.y + delta.y * i / 8.0f);
+      Draw(1);
+    }
+    io.MouseDown[0] = false;
+    Draw(1);
+    io.KeyCtrl = false;
+    io.KeysDown[GLFW_KEY_LEFT_CONTROL] = false;
+    io.MousePos = ImVec2(-FLT_MAX, -FLT_MAX);
+    Draw(1);
+  }
   // The projected box of every vertex of the twin at the session's pose.
   ImageBox Box() const {
     const Session& s = *app_->session;
@@ -127,6 +161,67 @@ TEST_F(TwinViewGui, PresetKeysTurnAndFitTheTwinAsUndoableEdits) {
   EXPECT_TRUE(s.pose().rotation.isApprox(moved.rotation, 1e-12));
   ExpectFitted();
   EXPECT_EQ(s.history().UndoLabel(), "fit twin");
+}
+
+
+TEST_F(TwinViewGui, DragsTurnAboutThePointUnderTheCursorAtTheTwinsSpeed) {
+  Session& s = *app_->session;
+  Press(GLFW_KEY_1, {GLFW_KEY_LEFT_SHIFT});  // a known, fitted start
+  const CameraModel cam = s.camera().WithoutDistortion();
+  // Press on the twin a little off its box centre, so that the pivot is not the centroid.
+  const ImageBox box = Box();
+  const Eigen::Vector2d press_px = box.Center() + Eigen::Vector2d(0.12 * box.Size().x(), 0.1 * box.Size().y());
+  const ImVec2 press0 = ScreenFromPixel(press_px);
+  const ImVec2 press(std::floor(press0.x), std::floor(press0.y));  // ImGui floors the mouse position
+  const Eigen::Vector2d press_back = PixelFromScreen(press);
+  const Rigid3 start = s.pose();
+  const auto hit = PickTwin(*s.twin(), start, cam, press_back);
+  ASSERT_TRUE(hit.has_value()) << "no twin under the press";
+  const double diameter = box.Size().maxCoeff();
+  const float zoom = app_->layout_report.image.width() / cam.width;
+
+  // A drag of a third of the twin's screen diameter to the right turns it ~60 degrees about the grabbed point.
+  Drag(press, ImVec2(static_cast<float>(diameter / 3.0 * zoom), 0.0f), false);
+  EXPECT_EQ(s.history().UndoLabel(), "rotate twin");
+  const Eigen::Vector2d pivot_before = cam.ProjectPinhole(start * hit->point_in_twin);
+  EXPECT_LT((cam.ProjectPinhole(s.pose() * hit->point_in_twin) - pivot_before).norm(), 0.01);
+  EXPECT_LT(((s.pose() * hit->point_in_twin) - (start * hit->point_in_twin)).norm(), 1e-3);  // mm
+  const double turned = Eigen::AngleAxisd(s.pose().rotation * start.rotation.conjugate()).angle() * 180.0 / M_PI;
+  EXPECT_NEAR(turned, 60.0, 3.0);
+  // About the camera's y axis (a horizontal drag).
+  const Eigen::AngleAxisd turn(s.pose().rotation * start.rotation.conjugate());
+  EXPECT_GT(std::abs(turn.axis().y()), 0.99);
+
+  // Ctrl+drag: a quarter turn of the cursor around the twin's centroid on screen rolls the twin a quarter turn
+  // about the viewing ray through the centroid.
+  Press(GLFW_KEY_1, {GLFW_KEY_LEFT_SHIFT});
+  const Rigid3 before_roll = s.pose();
+  const ImVec2 c = ScreenFromPixel(cam.ProjectPinhole(before_roll * s.twin_centroid()));
+  const float r = 60.0f;
+  ImGuiIO& io = ImGui::GetIO();
+  io.KeyCtrl = true;
+  io.KeysDown[GLFW_KEY_LEFT_CONTROL] = true;
+  io.MousePos = ImVec2(c.x + r, c.y);
+  Draw(1);
+  io.MouseDown[0] = true;
+  Draw(1);
+  for (int i = 1; i <= 8; ++i) {
+    const float a = static_cast<float>(M_PI / 2 * i / 8.0);
+    io.MousePos = ImVec2(c.x + r * std::cos(a), c.y + r * std::sin(a));
+    Draw(1);
+  }
+  io.MouseDown[0] = false;
+  Draw(1);
+  io.KeyCtrl = false;
+  io.KeysDown[GLFW_KEY_LEFT_CONTROL] = false;
+  Draw(1);
+  EXPECT_EQ(s.history().UndoLabel(), "roll twin");
+  const Eigen::AngleAxisd roll(s.pose().rotation * before_roll.rotation.conjugate());
+  EXPECT_NEAR(roll.angle(), M_PI / 2, 0.03);
+  // The axis is the viewing ray through the grabbed point (clockwise on screen: along the ray, away from the camera).
+  const Eigen::Vector3d ray = (before_roll * s.twin_centroid()).normalized();
+  EXPECT_GT(roll.axis().dot(ray), 0.999);
+  EXPECT_LT(((s.pose() * s.twin_centroid()) - (before_roll * s.twin_centroid())).norm(), 1e-6);
 }
 
 }  // namespace
