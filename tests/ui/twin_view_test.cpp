@@ -9,6 +9,7 @@
 
 #include "assets/synth_kidney.h"
 #include "assets/twin_io.h"
+#include "core/rasterizer.h"
 #include "ui/manipulation.h"
 #include "ui/twin_view.h"
 
@@ -71,6 +72,47 @@ TEST(TwinView, FitOnTheRealKidneyLiverAndPhantom) {
     const PatientTwin twin = LoadShared(folder);
     ASSERT_FALSE(twin.structures.empty());
     ExpectFits(twin, Camera(1280, 720, 1100));
+  }
+}
+
+// What a user sees: the twin rendered at the fitted pose (what the workstation shows on opening and after Fit twin)
+// on the real multi-structure liver in a 1280x720 view with a 70-degree estimated camera: the whole twin lies
+// inside the image, centred, at about half its width or height, and every structure rendered alone is inside too.
+TEST(TwinView, FitPutsTheWholeLiverInTheRenderedImage) {
+  if (!fs::is_directory(kData / "sks-liver-models")) GTEST_SKIP() << "shared data folder sks-liver-models is absent";
+  const PatientTwin twin = LoadShared("sks-liver-models");
+  ASSERT_GE(twin.structures.size(), 9u);
+  const double f = 0.5 * 1280 / std::tan(0.5 * 70.0 * M_PI / 180.0);
+  const CameraModel cam =
+      *CameraModel::FromK((Eigen::Matrix3d() << f, 0, 639.5, 0, f, 359.5, 0, 0, 1).finished(), 1280, 720);
+  const Rigid3 pose = FitView(twin, Rigid3(), cam, 0.5);
+  auto bounds = [&](const RasterImage& image, int* x0, int* y0, int* x1, int* y1) {
+    *x0 = image.width, *y0 = image.height, *x1 = -1, *y1 = -1;
+    for (int y = 0; y < image.height; ++y)
+      for (int x = 0; x < image.width; ++x)
+        if (image.Covered(x, y)) {
+          *x0 = std::min(*x0, x), *x1 = std::max(*x1, x), *y0 = std::min(*y0, y), *y1 = std::max(*y1, y);
+        }
+  };
+  int x0, y0, x1, y1;
+  bounds(Rasterize(cam, pose, twin), &x0, &y0, &x1, &y1);
+  ASSERT_GE(x1, 0) << "nothing rendered";
+  EXPECT_GT(x0, 0);
+  EXPECT_GT(y0, 0);
+  EXPECT_LT(x1, cam.width - 1);
+  EXPECT_LT(y1, cam.height - 1);
+  EXPECT_NEAR(0.5 * (x0 + x1), 639.5, 4.0);
+  EXPECT_NEAR(0.5 * (y0 + y1), 359.5, 4.0);
+  EXPECT_NEAR(std::max((x1 - x0 + 1.0) / cam.width, (y1 - y0 + 1.0) / cam.height), 0.5, 0.02);
+  for (size_t i = 0; i < twin.structures.size(); ++i) {
+    SCOPED_TRACE(twin.structures[i].name);
+    RasterOptions one;
+    one.structures = {static_cast<int>(i)};
+    int a0, b0, a1, b1;
+    bounds(Rasterize(cam, pose, twin, one), &a0, &b0, &a1, &b1);
+    EXPECT_GE(a1, 0) << "structure not in the image";
+    EXPECT_GE(a0, x0);
+    EXPECT_LE(a1, x1);
   }
 }
 
