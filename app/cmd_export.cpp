@@ -12,7 +12,7 @@ struct ExportArgs {
   std::string project, format = "regression", out, sequence, phases, image_format = "jpg";
   int size = 224, threads = 2, quality = 95;
   int64_t stride = 1, first = 0, last = -1;
-  bool include_flagged = false, include_interpolated = false, per_structure = false, json = false;
+  bool include_flagged = false, include_interpolated = false, per_structure = false, recentre = false, json = false;
   double min_confidence = ExportFilter().min_confidence;
 };
 
@@ -28,6 +28,7 @@ int RunExport(const ExportArgs& a) {
   options.jpeg_quality = a.quality;
   options.image_ext = "." + a.image_format;
   options.bop_per_structure = a.per_structure;
+  options.bop_recentre = a.recentre;
   options.filter.stride = a.stride;
   options.filter.first = a.first;
   if (a.last >= 0) options.filter.last = a.last;
@@ -103,6 +104,8 @@ void SetupExport(CLI::App& command, Runner& run) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   command.add_flag("--per-structure", a->per_structure, "BOP: one object per structure");
+  command.add_flag("--recentre", a->recentre,
+                   "BOP: centre each model at its bounding-box centre (BOP's convention); poses and manifest.json follow");
   command.add_flag("--json", a->json, "print the summary as JSON");
   run = [a] { return RunExport(*a); };
 }

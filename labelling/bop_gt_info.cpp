@@ -42,15 +42,16 @@ BopObjectMasks ComputeBopObject(const CameraModel& camera, const Rigid3& cam_fro
     if (sid >= 0 && std::find(structures.begin(), structures.end(), sid) != structures.end()) out.mask_visib[i] = 255;
   }
   BopGtInfo& info = out.info;
-  info.px_count_all = static_cast<int>(std::count(out.mask.begin(), out.mask.end(), 255));
-  info.px_count_valid = info.px_count_all;  // no depth sensor: every silhouette pixel counts as valid
+  const int in_image = static_cast<int>(std::count(out.mask.begin(), out.mask.end(), 255));
+  info.px_count_valid = in_image;  // no depth sensor: every silhouette pixel inside the image counts as valid
   info.px_count_visib = static_cast<int>(std::count(out.mask_visib.begin(), out.mask_visib.end(), 255));
-  info.visib_fract = info.px_count_all > 0 ? static_cast<double>(info.px_count_visib) / info.px_count_all : 0.0;
   info.bbox_visib = BoxOf(out.mask_visib, camera.width, camera.height, 0, 0);
   if (!TouchesBorder(out.mask, camera.width, camera.height)) {
+    info.px_count_all = in_image;
     info.bbox_obj = BoxOf(out.mask, camera.width, camera.height, 0, 0);
   } else {
-    // The silhouette leaves the image: render it on a canvas three times as large, centred on the image.
+    // The silhouette leaves the image: render it on a canvas three times as large, centred on the image, as the
+    // BOP toolkit's calc_gt_info does; px_count_all and bbox_obj then include the part outside the image.
     CameraModel large = camera.WithoutDistortion();
     large.width = 3 * camera.width;
     large.height = 3 * camera.height;
@@ -59,8 +60,11 @@ BopObjectMasks ComputeBopObject(const CameraModel& camera, const Rigid3& cam_fro
     const std::vector<float> depth = RenderDepth(large, cam_from_twin, twin, options);
     std::vector<uint8_t> mask(depth.size());
     for (size_t i = 0; i < depth.size(); ++i) mask[i] = std::isfinite(depth[i]) ? 255 : 0;
+    // The large canvas contains the image exactly, so it never counts fewer pixels (rasterizer ties aside).
+    info.px_count_all = std::max(in_image, static_cast<int>(std::count(mask.begin(), mask.end(), 255)));
     info.bbox_obj = BoxOf(mask, large.width, large.height, camera.width, camera.height);
   }
+  info.visib_fract = info.px_count_all > 0 ? static_cast<double>(info.px_count_visib) / info.px_count_all : 0.0;
   return out;
 }
 

@@ -1,6 +1,8 @@
 #pragma once
-// BOP per-object image statistics computed with the core rasterizer: bbox_obj of the whole silhouette (it may
-// extend beyond the image), bbox_visib, pixel counts and the visible fraction.
+// BOP per-object image statistics computed with the core rasterizer, as the BOP toolkit's calc_gt_info defines them:
+// bbox_obj and px_count_all of the whole silhouette (on a canvas three times the image size, so a cut-off organ
+// counts its part outside the image and visib_fract < 1), px_count_valid of the silhouette inside the image (no
+// depth sensor: every such pixel is valid), bbox_visib and px_count_visib of the visible part.
 #include <vector>
 
 #include "assets/bop_format.h"

@@ -24,7 +24,9 @@ struct DatasetExportOptions {
   std::string image_ext = ".jpg";  // regression: ".jpg" or ".png"
   int jpeg_quality = 95;
   int threads = 2;               // encoding threads
-  bool bop_per_structure = false;  // BOP: one obj_id per structure instead of one merged object
+  bool bop_per_structure = false;  // BOP: one obj_id per structure instead of one merged object (per twin)
+  bool bop_recentre = false;       // BOP: models centred at their bounding-box centre; poses become
+                                   // cam_from_twin * T(centre), the shift is written to manifest.json
   bool Check() const;
 };
 

@@ -4,6 +4,8 @@
 #include <deque>
 #include <filesystem>
 #include <future>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "assets/bop_format.h"
@@ -11,6 +13,7 @@
 #include "assets/mesh_io.h"
 #include "core/thread_pool.h"
 #include "labelling/bop_gt_info.h"
+#include "labelling/export_resume.h"
 #include "labelling/export_util.h"
 #include "labelling/sequence_context.h"
 
@@ -19,22 +22,40 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// One BOP object: the structures it is made of.
+// One BOP object: some structures of one twin, its model optionally re-centred at its bounding-box centre.
 struct BopObject {
-  int obj_id;
+  int obj_id = 0;
+  int64_t twin_id = 0;
   std::vector<int> structures;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // in the twin frame (mm); model = twin shifted by -centre
+  Rigid3 TwinFromModel() const { return Rigid3(Eigen::Quaterniond::Identity(), centre); }
 };
 
-std::vector<BopObject> ObjectsOf(const PatientTwin& twin, bool per_structure) {
+// The objects of one twin, numbered from `first_id`: one merged object, or one per structure.
+std::vector<BopObject> ObjectsOf(const PatientTwin& twin, int64_t twin_id, bool per_structure, int first_id) {
   std::vector<BopObject> objects;
   if (per_structure) {
-    for (size_t i = 0; i < twin.structures.size(); ++i) objects.push_back({static_cast<int>(i) + 1, {static_cast<int>(i)}});
+    for (size_t i = 0; i < twin.structures.size(); ++i) {
+      BopObject o;
+      o.obj_id = first_id + static_cast<int>(i);
+      o.twin_id = twin_id;
+      o.structures = {static_cast<int>(i)};
+      objects.push_back(o);
+    }
   } else {
-    BopObject merged{1, {}};
+    BopObject merged;
+    merged.obj_id = first_id;
+    merged.twin_id = twin_id;
     for (size_t i = 0; i < twin.structures.size(); ++i) merged.structures.push_back(static_cast<int>(i));
     objects.push_back(merged);
   }
   return objects;
+}
+
+nlohmann::json PoseJson(const Rigid3& p) {
+  const auto r = p.RotationRowMajor();
+  return {{"R", std::vector<double>(r.begin(), r.end())},
+          {"t", {p.translation.x(), p.translation.y(), p.translation.z()}}};
 }
 
 struct FrameOutput {
@@ -58,25 +79,57 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
   std::vector<SequenceContext>& contexts = loaded->contexts;
   const std::vector<ExportSelection>& selections = loaded->selections;
   const int64_t total = loaded->total_frames;
-  if (contexts.front().twin_record.id != contexts.back().twin_record.id && !options.bop_per_structure)
-    return Status::Error("BOP export of several twins needs one object per twin; export one sequence at a time");
   job.SetTotal(total);
 
-  // Models of the first sequence's twin, in the twin frame (not re-centred, so every object's pose is cam_from_twin).
-  const PatientTwin& twin0 = contexts.front().twin;
-  const std::vector<BopObject> objects = ObjectsOf(twin0, options.bop_per_structure);
+  // Refuse before writing anything when a scene folder holds images made with another camera or size.
+  ExportSignature signature;
+  signature.global = {{"format", "bop"}};
+  for (const SequenceContext& ctx : contexts)
+    signature.folders["train/" + BopId(static_cast<int>(ctx.sequence.id))] = {
+        {"sequence_id", ctx.sequence.id}, {"camera", CameraSignature(ctx.camera)}};
+  if (Status s = CheckAndRecordExportSignature(out.string(), signature); !s.ok()) return s;
+
+  // Objects of every twin (each twin's own meshes), numbered in the order the sequences first use them.
+  std::vector<BopObject> all_objects;
+  std::map<int64_t, std::vector<size_t>> objects_of_twin;  // twin id -> indices into all_objects
+  std::map<int64_t, const SequenceContext*> twin_owner;
+  for (const SequenceContext& ctx : contexts) {
+    const int64_t twin_id = ctx.twin_record.id;
+    if (objects_of_twin.count(twin_id)) continue;
+    twin_owner[twin_id] = &ctx;
+    for (const BopObject& o : ObjectsOf(ctx.twin, twin_id, options.bop_per_structure,
+                                        static_cast<int>(all_objects.size()) + 1)) {
+      objects_of_twin[twin_id].push_back(all_objects.size());
+      all_objects.push_back(o);
+    }
+  }
   if (Status s = export_util::MakeDirs((out / "models").string()); !s.ok()) return s;
   std::map<int, BopModelInfo> models_info;
-  for (const BopObject& obj : objects) {
+  nlohmann::json objects_json = nlohmann::json::array();
+  for (BopObject& obj : all_objects) {
+    const PatientTwin& twin = twin_owner.at(obj.twin_id)->twin;
     TriangleMesh mesh;
-    for (int s : obj.structures) mesh.Append(twin0.structures[s].mesh);
+    for (int s : obj.structures) mesh.Append(twin.structures[s].mesh);
     if (mesh.normals.size() != mesh.positions.size()) {
       mesh.normals.clear();
       mesh.ComputeVertexNormals();
     }
+    if (options.bop_recentre && !mesh.positions.empty()) {
+      Eigen::Vector3f lo = mesh.positions.front(), hi = lo;
+      for (const auto& p : mesh.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      obj.centre = (0.5 * (lo.cast<double>() + hi.cast<double>()));
+      for (auto& p : mesh.positions) p = (p.cast<double>() - obj.centre).cast<float>();
+    }
     models_info[obj.obj_id] = ComputeBopModelInfo(mesh);
     const std::string path = (out / "models" / ("obj_" + BopId(obj.obj_id) + ".ply")).string();
     if (Status s = SavePly(path, mesh, true); !s.ok()) return s;
+    nlohmann::json names = nlohmann::json::array();
+    for (int s : obj.structures) names.push_back(twin.structures[s].name);
+    objects_json.push_back({{"obj_id", obj.obj_id},
+                            {"twin_id", obj.twin_id},
+                            {"twin", twin_owner.at(obj.twin_id)->twin_record.name},
+                            {"structures", names},
+                            {"model_from_twin", PoseJson(obj.TwinFromModel().Inverse())}});
   }
   if (Status s = WriteBopModelsInfo((out / "models" / "models_info.json").string(), models_info); !s.ok()) return s;
   const CameraModel cam0 = contexts.front().camera.WithoutDistortion();
@@ -84,6 +137,23 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
     return s;
   if (Status s = export_util::WriteTextAtomic((out / "intrinsics.json").string(),  // calibration or estimated:fov=..
                                               IntrinsicsSources(store, sequences).dump(1) + "\n"); !s.ok()) return s;
+  nlohmann::json scenes_json = nlohmann::json::array();
+  for (const SequenceContext& ctx : contexts) {
+    nlohmann::json ids = nlohmann::json::array();
+    for (size_t k : objects_of_twin.at(ctx.twin_record.id)) ids.push_back(all_objects[k].obj_id);
+    scenes_json.push_back({{"scene_id", ctx.sequence.id}, {"sequence", ctx.sequence.name}, {"twin_id", ctx.twin_record.id},
+                           {"obj_ids", ids}});
+  }
+  const nlohmann::json manifest = {
+      {"format", "twinlabel-bop-1"},
+      {"recentred", options.bop_recentre},
+      {"per_structure", options.bop_per_structure},
+      {"convention", "cam_from_model = cam_from_twin * twin_from_model; a model point p_model = model_from_twin * p_twin "
+                     "(model_from_twin is identity unless recentred at the bounding-box centre)"},
+      {"objects", objects_json},
+      {"scenes", scenes_json}};
+  if (Status s = export_util::WriteTextAtomic((out / "manifest.json").string(), manifest.dump(1) + "\n"); !s.ok())
+    return s;
 
   ThreadPool pool(options.threads);
   for (size_t si = 0; si < contexts.size(); ++si) {
@@ -94,6 +164,8 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
     auto undistorter = FrameStandardiser::CreateUndistorter(ctx.camera);
     if (!undistorter.ok()) return undistorter.status();
     const CameraModel pinhole = ctx.camera.WithoutDistortion();
+    std::vector<BopObject> objects;
+    for (size_t k : objects_of_twin.at(ctx.twin_record.id)) objects.push_back(all_objects[k]);
     BopScene scene;
     std::deque<std::future<StatusOr<FrameOutput>>> in_flight;
     // Queued tasks use `undistorter`: an early return (a failed write, a bad frame) waits for them first.
@@ -110,7 +182,7 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
       if (job.IsCancelRequested()) break;
       const int im = static_cast<int>(f.frame);
       scene.camera[im] = {pinhole.K(), 1.0};
-      for (const BopObject& obj : objects) scene.gt[im].push_back({obj.obj_id, f.cam_from_twin});
+      for (const BopObject& obj : objects) scene.gt[im].push_back({obj.obj_id, f.cam_from_twin * obj.TwinFromModel()});
       const std::string rgb_path = (scene_dir / "rgb" / (BopId(im) + ".png")).string();
       cv::Mat frame;
       if (export_util::IsFinishedImage(rgb_path, pinhole.width, pinhole.height)) {
@@ -123,6 +195,7 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
       }
       const FrameStandardiser* und = &*undistorter;
       const PatientTwin* twin = &ctx.twin;
+      const std::vector<BopObject>* objs = &objects;
       in_flight.push_back(pool.Submit([=, frame = std::move(frame)]() -> StatusOr<FrameOutput> {
         if (!frame.empty()) {
           auto undistorted = und->Apply(frame);
@@ -130,11 +203,11 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
           if (Status s = export_util::WriteImageAtomic(rgb_path, *undistorted); !s.ok()) return s;
         }
         RasterOptions all;
-        for (const BopObject& obj : objects) all.structures.insert(all.structures.end(), obj.structures.begin(), obj.structures.end());
+        for (const BopObject& obj : *objs) all.structures.insert(all.structures.end(), obj.structures.begin(), obj.structures.end());
         const RasterImage full = Rasterize(pinhole, f.cam_from_twin, *twin, all);
         FrameOutput fo{im, {}};
-        for (size_t k = 0; k < objects.size(); ++k) {
-          BopObjectMasks m = ComputeBopObject(pinhole, f.cam_from_twin, *twin, objects[k].structures, full);
+        for (size_t k = 0; k < objs->size(); ++k) {
+          BopObjectMasks m = ComputeBopObject(pinhole, f.cam_from_twin, *twin, (*objs)[k].structures, full);
           const std::string name = BopId(im) + "_" + BopId(static_cast<int>(k)) + ".png";
           if (Status s = WriteMask((scene_dir / "mask" / name).string(), m.mask, pinhole.width, pinhole.height); !s.ok())
             return s;
@@ -154,7 +227,7 @@ StatusOr<DatasetExportResult> ExportBop(const ProjectStore& store, const std::ve
     if (job.IsCancelRequested()) return Status::Error("export cancelled; run it again to resume");
     if (Status s = WriteBopScene(scene_dir.string(), scene); !s.ok()) return s;
   }
-  result.manifest_path = (out / "train").string();
+  result.manifest_path = (out / "manifest.json").string();
   return result;
 }
 

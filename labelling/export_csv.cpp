@@ -22,7 +22,12 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
       "inlier_ratio,reprojection_px,visible_fraction,confidence\n";
   auto opt = [](double v) { return std::isfinite(v) ? Num(v) : std::string(); };
   job.SetTotal(static_cast<int64_t>(sequences.size()));
-  for (const SequenceRecord& seq : sequences) {
+  std::vector<std::pair<std::string, int64_t>> names;
+  for (const SequenceRecord& seq : sequences) names.emplace_back(seq.name, seq.id);
+  auto stems = export_util::SequenceFileNames(names, "");  // never two sequences in one JSON, never outside `out`
+  if (!stems.ok()) return stems.status();
+  for (size_t si = 0; si < sequences.size(); ++si) {
+    const SequenceRecord& seq = sequences[si];
     auto sel = SelectExportFrames(store, seq, options.filter);
     if (!sel.ok()) return sel.status();
     result.frames_excluded_flagged += sel->excluded_flagged;
@@ -46,7 +51,7 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
       track.frames.push_back(pf);
       ++result.frames_written;
     }
-    const std::string json_path = (out / (seq.name + ".pose_track.json")).string();
+    const std::string json_path = (out / ((*stems)[si] + ".pose_track.json")).string();
     if (Status s = WritePoseTrack(json_path, track); !s.ok()) return s;
     job.Advance();
   }

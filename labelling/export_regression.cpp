@@ -13,6 +13,7 @@
 #include "assets/image_standardisation.h"
 #include "assets/mesh_io.h"
 #include "core/thread_pool.h"
+#include "labelling/export_resume.h"
 #include "labelling/export_util.h"
 #include "labelling/sequence_context.h"
 
@@ -85,11 +86,7 @@ StatusOr<TriangleMesh> PrototypeMesh(const ProjectStore& store, const SequenceCo
   return mesh;
 }
 
-std::string SafeName(std::string s) {
-  for (char& c : s)
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
-  return s.empty() ? "unnamed" : s;
-}
+using export_util::SafeName;
 
 }  // namespace
 
@@ -109,6 +106,24 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
   const int64_t total = loaded->total_frames;
   job.SetTotal(total);
 
+  // One image folder per sequence: names that map to one folder (e.g. "a b" and "a_b", or "Seq" and "seq" on a
+  // case-insensitive disk) get the sequence id appended, so two sequences never share images.
+  std::vector<std::pair<std::string, int64_t>> names;
+  for (const SequenceContext& ctx : contexts) names.emplace_back(ctx.sequence.name, ctx.sequence.id);
+  auto folders = export_util::SequenceFileNames(names, "images/");
+  if (!folders.ok()) return folders.status();
+  ExportSignature signature;
+  signature.global = {{"format", "regression"},
+                      {"size", options.size},
+                      {"image_ext", options.image_ext},
+                      {"K_default", std::vector<double>{(*K_default)(0, 0), (*K_default)(0, 1), (*K_default)(0, 2),
+                                                        (*K_default)(1, 0), (*K_default)(1, 1), (*K_default)(1, 2),
+                                                        (*K_default)(2, 0), (*K_default)(2, 1), (*K_default)(2, 2)}}};
+  for (size_t si = 0; si < contexts.size(); ++si)
+    signature.folders[(*folders)[si]] = {{"sequence_id", contexts[si].sequence.id},
+                                         {"camera", CameraSignature(contexts[si].camera)}};
+  if (Status s = CheckAndRecordExportSignature(out.string(), signature); !s.ok()) return s;
+
   const std::vector<int> params = options.image_ext == ".jpg"
                                       ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality}
                                       : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 3};
@@ -122,7 +137,7 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
     auto standardiser = FrameStandardiser::Create(ctx.camera, sopt);
     if (!standardiser.ok()) return standardiser.status().WithContext("sequence " + ctx.sequence.name);
     const Rigid3 twin_from_prototype = ctx.twin.prototype_from_twin.value_or(Rigid3::Identity()).Inverse();
-    const std::string seq_dir = "images/" + SafeName(ctx.sequence.name);
+    const std::string& seq_dir = (*folders)[si];
     if (Status s = export_util::MakeDirs((out / seq_dir).string()); !s.ok()) return s;
 
     // Decode in order on this thread; standardise and encode on the pool, a bounded number in flight.

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/number_format.h"
@@ -79,6 +80,38 @@ Status MakeDirs(const std::string& dir) {
   fs::create_directories(dir, ec);
   if (ec) return Status::Error("cannot create folder " + dir + ": " + ec.message());
   return Status::Ok();
+}
+
+std::string SafeName(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+  if (s.empty() || s == "." || s == "..") return "unnamed";
+  return s;
+}
+
+namespace {
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+}  // namespace
+
+StatusOr<std::vector<std::string>> SequenceFileNames(const std::vector<std::pair<std::string, int64_t>>& sequences,
+                                                     const std::string& prefix) {
+  std::map<std::string, int> uses;
+  for (const auto& seq : sequences) ++uses[Lower(SafeName(seq.first))];
+  std::vector<std::string> names;
+  std::map<std::string, std::string> taken;  // lower-case name -> sequence name
+  for (const auto& seq : sequences) {
+    std::string name = SafeName(seq.first);
+    if (uses[Lower(name)] > 1) name += "_" + std::to_string(seq.second);
+    const auto inserted = taken.emplace(Lower(name), seq.first);
+    if (!inserted.second)
+      return Status::Error("sequences '" + inserted.first->second + "' and '" + seq.first + "' would share " + prefix +
+                           name + " in the export; rename one of them");
+    names.push_back(prefix + name);
+  }
+  return names;
 }
 
 }  // namespace twinlabel::export_util

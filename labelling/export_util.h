@@ -22,6 +22,13 @@ bool IsFinishedImage(const std::string& path, int width, int height);
 std::string Num(double v);
 // "r00 r01 ... r22 tx ty tz" style list of the 12 pose values (R row-major, t mm) with a separator.
 std::string PoseValues(const Rigid3& pose, const std::string& sep);
+// `s` with every character other than letters, digits, '-', '_' and '.' replaced by '_' ("unnamed" when empty).
+std::string SafeName(std::string s);
+// One file or folder name per sequence (name, id), prefixed: SafeName(name), with "_<id>" appended to every name
+// that shares it with another sequence (compared case-insensitively, as some disks do), so two sequences never
+// share a file; refused, naming both, when that still leaves a clash.
+StatusOr<std::vector<std::string>> SequenceFileNames(const std::vector<std::pair<std::string, int64_t>>& sequences,
+                                                     const std::string& prefix);
 // Creates a folder and its parents, with a message naming it on failure.
 Status MakeDirs(const std::string& dir);
 
