@@ -40,6 +40,7 @@ void SetupRender(CLI::App& command, Runner& run);
 void SetupRegister(CLI::App& command, Runner& run);
 void SetupCalibrate(CLI::App& command, Runner& run);
 void SetupCalib(CLI::App& command, Runner& run);
+void SetupRelink(CLI::App& command, Runner& run);
 void SetupTwin(CLI::App& command, Runner& run);
 
 // Prints "twinlabel: <message>" on stderr and returns kExitFailed.

@@ -16,6 +16,7 @@ const CommandEntry kCommands[] = {
     {"synth", "Make a synthetic scene with exact ground truth", SetupSynth},
     {"new", "Create a project, or add a sequence to one", SetupNew},
     {"calib", "Replace a sequence's calibration (calib set)", SetupCalib},
+    {"relink", "Point a sequence at its moved video, calibration or twin", SetupRelink},
     {"twin", "Guess an editable twin description from meshes (twin init)", SetupTwin},
     {"keyframes", "Manage keyframes (import from pose-track JSON)", SetupKeyframes},
     {"track", "Propagate keyframe poses to every frame", SetupTrack},

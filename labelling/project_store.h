@@ -92,6 +92,12 @@ class ProjectStore {
   Status SetSequenceCalibration(int64_t sequence_id, const std::string& calibration_path, double fx, double fy,
                                 double cx, double cy, const std::vector<double>& dist);
 
+  // Points a sequence at a moved video (absolute or cwd-relative, stored relative); audited with both paths.
+  // labelling/relink.h checks the file first.
+  [[nodiscard]] Status SetSequenceVideo(int64_t sequence_id, const std::string& video_path);
+  // Points a twin at its moved description (twin.json, mesh folder or file; stored relative); audited.
+  [[nodiscard]] Status SetTwinDescription(int64_t twin_id, const std::string& description_path);
+
   // The right view of a stereo sequence (labelling/sequence_stereo.h checks the files before calling this).
   // Inserts or replaces; paths may be absolute or cwd-relative and are stored relative to the project; audited.
   Status SetSequenceStereo(const SequenceStereoRecord& stereo);

@@ -208,6 +208,45 @@ Status ProjectStore::SetTwinPrototype(int64_t twin_id, const std::optional<Rigid
   });
 }
 
+Status ProjectStore::SetSequenceVideo(int64_t sequence_id, const std::string& video_path) {
+  std::lock_guard lock(mutex_);
+  if (Status s = CheckWritable("relink the sequence's video"); !s.ok()) return s;
+  if (video_path.empty()) return Status::Error("a sequence needs a video path");
+  return Guarded("relink the sequence's video", [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    const SequenceRecord before = LoadSequence(sequence_id);
+    const std::string after = RelativePath(video_path);
+    sqlite::Statement put(db_, "UPDATE sequences SET video_path = ? WHERE id = ?");
+    put.BindText(1, after).BindInt(2, sequence_id);
+    put.Run();
+    Audit("relink_sequence_video", "sequence " + std::to_string(sequence_id),
+          nlohmann::json{{"video_path", before.video_path}}.dump(), nlohmann::json{{"video_path", after}}.dump());
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
+Status ProjectStore::SetTwinDescription(int64_t twin_id, const std::string& description_path) {
+  std::lock_guard lock(mutex_);
+  if (Status s = CheckWritable("relink the twin"); !s.ok()) return s;
+  if (description_path.empty()) return Status::Error("a twin needs a description path");
+  return Guarded("relink the twin", [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    sqlite::Statement get(db_, "SELECT description_path FROM twins WHERE id = ?");
+    get.BindInt(1, twin_id);
+    if (!get.Step()) Refuse("the project has no twin " + std::to_string(twin_id));
+    const std::string before = get.Text(0);
+    const std::string after = RelativePath(description_path);
+    sqlite::Statement put(db_, "UPDATE twins SET description_path = ? WHERE id = ?");
+    put.BindText(1, after).BindInt(2, twin_id);
+    put.Run();
+    Audit("relink_twin", "twin " + std::to_string(twin_id), nlohmann::json{{"description_path", before}}.dump(),
+          nlohmann::json{{"description_path", after}}.dump());
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
 StatusOr<int64_t> ProjectStore::AddSequence(const SequenceRecord& sequence) {
   std::lock_guard lock(mutex_);
   if (Status s = CheckWritable("add a sequence"); !s.ok()) return s;

@@ -8,6 +8,7 @@
 #include "labelling/anomaly_check.h"
 #include "labelling/keyframe_suggestions.h"
 #include "labelling/project_setup.h"
+#include "labelling/relink.h"
 #include "labelling/review_commands.h"
 #include "labelling/sequence_context.h"
 #include "ui/manipulation.h"
@@ -157,6 +158,7 @@ void Session::LoadAssets(Job* job) {
 }
 
 Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
+  if (auto stored = RelinkSequence(*store_, *history_, sequence_.id, kind == LoadProblem::Kind::kVideo ? RelinkTarget::kVideo : kind == LoadProblem::Kind::kTwin ? RelinkTarget::kTwin : RelinkTarget::kCalibration, new_path); !stored.ok()) return stored.status();
   const std::string abs = std::filesystem::absolute(new_path).lexically_normal().string();
   if (kind == LoadProblem::Kind::kVideo) {
     auto video = VideoSource::Open(abs, WorkstationVideoOptions());
