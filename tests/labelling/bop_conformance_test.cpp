@@ -188,6 +188,12 @@ TEST_F(BopConformanceExport, EveryTwinBringsItsOwnModels) {
   auto scene1 = ReadBopScene((out / "train" / BopId(static_cast<int>(project_->sequence.id))).string());
   ASSERT_TRUE(scene1.ok());
   for (const BopGt& gt : scene1->gt.at(12)) EXPECT_LE(gt.obj_id, static_cast<int>(n));
+  // The independent checker accepts the two-twin layout.
+  if (std::system("python3 -c 'import json, zlib' >/dev/null 2>&1") == 0) {
+    const std::string cmd = "python3 '" + std::string(TWINLABEL_SOURCE_DIR) + "/tools/check_bop_layout.py' '" +
+                            out.string() + "' >/dev/null 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
   // Merged, each twin is one object.
   auto merged = Export(*project_, ExportFormat::kBop, project_->dir / "bop_merged");
   ASSERT_TRUE(merged.ok()) << merged.status().message();
@@ -244,7 +250,17 @@ TEST_F(BopConformanceExport, ResumeRefusesAChangedKDefault) {
   auto changed = Export(*project_, ExportFormat::kRegression, out);
   ASSERT_FALSE(changed.ok());
   EXPECT_NE(changed.status().message().find("K_default"), std::string::npos) << changed.status().message();
-  // Another size is refused too, and an image folder without a record of how it was made.
+  // Another output size is refused too (even with the K_default of the first run restored) ...
+  DatasetExportOptions larger;
+  larger.format = ExportFormat::kRegression;
+  larger.out_dir = out.string();
+  larger.size = 48;
+  larger.filter.stride = 12;
+  Job job;
+  auto resized = ExportDataset(*project_->store, larger, job);
+  ASSERT_FALSE(resized.ok());
+  EXPECT_NE(resized.status().message().find("size: was 32, now 48"), std::string::npos) << resized.status().message();
+  // ... and an image folder without a record of how its images were made.
   fs::remove(out / "export_state.json");
   auto legacy = Export(*project_, ExportFormat::kRegression, out);
   ASSERT_FALSE(legacy.ok());
