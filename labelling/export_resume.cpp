@@ -56,16 +56,18 @@ Status CheckAndRecordExportSignature(const std::string& out_dir, const ExportSig
     nlohmann::json old = nlohmann::json::parse(in, nullptr, false);
     if (old.is_discarded() || !old.is_object() || !old.contains("global") || !old.contains("folders"))
       return Status::Error(state_path.string() + " is not a twinlabel export record" + advice);
-    if (old["global"] != signature.global)
+    bool any_images = false;  // a record without images (a run that failed early) binds nothing
+    for (const auto& item : old["folders"].items()) any_images = any_images || HoldsFiles(out / item.key());
+    if (old["global"] != signature.global && any_images)
       return Status::Error("the export in " + out.string() + " was made with other settings (" +
                            Differences(old["global"], signature.global) + "); its images would be mixed with new ones" +
                            advice);
-    state["folders"] = old["folders"];
+    if (old["global"] == signature.global) state["folders"] = old["folders"];
   }
   for (const auto& [folder, sig] : signature.folders) {
     if (state["folders"].contains(folder)) {
       const nlohmann::json& was = state["folders"][folder];
-      if (was != sig)
+      if (was != sig && HoldsFiles(out / folder))
         return Status::Error("the images in " + (out / folder).string() + " were made with another camera or sequence (" +
                              Differences(was, sig) + "); they would be mixed with new ones" + advice);
     } else if (HoldsFiles(out / folder)) {

@@ -19,10 +19,10 @@ struct ExportSignature {
 // {"K": 9 numbers row-major, "dist": [...], "width", "height"} of a camera, for a signature.
 nlohmann::json CameraSignature(const CameraModel& camera);
 
-// Compares `signature` with export_state.json in `out_dir`: a different global setting, or a folder recorded with
-// another sequence or camera, is refused with a message naming what changed; an image folder that already holds
-// files but no record (an older export) is refused too. Otherwise writes the merged record (folders of earlier runs
-// are kept) before any image is written.
+// Compares `signature` with export_state.json in `out_dir`: a different global setting while a recorded folder
+// holds files, or a folder holding files recorded with another sequence or camera, is refused with a message naming
+// what changed; an image folder that holds files but has no record (an older export) is refused too. Otherwise
+// writes the merged record (folders of earlier runs are kept) before any image is written.
 [[nodiscard]] Status CheckAndRecordExportSignature(const std::string& out_dir, const ExportSignature& signature);
 
 }  // namespace twinlabel

@@ -265,6 +265,12 @@ TEST_F(BopConformanceExport, ResumeRefusesAChangedKDefault) {
   auto legacy = Export(*project_, ExportFormat::kRegression, out);
   ASSERT_FALSE(legacy.ok());
   EXPECT_NE(legacy.status().message().find("no record"), std::string::npos) << legacy.status().message();
+  // Without images (a run that stopped before writing any) a changed K_default binds nothing: exported afresh.
+  fs::remove_all(out / "images");
+  auto fresh = Export(*project_, ExportFormat::kRegression, out);
+  ASSERT_TRUE(fresh.ok()) << fresh.status().message();
+  EXPECT_EQ(fresh->frames_verified_existing, 0);
+  EXPECT_EQ(ReadJson(out / "export_state.json")["global"]["K_default"][0].get<double>(), 40.0);
 }
 
 TEST_F(BopConformanceExport, ResumeRefusesAChangedCamera) {
