@@ -24,7 +24,12 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
       "inlier_ratio,reprojection_px,visible_fraction,confidence\n";
   auto opt = [](double v) { return std::isfinite(v) ? Num(v) : std::string(); };
   job.SetTotal(static_cast<int64_t>(sequences.size()));
-  for (const SequenceRecord& seq : sequences) {
+  std::vector<std::pair<std::string, int64_t>> names;
+  for (const SequenceRecord& seq : sequences) names.emplace_back(seq.name, seq.id);
+  auto stems = export_util::SequenceFileNames(names, "");  // never two sequences in one JSON, never outside `out`
+  if (!stems.ok()) return stems.status();
+  for (size_t si = 0; si < sequences.size(); ++si) {
+    const SequenceRecord& seq = sequences[si];
     auto sel = SelectExportFrames(store, seq, options.filter);
     if (!sel.ok()) return sel.status();
     result.frames_excluded_flagged += sel->excluded_flagged;
@@ -57,7 +62,7 @@ StatusOr<DatasetExportResult> ExportCsv(const ProjectStore& store, const std::ve
     for (const nlohmann::json& c : *contours)
       if (exported.count(c.at("frame").get<int64_t>())) kept.push_back(c);
     if (!kept.empty()) track.extra["observed_contours"] = std::move(kept);
-    const std::string json_path = (out / (seq.name + ".pose_track.json")).string();
+    const std::string json_path = (out / ((*stems)[si] + ".pose_track.json")).string();
     if (Status s = WritePoseTrack(json_path, track); !s.ok()) return s;
     job.Advance();
   }
