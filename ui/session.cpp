@@ -109,7 +109,6 @@ void Session::LoadAssets(Job* job) {
   }
   if (job) { job->SetStatusText("opening video"); job->SetProgress(0.2); }
   std::string video_path = store_->ResolvePath(sequence_.video_path);
-  if (auto relinked = UiState("relink.video")) video_path = *relinked;
   auto video = VideoSource::Open(video_path, WorkstationVideoOptions());
   if (video.ok()) {
     video_ = std::shared_ptr<VideoSource>(std::move(video).value());
@@ -134,7 +133,6 @@ void Session::LoadAssets(Job* job) {
       return;
     }
     std::string twin_path = store_->ResolvePath(record->description_path);
-    if (auto relinked = UiState("relink.twin")) twin_path = *relinked;
     // As every command loads it (labelling/sequence_context.cpp): a twin added with --allow-outside-paths keeps it.
     TwinLoadOptions twin_options;
     twin_options.allow_outside_paths = TwinAllowsOutsidePaths(*store_, record->id);
@@ -158,20 +156,23 @@ void Session::LoadAssets(Job* job) {
 }
 
 Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
-  if (auto stored = RelinkSequence(*store_, *history_, sequence_.id, kind == LoadProblem::Kind::kVideo ? RelinkTarget::kVideo : kind == LoadProblem::Kind::kTwin ? RelinkTarget::kTwin : RelinkTarget::kCalibration, new_path); !stored.ok()) return stored.status();
+  // Stored in the project (audited, undoable) as `twinlabel relink` does, so every command opens the new path.
+  const RelinkTarget target = kind == LoadProblem::Kind::kVideo  ? RelinkTarget::kVideo
+                              : kind == LoadProblem::Kind::kTwin ? RelinkTarget::kTwin
+                                                                 : RelinkTarget::kCalibration;
+  if (auto stored = RelinkSequence(*store_, *history_, sequence_.id, target, new_path); !stored.ok())
+    return stored.status();
   const std::string abs = std::filesystem::absolute(new_path).lexically_normal().string();
   if (kind == LoadProblem::Kind::kVideo) {
     auto video = VideoSource::Open(abs, WorkstationVideoOptions());
     if (!video.ok()) return video.status().WithContext(abs);
     video_ = std::shared_ptr<VideoSource>(std::move(video).value());
     video_path_ = abs;
-    if (Status s = SaveUiState("relink.video", abs); !s.ok()) return s;
   } else if (kind == LoadProblem::Kind::kTwin) {
     auto twin = LoadTwin(abs);
     if (!twin.ok()) return twin.status().WithContext(abs);
     twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
     twin_centroid_ = twin_->Centroid();
-    if (Status s = SaveUiState("relink.twin", abs); !s.ok()) return s;
   } else {
     auto calib = LoadCalibration(abs, camera_.width, camera_.height);
     if (!calib.ok()) return calib.status().WithContext(abs);
