@@ -94,8 +94,8 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
          max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && loop_closure_every >= 0 &&
-         loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 && content.Check() &&
-         database.Check() && overlay.Check();
+         loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 &&
+         content.Check() && database.Check() && overlay.Check();
 }
 
 TrackingMemory::TrackingMemory(const CameraModel& camera, const PatientTwin& twin, const PropagationOptions& options)

@@ -58,7 +58,8 @@ double PoseSigmaMm(const Rigid3& cam_from_twin, const std::vector<Eigen::Vector3
     const Eigen::Vector3d X = cam_from_twin * points[static_cast<size_t>(i)];
     if (X.z() <= 1e-6) continue;
     Eigen::Matrix<double, 2, 3> du;
-    du << K(0, 0) / X.z(), 0, -K(0, 0) * X.x() / (X.z() * X.z()), 0, K(1, 1) / X.z(), -K(1, 1) * X.y() / (X.z() * X.z());
+    const double iz = 1.0 / X.z();
+    du << K(0, 0) * iz, 0, -K(0, 0) * X.x() * iz * iz, 0, K(1, 1) * iz, -K(1, 1) * X.y() * iz * iz;
     Eigen::Matrix<double, 3, 6> dX;
     dX << 0, X.z(), -X.y(), 1, 0, 0, -X.z(), 0, X.x(), 0, 1, 0, X.y(), -X.x(), 0, 0, 0, 1;
     const Eigen::Matrix<double, 2, 6> J = du * dX;
