@@ -43,16 +43,9 @@ StatusOr<ExportInputs> LoadExportInputs(const ProjectStore& store, const std::ve
 StatusOr<DatasetExportResult> ExportDataset(const ProjectStore& store, const DatasetExportOptions& options, Job& job) {
   if (!options.Check())
     return Status::Error("export options: need --out, size 16-4096, .jpg or .png, quality 1-100, threads >= 1");
-  std::vector<SequenceRecord> sequences;
-  if (options.sequence.empty()) {
-    auto all = store.ListSequences();
-    if (!all.ok()) return all.status();
-    sequences = std::move(*all);
-  } else {
-    auto one = store.FindSequence(options.sequence);
-    if (!one.ok()) return one.status();
-    sequences.push_back(*one);
-  }
+  auto selected = store.SelectSequences(options.sequence);
+  if (!selected.ok()) return selected.status();
+  std::vector<SequenceRecord> sequences = std::move(*selected);
   if (sequences.empty()) return Status::Error("the project has no sequences to export");
   const auto start = std::chrono::steady_clock::now();
   StatusOr<DatasetExportResult> result = Status::Error("unknown export format");

@@ -68,16 +68,9 @@ StatusOr<std::vector<SequenceEvaluation>> EvaluateProject(const ProjectStore& st
   if (!options.Check())
     return Status::Error("unknown pose source '" + options.source +
                          "' (use tracked, keyframes or a source name such as fused, registered_learned)");
-  std::vector<SequenceRecord> sequences;
-  if (options.sequence.empty()) {
-    auto all = store.ListSequences();
-    if (!all.ok()) return all.status();
-    sequences = std::move(*all);
-  } else {
-    auto one = store.FindSequence(options.sequence);
-    if (!one.ok()) return one.status();
-    sequences.push_back(*one);
-  }
+  auto selected = store.SelectSequences(options.sequence);
+  if (!selected.ok()) return selected.status();
+  std::vector<SequenceRecord> sequences = std::move(*selected);
   std::vector<SequenceEvaluation> out;
   for (const SequenceRecord& seq : sequences) {
     StatusOr<SequenceContext> ctx = LoadSequenceContext(store, seq, /*open_video=*/false);

@@ -88,6 +88,8 @@ class ProjectStore {
   StatusOr<SequenceRecord> GetSequence(int64_t sequence_id) const;
   // By name or numeric id; an empty selector picks the only sequence (error when there are several or none).
   StatusOr<SequenceRecord> FindSequence(const std::string& selector) const;
+  // Every sequence for an empty selector, else the one FindSequence picks (the commands that work on all by default).
+  StatusOr<std::vector<SequenceRecord>> SelectSequences(const std::string& selector) const;
   // Replaces a sequence's calibration file (absolute or cwd-relative, stored relative; empty: none) and its
   // intrinsics (pixels, OpenCV distortion order, for the sequence's image size); audited with both states.
   Status SetSequenceCalibration(int64_t sequence_id, const std::string& calibration_path, double fx, double fy,

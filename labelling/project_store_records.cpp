@@ -373,6 +373,13 @@ StatusOr<SequenceRecord> ProjectStore::FindSequence(const std::string& selector)
                        ")");
 }
 
+StatusOr<std::vector<SequenceRecord>> ProjectStore::SelectSequences(const std::string& selector) const {
+  if (selector.empty()) return ListSequences();
+  StatusOr<SequenceRecord> one = FindSequence(selector);
+  if (!one.ok()) return one.status();
+  return std::vector<SequenceRecord>{*one};
+}
+
 Status ProjectStore::SetSequenceStereo(const SequenceStereoRecord& stereo) {
   std::lock_guard lock(mutex_);
   if (Status s = CheckWritable("set the stereo view of a sequence"); !s.ok()) return s;
