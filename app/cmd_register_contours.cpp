@@ -18,24 +18,6 @@ struct ContoursArgs {
   bool write = false, json = false;
 };
 
-// Where the alignment starts: --init, else the frame's keyframe, else its stored pose.
-StatusOr<std::pair<Rigid3, std::string>> StartOf(const ContoursArgs& a, const ProjectStore& store, int64_t sequence_id) {
-  if (!a.init.empty()) {
-    auto pose = ReadPoseOfFrame(a.init, a.frame);
-    if (!pose.ok()) return pose.status();
-    return std::make_pair(*pose, std::string("init"));
-  }
-  auto keyframe = store.GetKeyframe(sequence_id, a.frame);
-  if (!keyframe.ok()) return keyframe.status();
-  if (keyframe->has_value()) return std::make_pair((*keyframe)->cam_from_twin, std::string("keyframe"));
-  auto pose = store.ReadFramePose(sequence_id, a.frame);
-  if (!pose.ok()) return pose.status();
-  if (!pose->has_value())
-    return Status::Error("frame " + std::to_string(a.frame) + " has no keyframe and no stored pose to start from: "
-                         "give one with --init POSE.json");
-  return std::make_pair((*pose)->cam_from_twin, std::string(PoseSourceName((*pose)->source)));
-}
-
 int RunContours(const ContoursArgs& a) {
   auto store = ProjectStore::Open(a.project, a.write ? OpenMode::kReadWrite : OpenMode::kReadOnly);
   if (!store.ok()) return Fail(store.status());
@@ -60,22 +42,16 @@ int RunContours(const ContoursArgs& a) {
   if (contours.empty())
     return Fail("frame " + std::to_string(a.frame) + " has no observed contour" +
                 (only.empty() ? std::string() : " of " + a.structures) + " (add one with `twinlabel contours add`)");
-  auto start = StartOf(a, **store, sequence->id);
+  auto start = RegistrationStart(a.init, a.frame, **store, sequence->id);
   if (!start.ok()) return Fail(start.status());
   const auto t0 = std::chrono::steady_clock::now();
   auto r = RegisterToContours(ctx->camera, ctx->twin, start->first, contours);
   if (!r.ok()) return Fail(r.status().WithContext("contour alignment of frame " + std::to_string(a.frame)));
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (a.write) {
-    KeyframeRecord k;
-    if (auto existing = (*store)->GetKeyframe(sequence->id, a.frame); existing.ok() && existing->has_value())
-      k = **existing;
-    k.sequence_id = sequence->id;
-    k.frame = a.frame;
-    k.cam_from_twin = r->cam_from_twin;
-    k.source = PoseSource::kManual;
-    k.author = (*store)->author();
-    if (Status s = (*store)->PutKeyframe(k, "register_contours"); !s.ok()) return Fail(s);
+    if (Status s = WriteRegisteredKeyframe(**store, sequence->id, a.frame, r->cam_from_twin, "register_contours");
+        !s.ok())
+      return Fail(s);
   }
   nlohmann::json doc = PoseJson(r->cam_from_twin);
   doc["cam_from_twin"] = PoseJson(r->cam_from_twin);

@@ -17,24 +17,6 @@ struct SnapArgs {
   bool stereo = false, write = false, json = false;
 };
 
-// The start pose: --init, else the frame's keyframe, else its stored (tracked) pose.
-StatusOr<std::pair<Rigid3, std::string>> StartPose(const SnapArgs& a, const ProjectStore& store, int64_t sequence_id) {
-  if (!a.init.empty()) {
-    auto pose = ReadPoseOfFrame(a.init, a.frame);
-    if (!pose.ok()) return pose.status();
-    return std::make_pair(*pose, std::string("init"));
-  }
-  auto keyframe = store.GetKeyframe(sequence_id, a.frame);
-  if (!keyframe.ok()) return keyframe.status();
-  if (keyframe->has_value()) return std::make_pair((*keyframe)->cam_from_twin, std::string("keyframe"));
-  auto stored = store.ReadFramePose(sequence_id, a.frame);
-  if (!stored.ok()) return stored.status();
-  if (stored->has_value())
-    return std::make_pair((*stored)->cam_from_twin, std::string(PoseSourceName((*stored)->source)));
-  return Status::Error("frame " + std::to_string(a.frame) +
-                       " has no keyframe and no stored pose to start from: give one with --init POSE.json");
-}
-
 int RunSnap(const SnapArgs& a) {
   auto store = ProjectStore::Open(a.project, a.write ? OpenMode::kReadWrite : OpenMode::kReadOnly);
   if (!store.ok()) return Fail(store.status());
@@ -47,7 +29,7 @@ int RunSnap(const SnapArgs& a) {
                 std::to_string(sequence->frame_count) + " frames)");
   auto ctx = LoadSequenceContext(**store, *sequence, true);
   if (!ctx.ok()) return Fail(ctx.status());
-  auto start = StartPose(a, **store, sequence->id);
+  auto start = RegistrationStart(a.init, a.frame, **store, sequence->id);
   if (!start.ok()) return Fail(start.status());
   const auto t0 = std::chrono::steady_clock::now();
   StatusOr<ContourSnapResult> r = Status::Error("not run");
@@ -69,15 +51,8 @@ int RunSnap(const SnapArgs& a) {
   if (!r.ok()) return Fail(r.status().WithContext("contour snap of frame " + std::to_string(a.frame)));
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (a.write) {
-    KeyframeRecord k;
-    if (auto existing = (*store)->GetKeyframe(sequence->id, a.frame); existing.ok() && existing->has_value())
-      k = **existing;  // keeps its note, phase and creation time
-    k.sequence_id = sequence->id;
-    k.frame = a.frame;
-    k.cam_from_twin = r->cam_from_twin;
-    k.source = PoseSource::kManual;
-    k.author = (*store)->author();
-    if (Status s = (*store)->PutKeyframe(k, "register_snap"); !s.ok()) return Fail(s);
+    if (Status s = WriteRegisteredKeyframe(**store, sequence->id, a.frame, r->cam_from_twin, "register_snap"); !s.ok())
+      return Fail(s);
   }
   nlohmann::json doc = PoseJson(r->cam_from_twin);
   doc["cam_from_twin"] = PoseJson(r->cam_from_twin);

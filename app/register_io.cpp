@@ -67,4 +67,34 @@ int PrintRegistration(const nlohmann::json& doc, bool json) {
   return kExitOk;
 }
 
+StatusOr<std::pair<Rigid3, std::string>> RegistrationStart(const std::string& init, int64_t frame,
+                                                           const ProjectStore& store, int64_t sequence_id) {
+  if (!init.empty()) {
+    auto pose = ReadPoseOfFrame(init, frame);
+    if (!pose.ok()) return pose.status();
+    return std::make_pair(*pose, std::string("init"));
+  }
+  auto keyframe = store.GetKeyframe(sequence_id, frame);
+  if (!keyframe.ok()) return keyframe.status();
+  if (keyframe->has_value()) return std::make_pair((*keyframe)->cam_from_twin, std::string("keyframe"));
+  auto stored = store.ReadFramePose(sequence_id, frame);
+  if (!stored.ok()) return stored.status();
+  if (stored->has_value())
+    return std::make_pair((*stored)->cam_from_twin, std::string(PoseSourceName((*stored)->source)));
+  return Status::Error("frame " + std::to_string(frame) +
+                       " has no keyframe and no stored pose to start from: give one with --init POSE.json");
+}
+
+Status WriteRegisteredKeyframe(ProjectStore& store, int64_t sequence_id, int64_t frame, const Rigid3& cam_from_twin,
+                               const std::string& action) {
+  KeyframeRecord k;
+  if (auto existing = store.GetKeyframe(sequence_id, frame); existing.ok() && existing->has_value()) k = **existing;
+  k.sequence_id = sequence_id;
+  k.frame = frame;
+  k.cam_from_twin = cam_from_twin;
+  k.source = PoseSource::kManual;
+  k.author = store.author();
+  return store.PutKeyframe(k, action);
+}
+
 }  // namespace twinlabel::app
