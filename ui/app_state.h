@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "core/job.h"
+#include "ui/contour_drawing.h"
+#include "ui/contour_error_view.h"
 #include "ui/frame_fetcher.h"
 #include "ui/landmark_registration_view.h"
 #include "ui/layout.h"
@@ -33,7 +35,7 @@ struct ViewState {
   bool undistort = true;        // show the undistorted frame (the overlay is the pinhole image of K)
   bool show_overlay = true;
   float overlay_opacity = 0.65f;
-  RenderMode mode = RenderMode::kTransparent;
+  RenderMode mode = RenderMode::kSeeThrough;  // internal structures through the parenchyma, as `render` draws
   int contour_px = 2;
   bool show_labels = false;   // structure names at their projected centroids
   bool crop_to_twin = false;  // keep the view on the twin's projected region (refitted when the frame changes)
@@ -116,6 +118,12 @@ struct AppState {
   std::shared_ptr<const FrameCloud> stereo_cloud;
   // A polygon drawn on the frame for the stereo cloud (ui/roi_drawing.h); while drawing, viewport clicks add vertices.
   RoiState roi;
+  // Observed contours (Align > Contours): the one being drawn, the selection, a vertex drag (ui/contour_drawing.h);
+  // the ImGui frame on which the Contours tab was last drawn (the viewport edits contours only while it shows);
+  // the contour error at the working pose and at the preview's pose (ui/contour_error_view.h).
+  ContourDrawState contour_draw;
+  int contour_panel_frame = -1;
+  ContourErrorCache contour_error_working, contour_error_preview;
   std::vector<ExtraPlotSeries> extra_plots;
   std::shared_ptr<LearnedState> learned;  // the Learned tab (ui/learned_preview.h)
 
@@ -144,6 +152,7 @@ struct AppState {
 
   std::shared_ptr<void> film_strip;  // film_strip_panel.cpp's state (textures, thumbnail decoder)
   std::vector<BackgroundJob> jobs;
+  bool registration_running = false;  // the Register tab's worker is busy (a script's `wait jobs` waits for it)
   std::string author;
   bool quit_requested = false;
   bool history_scroll_pending = true;  // the History tab scrolls to the current step after a jump

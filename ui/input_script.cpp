@@ -138,6 +138,13 @@ StatusOr<std::vector<ScriptCommand>> ParseInputScript(const std::string& text) {
       const int button = ButtonFromName(Lower(b));
       if (button < 0) return LineError(line_no, "unknown button '" + b + "'");
       c.events = {Move(v[0], v[1]), Button(button, GLFW_PRESS, 0), Button(button, GLFW_RELEASE, 0)};
+    } else if (verb == "press" || verb == "release") {
+      if (!ReadNumbers(in, v, 2)) return LineError(line_no, verb + " needs X Y [left|right|middle]");
+      std::string b = "left";
+      in >> b;
+      const int button = ButtonFromName(Lower(b));
+      if (button < 0) return LineError(line_no, "unknown button '" + b + "'");
+      c.events = {Move(v[0], v[1]), Button(button, verb == "press" ? GLFW_PRESS : GLFW_RELEASE, 0)};
     } else if (verb == "drag") {
       if (!ReadNumbers(in, v, 4)) return LineError(line_no, "drag needs X0 Y0 X1 Y1 [button] [ctrl] [shift]");
       int button = GLFW_MOUSE_BUTTON_LEFT;

@@ -9,11 +9,15 @@
 //   type TEXT                     characters, as typed into a focused text field
 //   move X Y                      cursor position
 //   click X Y [left|right|middle] press and release at X Y
+//   press X Y [left|right|middle] / release X Y [...]
+//                                 a button down (up) at X Y: with `move` lines between them, a slow drag whose
+//                                 every move is a frame of its own (a freehand stroke)
 //   drag X0 Y0 X1 Y1 [left|right|middle] [ctrl] [shift]
 //                                 press at X0 Y0, 12 moves to X1 Y1, release; modifiers held throughout
 //   scroll DY                     wheel (positive: up / away)
 //   wait N                        N frames after the queue has drained
-//   wait jobs                     until every background job has finished and its follow-up has run
+//   wait jobs                     until every background job has finished and its follow-up has run (and a
+//                                 registration started in Align > Register has shown its result)
 //   quit                          ends the script (so does its end); the workstation then quits
 // Every command waits for the queue to drain before it adds its events.
 #include <string>

@@ -37,6 +37,7 @@ const char* AlignTabLabel(AlignTab tab) {
     case AlignTab::kLandmarks: return "Landmarks";
     case AlignTab::kRegister: return "Register";
     case AlignTab::kLearned: return "Learned";
+    case AlignTab::kContours: return "Contours";
   }
   return "?";
 }

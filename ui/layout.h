@@ -13,8 +13,8 @@ namespace twinlabel::ui {
 enum class PanelGroup { kAlign = 0, kTwin = 1, kReview = 2, kProject = 3 };
 inline constexpr int kNumPanelGroups = 4;
 // The Align section's tabs and the Project section's tabs, in tab order.
-enum class AlignTab { kPose = 0, kLandmarks = 1, kRegister = 2, kLearned = 3 };
-inline constexpr int kNumAlignTabs = 4;
+enum class AlignTab { kPose = 0, kLandmarks = 1, kRegister = 2, kLearned = 3, kContours = 4 };
+inline constexpr int kNumAlignTabs = 5;
 enum class ProjectTab { kSequences = 0, kJobs = 1, kHistory = 2 };
 inline constexpr int kNumProjectTabs = 3;
 // The bottom pane's tabs under the timeline.
@@ -69,6 +69,7 @@ struct LayoutReport {
   LayoutRect preview_bar;  // the proposal bar (empty when none is shown)
   LayoutRect bottom_pane;  // the pane under the timeline splitter
   LayoutRect film_strip;   // the film strip's thumbnails (empty when not drawn)
+  int timeline_draw_calls = 0;  // shapes the timeline and its minimap drew (bounded by their width, not the frames)
 };
 
 }  // namespace twinlabel::ui

@@ -29,6 +29,9 @@ void DrawLandmarkPanel(AppState& app);
 void DrawRegistrationPanel(AppState& app);
 // Image -> pose network: model, live ghost preview, batch over the sequence with errors on the plots (learned_panel.cpp).
 void DrawLearnedPanel(AppState& app);
+// Observed contours of the frame: draw (C), pick the structure, select, change, delete; the contour error at the
+// working and the preview pose per contour (contour_panel.cpp; the viewport side is ui/contour_view.h).
+void DrawContourPanel(AppState& app);
 // Anomaly flags as a review queue: go to, accept / fixed / exclude, run the check (review_panel.cpp).
 void DrawReviewPanel(AppState& app);
 // The open flags of the session's sequence in review order (review_panel.cpp; used by the N shortcut and the

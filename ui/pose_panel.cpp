@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "ui/contour_view.h"
 #include "ui/manipulation.h"
 #include "ui/panels.h"
 #include "ui/twin_view_actions.h"
@@ -46,6 +47,7 @@ void DrawPosePanel(AppState& app) {
   changed = ImGui::DragFloat3("rot xyz (deg)", r, 0.1f, -360.0f, 360.0f, "%.2f");
   FieldEdit(app, changed, Rigid3(RotationFromEulerDegrees(Eigen::Vector3d(r[0], r[1], r[2])), pose.translation),
             "edit rotation");
+  DrawContourErrorSummary(app);  // against the frame's observed contours (Align > Contours)
 
   ImGuiIO& io = ImGui::GetIO();
   const double scale = ModifierScale(io.KeyShift, io.KeyCtrl);

@@ -62,8 +62,10 @@ void LoadStereo(Session& s, PanelState& st) {
 }
 
 void Drain(AppState& app, PanelState& st) {
+  app.registration_running = st.busy;
   if (!st.busy || st.running.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
   st.busy = false;
+  app.registration_running = false;
   RegistrationOutcome r = st.running.get();
   if (!r.status.ok()) {
     app.Report(r.status);
@@ -98,6 +100,7 @@ void RunButton(AppState& app, PanelState& st, const char* label, RegistrationKin
     if (kind == RegistrationKind::kStereoCloud && RoiApplies(app.roi, s.sequence().id))
       run.roi = RoiMask(app.roi, s.camera().width, s.camera().height);
     st.running = StartRegistration(std::move(run));
+    app.registration_running = true;
   }
   ImGui::EndDisabled();
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
@@ -327,6 +330,12 @@ void DrawRegistrationPanel(AppState& app) {
        "degrees off is fine)");
   RunButton(app, st, "Snap to contours", RegistrationKind::kContourSnap,
             "the result is the cyan ghost; accept it or use it as a start from the bar under the image");
+  ImGui::Separator();
+  ImGui::TextUnformatted("Observed contours");
+  Hint("moves the twin so that its projected outlines fit the contours drawn on this frame (Align > Contours), from "
+       "the working pose; as `twinlabel register contours`");
+  RunButton(app, st, "Register to contours", RegistrationKind::kObservedContours,
+            "the result is the cyan ghost with the contour error before and after; accept it or use it as a start");
   StereoSection(app, st);
 
   ImGui::Separator();

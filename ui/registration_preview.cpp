@@ -44,6 +44,24 @@ void ContourSnapRun(const RegistrationInputs& in, RegistrationOutcome* out) {
   out->doubt = RegistrationDoubt(r->converged, r->matched, r->sampled);
 }
 
+// Contour-guided alignment to the frame's observed contours, the code of `twinlabel register contours`.
+void ObservedContoursRun(const RegistrationInputs& in, RegistrationOutcome* out) {
+  auto r = RegisterToContours(in.camera, *in.twin, in.start, in.contours);
+  if (!r.ok()) {
+    out->status = r.status().WithContext("register to contours");
+    return;
+  }
+  out->cam_from_twin = r->cam_from_twin;
+  out->provenance = PoseSource::kManual;  // as `register contours --write`: the expert's contours guide it
+  out->owner = "register to contours";
+  out->figures = Format("contour error %.2f -> %.2f px over %.0f contours", r->mean_px_before, r->mean_px,
+                        static_cast<double>(in.contours.size())) +
+                 Format(", %.0f rounds, %.0f rim points", r->rounds, r->points) + (r->converged ? "" : ", not converged");
+  out->doubt = RegistrationDoubt(r->converged, 0, 0);
+  if (r->mean_px > r->mean_px_before)
+    out->doubt += (out->doubt.empty() ? "" : ", ") + std::string("the contour error grew");
+}
+
 void StereoCloudRun(const RegistrationInputs& in, RegistrationOutcome* out) {
   const SequenceStereo& st = *in.stereo;
   auto frames = StereoFrames::Open(st.left_video, st.right_video, StereoFramesOptions());
@@ -152,6 +170,7 @@ const char* RegistrationKindName(RegistrationKind kind) {
     case RegistrationKind::kStereoCloud: return "stereo cloud";
     case RegistrationKind::kCloudIcp: return "cloud ICP";
     case RegistrationKind::kGlobal: return "global";
+    case RegistrationKind::kObservedContours: return "register to contours";
   }
   return "registration";
 }
@@ -169,6 +188,7 @@ RegistrationInputs MakeRegistrationInputs(const Session& s, RegistrationKind kin
   if (s.twin()) in.twin = std::make_shared<const PatientTwin>(*s.twin());
   in.stereo = stereo;
   in.cloud = std::move(cloud);
+  for (const ObservedContour& c : s.FrameContours(s.frame())) in.contours.push_back({c.structure, c.points_px, c.closed});
   return in;
 }
 
@@ -191,6 +211,10 @@ std::string RegistrationRefusal(const RegistrationInputs& in) {
       if (in.cloud->sequence_id != in.sequence_id || in.cloud->frame != in.frame)
         return "the stereo cloud is of frame " + std::to_string(in.cloud->frame) + ": reconstruct this frame's";
       return "";
+    case RegistrationKind::kObservedContours:
+      if (in.camera.width <= 0) return "the sequence has no calibration";
+      if (in.contours.empty()) return "the frame has no observed contour: draw one in Align > Contours (C)";
+      return "";
   }
   return "";
 }
@@ -212,6 +236,7 @@ RegistrationOutcome RunRegistration(const RegistrationInputs& in) {
       case RegistrationKind::kStereoCloud: StereoCloudRun(in, &out); break;
       case RegistrationKind::kCloudIcp: CloudIcpRun(in, &out); break;
       case RegistrationKind::kGlobal: GlobalRun(in, &out); break;
+      case RegistrationKind::kObservedContours: ObservedContoursRun(in, &out); break;
     }
   } catch (const std::exception& e) {
     out.status = Status::Error(std::string(RegistrationKindName(in.kind)) + " failed: " + e.what());

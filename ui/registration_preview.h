@@ -15,13 +15,14 @@
 #include "core/twin.h"
 #include "labelling/project_types.h"
 #include "labelling/sequence_stereo.h"
+#include "tracking/contour_registration.h"
 #include "tracking/stereo_cloud.h"
 #include "ui/session.h"
 
 namespace twinlabel::ui {
 
-enum class RegistrationKind { kContourSnap, kStereoCloud, kCloudIcp, kGlobal };
-// "contour snap", "stereo cloud", "cloud ICP", "global".
+enum class RegistrationKind { kContourSnap, kStereoCloud, kCloudIcp, kGlobal, kObservedContours };
+// "contour snap", "stereo cloud", "cloud ICP", "global", "register to contours".
 const char* RegistrationKindName(RegistrationKind kind);
 
 // A cloud reconstructed for one frame of one sequence (left camera frame, mm).
@@ -51,6 +52,7 @@ struct RegistrationInputs {
   cv::Mat roi;                                // kStereoCloud: CV_8U raw-left mask drawn by the user (empty: the
                                               // twin's projected region at `start`, dilated)
   std::shared_ptr<const FrameCloud> cloud;    // kCloudIcp, kGlobal: a cloud of the same frame
+  std::vector<StructureContour> contours;     // kObservedContours: the frame's observed contours (raw px)
 };
 
 struct RegistrationOutcome {
@@ -69,7 +71,8 @@ struct RegistrationOutcome {
   double ms = 0;                              // wall time of the worker
 };
 
-// The inputs for the session's current frame and working pose (copies: the twin, the camera; the shared video).
+// The inputs for the session's current frame and working pose (copies: the twin, the camera, the frame's observed
+// contours; the shared video).
 RegistrationInputs MakeRegistrationInputs(const Session& session, RegistrationKind kind,
                                           const std::optional<SequenceStereo>& stereo,
                                           std::shared_ptr<const FrameCloud> cloud);

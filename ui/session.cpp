@@ -6,6 +6,7 @@
 #include "assets/calibration_io.h"
 #include "assets/twin_io.h"
 #include "labelling/anomaly_check.h"
+#include "labelling/contour_commands.h"
 #include "labelling/keyframe_suggestions.h"
 #include "labelling/project_setup.h"
 #include "labelling/relink.h"
@@ -195,11 +196,78 @@ Status Session::Reload() {
   for (KeyframeRecord& k : *keyframes) keyframes_[k.frame] = std::move(k);
   frame_poses_.clear();
   for (FramePose& p : *poses) frame_poses_[p.frame] = std::move(p);
+  ++poses_revision_;
   auto gaps = store_->ReadTrackGaps(sequence_.id);
   if (!gaps.ok()) return gaps.status();
   gaps_ = std::move(*gaps);
+  if (auto c = ReloadContours(); !c.ok()) return c.status();
   RefreshWorkingPose();
   return ReloadAnomalies();
+}
+
+StatusOr<std::optional<int64_t>> Session::ReloadContours() {
+  std::map<int64_t, std::vector<ObservedContour>> read;
+  if (sequence_.id != 0) {
+    auto list = store_->ListObservedContours(sequence_.id);
+    if (!list.ok()) return list.status();
+    for (ObservedContour& c : *list) read[c.frame].push_back(std::move(c));
+  }
+  // The first frame whose list differs (by ids, structures, points and closed flags).
+  auto same = [](const std::vector<ObservedContour>& a, const std::vector<ObservedContour>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if (a[i].id != b[i].id || a[i].structure != b[i].structure || a[i].closed != b[i].closed ||
+          a[i].points_px != b[i].points_px)
+        return false;
+    return true;
+  };
+  std::optional<int64_t> changed;
+  for (const auto& [frame, list] : read)
+    if (auto it = contours_.find(frame); it == contours_.end() || !same(it->second, list)) {
+      changed = frame;
+      break;
+    }
+  for (const auto& [frame, list] : contours_)
+    if (!read.count(frame) && (!changed || frame < *changed)) {
+      changed = frame;
+      break;
+    }
+  contours_ = std::move(read);
+  ++contours_revision_;
+  return changed;
+}
+
+const std::vector<ObservedContour>& Session::FrameContours(int64_t frame) const {
+  static const std::vector<ObservedContour> kNone;
+  auto it = contours_.find(frame);
+  return it == contours_.end() ? kNone : it->second;
+}
+
+StatusOr<int64_t> Session::AddContour(ObservedContour contour) {
+  if (sequence_.id == 0) return Status::Error("no sequence: add one in the project panel first");
+  contour.id = 0;
+  contour.sequence_id = sequence_.id;
+  contour.frame = frame_;
+  auto command = MakeAddContour(contour);
+  ObservedContourCommand* added = command.get();
+  Status s = history_->Apply(std::move(command));
+  // On success the stack owns the command (it outlives this call); on failure nothing was recorded.
+  const int64_t id = s.ok() ? added->contour_id() : 0;
+  if (auto c = ReloadContours(); !c.ok() && s.ok()) return c.status();
+  if (!s.ok()) return s;
+  return id;
+}
+
+Status Session::EditContour(const ObservedContour& contour) {
+  Status s = history_->Apply(MakeEditContour(contour));
+  if (auto c = ReloadContours(); !c.ok() && s.ok()) return c.status();
+  return s;
+}
+
+Status Session::DeleteContour(int64_t contour_id) {
+  Status s = history_->Apply(MakeDeleteContour(contour_id));
+  if (auto c = ReloadContours(); !c.ok() && s.ok()) return c.status();
+  return s;
 }
 
 std::optional<int64_t> Session::NextGap(int64_t frame) const {
@@ -354,6 +422,7 @@ std::optional<int64_t> Session::SyncKeyframes() {
   if (!list.ok()) return std::nullopt;
   std::map<int64_t, KeyframeRecord> fresh;
   for (KeyframeRecord& k : *list) fresh[k.frame] = std::move(k);
+  ++poses_revision_;
   std::optional<int64_t> changed;
   auto differs = [](const KeyframeRecord& a, const KeyframeRecord& b) {
     return !a.cam_from_twin.IsApprox(b.cam_from_twin, 1e-12, 1e-9) || a.note != b.note || a.phase != b.phase;
@@ -454,6 +523,8 @@ Status Session::Undo() {
   }
   Status s = history_->Undo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
+  // A contour edit may have been undone: show its frame. A read error shows at the next Reload.
+  if (auto contours = ReloadContours(); contours.ok() && *contours && **contours != frame_) SetFrame(**contours);
   RefreshWorkingPose();
   // A review may have been undone. A read error is not this edit's failure: it shows at the next Reload.
   (void)ReloadAnomalies();
@@ -466,6 +537,8 @@ Status Session::Redo() {
   }
   Status s = history_->Redo();
   if (auto changed = SyncKeyframes(); changed && *changed != frame_) SetFrame(*changed);
+  // A contour edit may have been undone: show its frame. A read error shows at the next Reload.
+  if (auto contours = ReloadContours(); contours.ok() && *contours && **contours != frame_) SetFrame(**contours);
   RefreshWorkingPose();
   // A review may have been undone. A read error is not this edit's failure: it shows at the next Reload.
   (void)ReloadAnomalies();

@@ -15,6 +15,7 @@
 #include "core/twin.h"
 #include "labelling/anomaly_check.h"
 #include "labelling/keyframe_suggestions.h"
+#include "labelling/observed_contour.h"
 #include "labelling/pose_spans.h"
 #include "labelling/project_store.h"
 #include "labelling/undo_stack.h"
@@ -69,6 +70,8 @@ class Session {
   StatusOr<bool> ReloadIfChangedElsewhere();
   const std::map<int64_t, KeyframeRecord>& keyframes() const { return keyframes_; }
   const std::map<int64_t, FramePose>& frame_poses() const { return frame_poses_; }
+  // Grows whenever the keyframes or frame poses were re-read (caches of figures derived from them key on it).
+  uint64_t poses_revision() const { return poses_revision_; }
   // Spans tracking left without a pose (black or blank frames, the twin lost), ordered by first frame.
   const std::vector<TrackGap>& gaps() const { return gaps_; }
   // The first frame of the next (previous) gap after (before) `frame`.
@@ -116,6 +119,20 @@ class Session {
   // Sets the review state and note of a flag. One undo step.
   Status ReviewFlag(int64_t anomaly_id, ReviewState state, const std::string& note = "");
 
+  // Observed contours of the sequence (labelling/observed_contour.h), by frame (each frame's ordered by id); re-read
+  // by Reload, the contour edits below, undo and redo. contours_revision() grows with every re-read (caches of
+  // figures computed from them key on it).
+  const std::map<int64_t, std::vector<ObservedContour>>& contours() const { return contours_; }
+  // The contours of one frame (empty when it has none).
+  const std::vector<ObservedContour>& FrameContours(int64_t frame) const;
+  uint64_t contours_revision() const { return contours_revision_; }
+  // Contour edits through the undoable, audited commands of labelling/contour_commands.h, one undo step each.
+  // AddContour stores a new contour of the current frame (its frame and sequence are set here) and returns its id.
+  StatusOr<int64_t> AddContour(ObservedContour contour);
+  // Rewrites the structure, points and closed flag of the stored contour `contour.id`.
+  Status EditContour(const ObservedContour& contour);
+  Status DeleteContour(int64_t contour_id);
+
   // The store's undo stack: every edit of this session is one of its steps (a drag = one step).
   UndoStack& history() { return *history_; }
   Status Undo();
@@ -138,6 +155,8 @@ class Session {
   std::optional<int64_t> SyncKeyframes();
   void RefreshWorkingPose();
   Status ReloadAnomalies();
+  // Re-reads the contours; returns the first frame whose contours changed, if any.
+  StatusOr<std::optional<int64_t>> ReloadContours();
 
   std::unique_ptr<ProjectStore> store_;
   std::vector<SequenceRecord> sequences_;
@@ -152,6 +171,9 @@ class Session {
   std::string video_path_;
   Eigen::Vector3d twin_centroid_ = Eigen::Vector3d::Zero();
   std::vector<AnomalyRecord> anomalies_;
+  std::map<int64_t, std::vector<ObservedContour>> contours_;
+  uint64_t contours_revision_ = 0;
+  uint64_t poses_revision_ = 0;
   std::map<int64_t, Rigid3> drafts_;
   int64_t frame_ = 0;
   Rigid3 pose_;

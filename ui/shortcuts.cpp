@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include "ui/background_jobs.h"
+#include "ui/contour_view.h"
 #include "ui/manipulation.h"
 #include "ui/navigation.h"
 #include "ui/panels.h"
@@ -105,6 +106,7 @@ void HandleShortcuts(AppState& app) {
   if (Pressed(GLFW_KEY_G)) Navigate(app, NavTarget::kGap, !shift);
   if (!shift && Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
   if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;
+  if (!shift && Pressed(GLFW_KEY_C, false) && !app.contour_draw.drawing) StartContourDrawing(app);
   for (int i = 0; i < 9; ++i) {
     if (shift || !Pressed(GLFW_KEY_1 + i, false) || i >= static_cast<int>(app.styles.size())) continue;
     app.styles[i].visible = !app.styles[i].visible;

@@ -15,7 +15,7 @@ void DrawStructuresPanel(AppState& app) {
   PatientTwin& twin = *s.mutable_twin();
   ImGui::TextWrapped("%s: %zu structures, %zu faces", twin.name.c_str(), twin.structures.size(), twin.NumFaces());
   int mode = static_cast<int>(app.view.mode);
-  if (ImGui::Combo("mode", &mode, "solid\0transparent\0wireframe\0silhouette\0"))
+  if (ImGui::Combo("mode", &mode, "solid\0transparent\0wireframe\0silhouette\0see-through\0"))
     app.view.mode = static_cast<RenderMode>(mode);
   if (app.view.mode == RenderMode::kSilhouette) ImGui::SliderInt("contour px", &app.view.contour_px, 1, 6);
   ImGui::Separator();
@@ -42,7 +42,7 @@ void DrawStructuresPanel(AppState& app) {
   }
   ImGui::Separator();
   ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
-  ImGui::TextWrapped("1-9 toggle structures; opacity is used in transparent mode");
+  ImGui::TextWrapped("1-9 toggle structures; opacity is used in the see-through (default: internal structures show through the parenchyma, as `twinlabel render`) and transparent modes");
   ImGui::PopStyleColor();
   ImGui::Separator();
   DrawShapeSection(app);

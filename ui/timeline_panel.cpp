@@ -1,12 +1,17 @@
-// Timeline: transport buttons, frame/time fields, and a zoomable bar with the provenance coverage, keyframe
-// markers and the scrubber. Wheel over the bar zooms about the cursor; drag scrubs.
+// Timeline: transport buttons, frame/time fields, a zoomable bar (provenance coverage, keyframes, gaps, re-acquired
+// frames, weak spans, observed contours, open flags, the scrubber) and under it a minimap of the whole sequence
+// with the visible window. Every lane is aggregated per screen column (ui/timeline_bins.h), so the drawing costs
+// the same at 300 and at 300,000 frames. Wheel over the bar zooms about the cursor; left drag scrubs; right or
+// middle drag pans; a click or drag on the minimap moves the window there.
 #include <imgui.h>
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "ui/panels.h"
 #include "ui/provenance_colors.h"
+#include "ui/timeline_bins.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -59,6 +64,91 @@ void Transport(AppState& app) {
   if (ImGui::IsItemHovered()) ImGui::SetTooltip("what the timeline's colours mean");
 }
 
+// What the lanes need besides the Session's maps, re-derived only when the poses or contours change.
+struct TimelineCache {
+  const Session* session = nullptr;
+  uint64_t poses_revision = ~uint64_t{0}, contours_revision = ~uint64_t{0};
+  std::vector<int64_t> reacquired, contour_frames;
+  std::vector<FrameSpan> weak;
+};
+
+TimelineInputs Inputs(AppState& app, const std::vector<AnomalyRecord>& flags) {
+  static TimelineCache cache;
+  Session& s = *app.session;
+  if (cache.session != &s || cache.poses_revision != s.poses_revision()) {
+    cache.reacquired = ReacquiredFrames(s.frame_poses());
+    cache.weak = s.WeakSpans();
+    cache.poses_revision = s.poses_revision();
+  }
+  if (cache.session != &s || cache.contours_revision != s.contours_revision()) {
+    cache.contour_frames.clear();
+    for (const auto& [frame, list] : s.contours()) cache.contour_frames.push_back(frame);
+    cache.contours_revision = s.contours_revision();
+  }
+  cache.session = &s;
+  TimelineInputs in;
+  in.keyframes = &s.keyframes();
+  in.poses = &s.frame_poses();
+  in.gaps = &s.gaps();
+  in.flags = &flags;
+  in.weak_spans = &cache.weak;
+  in.reacquired = &cache.reacquired;
+  in.contour_frames = &cache.contour_frames;
+  return in;
+}
+
+ImU32 CoverageColor(int code) {
+  if (code == kCoverageKeyframe) return kKeyframeColor;
+  return ProvenanceColor(static_cast<PoseSource>(code - kCoverageSource));
+}
+
+// Draws runs of one lane as rectangles over [y0, y1) from x = left; returns how many it drew.
+template <typename Codes, typename ColorOf>
+int DrawLane(ImDrawList* dl, float left, float y0, float y1, const Codes& codes, ColorOf color_of,
+             float min_w = 1.0f) {
+  int drawn = 0;
+  for (const TimelineRun& r : TimelineRuns(codes)) {
+    const float x0 = left + static_cast<float>(r.x0), x1 = std::max(left + static_cast<float>(r.x1), x0 + min_w);
+    dl->AddRectFilled(ImVec2(x0, y0), ImVec2(x1, y1), color_of(r.code));
+    ++drawn;
+  }
+  return drawn;
+}
+
+// The minimap: the whole sequence's coverage, gaps and flags, with the visible window outlined. A click or drag
+// centres the window on the frame under the cursor.
+void Minimap(AppState& app, const TimelineInputs& in, int64_t n) {
+  TimelineState& t = app.timeline;
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  const float width = std::max(ImGui::GetContentRegionAvail().x, 50.0f), height = 10;
+  ImGui::InvisibleButton("##minimap", ImVec2(width, height));
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const TimelineBins bins = AggregateTimeline(in, 0, n - 1, static_cast<int>(width));
+  dl->AddRectFilled(origin, ImVec2(origin.x + width, origin.y + height), kNoPoseColor);
+  int drawn = 1;
+  drawn += DrawLane(dl, origin.x, origin.y, origin.y + height - 3, bins.coverage, CoverageColor);
+  drawn += DrawLane(dl, origin.x, origin.y, origin.y + height - 3, bins.gap,
+                    [](int code) { return code == kGapNoContent ? kGapNoContentColor : kGapLostColor; });
+  drawn += DrawLane(dl, origin.x, origin.y + height - 3, origin.y + height, bins.flag,
+                    [](int) { return kFlagColor; });
+  const float x0 = origin.x + bins.ColumnOf(t.view_first), x1 = origin.x + bins.ColumnOf(t.view_last) + 1.0f;
+  dl->AddRectFilled(ImVec2(x0, origin.y), ImVec2(x1, origin.y + height), IM_COL32(255, 255, 255, 40));
+  dl->AddRect(ImVec2(x0, origin.y), ImVec2(x1, origin.y + height), IM_COL32(255, 255, 255, 200));
+  const float cx = origin.x + bins.ColumnOf(app.session->frame()) + 0.5f;
+  dl->AddLine(ImVec2(cx, origin.y), ImVec2(cx, origin.y + height), kScrubberColor, 1.0f);
+  drawn += 4;
+  app.layout_report.timeline_draw_calls += drawn;
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("the whole sequence: click or drag to move the visible window (%lld frames) there",
+                      static_cast<long long>(t.view_last - t.view_first + 1));
+  if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+    const int64_t centre = bins.FirstFrame(std::clamp(static_cast<int>(ImGui::GetIO().MousePos.x - origin.x), 0,
+                                                      bins.columns - 1));
+    const int64_t half = (t.view_last - t.view_first) / 2;
+    std::tie(t.view_first, t.view_last) = PanTimelineRange(t.view_first, t.view_last, n, centre - half - t.view_first);
+  }
+}
+
 }  // namespace
 
 void DrawTimelinePanel(AppState& app) {
@@ -73,12 +163,15 @@ void DrawTimelinePanel(AppState& app) {
   if (t.view_last < 0 || t.view_last >= n) { t.view_first = 0; t.view_last = n - 1; }
   t.view_first = std::clamp<int64_t>(t.view_first, 0, n - 1);
   t.view_last = std::clamp<int64_t>(t.view_last, t.view_first, n - 1);
+  app.layout_report.timeline_draw_calls = 0;
 
   const ImVec2 origin = ImGui::GetCursorScreenPos();
   const float width = std::max(ImGui::GetContentRegionAvail().x, 50.0f);
   const float ruler_h = 14, coverage_h = 12, marker_h = 14;
   const float height = ruler_h + coverage_h + marker_h + 4;
-  ImGui::InvisibleButton("##timeline", ImVec2(width, height));
+  ImGui::InvisibleButton("##timeline", ImVec2(width, height),
+                         ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
+                             ImGuiButtonFlags_MouseButtonMiddle);
   const bool hovered = ImGui::IsItemHovered(), active = ImGui::IsItemActive();
   ImDrawList* dl = ImGui::GetWindowDrawList();
   const double span = static_cast<double>(t.view_last - t.view_first + 1);
@@ -86,9 +179,10 @@ void DrawTimelinePanel(AppState& app) {
   auto frame_of = [&](float x) {
     return static_cast<int64_t>(std::floor(t.view_first + (x - origin.x) / width * span));
   };
+  int drawn = 0;
 
   dl->AddRectFilled(origin, ImVec2(origin.x + width, origin.y + height), IM_COL32(30, 30, 34, 255));
-  // Ruler ticks every power-of-ten-ish step.
+  // Ruler ticks every power-of-ten-ish step (at most one per 70 px).
   const double target_px = 70.0;
   double step = 1;
   const double kMultipliers[3] = {2.0, 2.5, 2.0};  // 1, 2, 5, 10, 20, 50 ...
@@ -97,52 +191,51 @@ void DrawTimelinePanel(AppState& app) {
     const float x = x_of(fr);
     dl->AddLine(ImVec2(x, origin.y), ImVec2(x, origin.y + 5), IM_COL32(150, 150, 150, 255));
     dl->AddText(ImVec2(x + 2, origin.y), IM_COL32(150, 150, 150, 255), std::to_string(static_cast<int64_t>(fr)).c_str());
+    drawn += 2;
   }
-  // Coverage: one column per screen pixel coloured by the provenance of the first posed frame in it.
+  // Every lane aggregated per screen column: a keyframe wins the coverage column, else the first pose's provenance.
+  const std::vector<AnomalyRecord> flags = OpenReviewQueue(app);
+  const TimelineInputs in = Inputs(app, flags);
+  const TimelineBins bins = AggregateTimeline(in, t.view_first, t.view_last, static_cast<int>(width));
   const float cov_y0 = origin.y + ruler_h, cov_y1 = cov_y0 + coverage_h;
   dl->AddRectFilled(ImVec2(origin.x, cov_y0), ImVec2(origin.x + width, cov_y1), kNoPoseColor);
-  const auto& poses = s.frame_poses();
-  const auto& keys = s.keyframes();
-  for (int px = 0; px < static_cast<int>(width); ++px) {
-    const int64_t a = frame_of(origin.x + px), b = std::max(a, frame_of(origin.x + px + 1) - 1);
-    ImU32 color = 0;
-    auto k = keys.lower_bound(a);
-    if (k != keys.end() && k->first <= b) color = kKeyframeColor;
-    else if (auto p = poses.lower_bound(a); p != poses.end() && p->first <= b) color = ProvenanceColor(p->second.source);
-    if (color) dl->AddRectFilled(ImVec2(origin.x + px, cov_y0), ImVec2(origin.x + px + 1, cov_y1), color);
-  }
+  drawn += 1 + DrawLane(dl, origin.x, cov_y0, cov_y1, bins.coverage, CoverageColor);
+  // Weak spans (interpolated, low confidence) as a thin lane at the coverage's top edge.
+  drawn += DrawLane(dl, origin.x, cov_y0, cov_y0 + 3, bins.weak, [](int) { return IM_COL32(120, 170, 255, 255); });
   // Tracking gaps over the coverage lane: black for frames without content (scope out), red where the twin was
   // lost and not found again; re-acquired frames as yellow ticks.
-  for (const TrackGap& g : s.gaps()) {
-    if (g.last < t.view_first || g.first > t.view_last) continue;
-    const float x0 = x_of(static_cast<double>(g.first)), x1 = std::max(x_of(g.last + 1.0), x0 + 1.0f);
-    const ImU32 color = g.reason == "no_content" ? kGapNoContentColor : kGapLostColor;
-    dl->AddRectFilled(ImVec2(x0, cov_y0), ImVec2(x1, cov_y1), color);
-  }
-  for (auto p = poses.lower_bound(t.view_first); p != poses.end() && p->first <= t.view_last; ++p) {
-    if (!p->second.quality.reacquired) continue;
-    const float x = x_of(p->first + 0.5);
-    dl->AddLine(ImVec2(x, cov_y0 - 3), ImVec2(x, cov_y1), kReacquiredColor, 2.0f);
-  }
-  // Keyframe markers (diamonds).
+  drawn += DrawLane(dl, origin.x, cov_y0, cov_y1, bins.gap,
+                    [](int code) { return code == kGapNoContent ? kGapNoContentColor : kGapLostColor; });
+  drawn += DrawLane(dl, origin.x, cov_y0 - 3, cov_y1, bins.reacquired, [](int) { return kReacquiredColor; }, 2.0f);
+  // Keyframe markers: a diamond per run of columns holding keyframes (one when they are denser than the pixels).
   const float mk_y = cov_y1 + marker_h * 0.5f + 2;
-  for (auto it = keys.lower_bound(t.view_first); it != keys.end() && it->first <= t.view_last; ++it) {
-    const float x = x_of(it->first + 0.5);
-    dl->AddQuadFilled(ImVec2(x, mk_y - 6), ImVec2(x + 5, mk_y), ImVec2(x, mk_y + 6), ImVec2(x - 5, mk_y), kKeyframeColor);
+  for (const TimelineRun& r : TimelineRuns(bins.keyframe)) {
+    const bool one = r.x1 - r.x0 <= 1 || bins.FirstFrame(r.x0) == bins.LastFrame(r.x1 - 1);
+    if (one) {
+      const float x = r.x1 - r.x0 > 1 ? x_of(bins.FirstFrame(r.x0) + 0.5) : origin.x + r.x0 + 0.5f;
+      dl->AddQuadFilled(ImVec2(x, mk_y - 6), ImVec2(x + 5, mk_y), ImVec2(x, mk_y + 6), ImVec2(x - 5, mk_y),
+                        kKeyframeColor);
+    } else {  // keyframes in every column of the run: a bar
+      dl->AddRectFilled(ImVec2(origin.x + r.x0, mk_y - 3), ImVec2(origin.x + r.x1, mk_y + 3), kKeyframeColor);
+    }
+    ++drawn;
   }
-  // Open anomaly flags: magenta bars under the markers (N walks them).
-  for (const AnomalyRecord& a : OpenReviewQueue(app)) {
-    if (a.last < t.view_first || a.first > t.view_last) continue;
-    const float x0 = x_of(static_cast<double>(a.first)), x1 = std::max(x_of(a.last + 1.0), x0 + 2.0f);
-    dl->AddRectFilled(ImVec2(x0, origin.y + height - 4), ImVec2(x1, origin.y + height), kFlagColor);
-  }
+  // Frames with observed contours: green ticks under the keyframe markers.
+  drawn += DrawLane(dl, origin.x, mk_y + 4, mk_y + 8, bins.contour, [](int) { return IM_COL32(80, 230, 120, 255); },
+                    2.0f);
+  // Open anomaly flags: magenta bars at the bottom (N walks them).
+  drawn += DrawLane(dl, origin.x, origin.y + height - 4, origin.y + height, bins.flag, [](int) { return kFlagColor; },
+                    2.0f);
   // Scrubber.
   const float cx = x_of(s.frame() + 0.5);
   dl->AddLine(ImVec2(cx, origin.y), ImVec2(cx, origin.y + height), kScrubberColor, 2.0f);
+  ++drawn;
   if (app.shown_frame >= 0 && app.shown_frame != s.frame()) {
     const float sx = x_of(app.shown_frame + 0.5);
     dl->AddLine(ImVec2(sx, origin.y), ImVec2(sx, origin.y + height), IM_COL32(255, 80, 80, 90), 1.0f);
+    ++drawn;
   }
+  app.layout_report.timeline_draw_calls += drawn;
   ImGuiIO& io = ImGui::GetIO();
   // Dragging the scrubber shows scrub-proxy frames (when there is a proxy); the exact frame follows the release.
   app.scrubbing = active && ImGui::IsMouseDown(ImGuiMouseButton_Left);
@@ -150,35 +243,32 @@ void DrawTimelinePanel(AppState& app) {
     const int64_t f = std::clamp<int64_t>(frame_of(io.MousePos.x), 0, n - 1);
     if (f != s.frame()) GoToFrame(app, f);
   }
+  // Right or middle drag pans the visible range.
+  if (active && (ImGui::IsMouseDragging(ImGuiMouseButton_Right) || ImGui::IsMouseDragging(ImGuiMouseButton_Middle))) {
+    const int64_t shift = static_cast<int64_t>(std::lround(-io.MouseDelta.x / width * span));
+    std::tie(t.view_first, t.view_last) = PanTimelineRange(t.view_first, t.view_last, n, shift);
+  }
   if (hovered) {
     const int64_t f = std::clamp<int64_t>(frame_of(io.MousePos.x), 0, n - 1);
     const char* state = "";
     for (const TrackGap& g : s.gaps())
       if (f >= g.first && f <= g.last) state = g.reason == "no_content" ? "  (no content: no pose)" : "  (lost: no pose)";
-    if (auto p = poses.find(f); p != poses.end() && p->second.quality.reacquired) state = "  (re-acquired)";
-    ImGui::SetTooltip("frame %lld  %s%s%s", static_cast<long long>(f), FormatTime(f / s.fps()).c_str(),
-                      keys.count(f) ? "  (keyframe)" : "", state);
+    if (auto p = s.frame_poses().find(f); p != s.frame_poses().end() && p->second.quality.reacquired)
+      state = "  (re-acquired)";
+    ImGui::SetTooltip("frame %lld  %s%s%s%s\nwheel: zoom, right/middle drag: pan, minimap below: the whole sequence",
+                      static_cast<long long>(f), FormatTime(f / s.fps()).c_str(),
+                      s.keyframes().count(f) ? "  (keyframe)" : "", s.FrameContours(f).empty() ? "" : "  (contours)",
+                      state);
     if (io.MouseWheel != 0) {
-      const double factor = io.MouseWheel > 0 ? 0.8 : 1.25;
-      const double new_span = std::clamp(span * factor, 10.0, static_cast<double>(n));
       const double anchor = t.view_first + (io.MousePos.x - origin.x) / width * span;
-      const double first = anchor - (anchor - t.view_first) * new_span / span;
-      t.view_first = std::clamp<int64_t>(static_cast<int64_t>(std::round(first)), 0, n - 1);
-      t.view_last = std::clamp<int64_t>(t.view_first + static_cast<int64_t>(new_span) - 1, t.view_first, n - 1);
-    }
-    if (ImGui::IsMouseDragging(ImGuiMouseButton_Middle)) {
-      const int64_t shift = static_cast<int64_t>(-io.MouseDelta.x / width * span);
-      const int64_t len = t.view_last - t.view_first;
-      t.view_first = std::clamp<int64_t>(t.view_first + shift, 0, std::max<int64_t>(n - 1 - len, 0));
-      t.view_last = t.view_first + len;
+      std::tie(t.view_first, t.view_last) =
+          ZoomTimelineRange(t.view_first, t.view_last, n, anchor, io.MouseWheel > 0 ? 0.8 : 1.25);
     }
   }
   // Keep the playhead visible while playing.
-  if (t.playing && (s.frame() < t.view_first || s.frame() > t.view_last)) {
-    const int64_t len = t.view_last - t.view_first;
-    t.view_first = std::clamp<int64_t>(s.frame(), 0, std::max<int64_t>(n - 1 - len, 0));
-    t.view_last = t.view_first + len;
-  }
+  if (t.playing && (s.frame() < t.view_first || s.frame() > t.view_last))
+    std::tie(t.view_first, t.view_last) = PanTimelineRange(t.view_first, t.view_last, n, s.frame() - t.view_first);
+  Minimap(app, in, n);
 }
 
 }  // namespace twinlabel::ui

@@ -103,6 +103,7 @@ const char* RenderModeName(RenderMode mode) {
     case RenderMode::kTransparent: return "transparent";
     case RenderMode::kWireframe: return "wireframe";
     case RenderMode::kSilhouette: return "silhouette";
+    case RenderMode::kSeeThrough: return "see-through";
   }
   return "?";
 }
@@ -204,11 +205,28 @@ void TwinRenderer::Render(const CameraModel& camera, const Rigid3& cam_from_twin
   };
   auto visible = [&](size_t i) { return i >= styles.size() || styles[i].visible; };
 
+  if (options.mode == RenderMode::kSeeThrough) {
+    // Each structure alone: its depth buffer cleared before it, blended over what is drawn already.
+    std::vector<size_t> order;
+    if (options.order.empty())
+      for (size_t i = 0; i < d.meshes.size(); ++i) order.push_back(i);
+    for (int i : options.order)
+      if (i >= 0 && static_cast<size_t>(i) < d.meshes.size()) order.push_back(static_cast<size_t>(i));
+    glEnable(GL_BLEND);
+    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    for (size_t i : order) {
+      const float opacity = i < styles.size() ? styles[i].opacity : 1.0f;
+      if (!visible(i) || opacity <= 0.0f) continue;
+      glClear(GL_DEPTH_BUFFER_BIT);
+      draw(i, std::min(opacity, 1.0f));
+    }
+    glDisable(GL_BLEND);
+  }
   // Opaque pass (all structures except in transparent mode, where only those with opacity ~1).
   glDisable(GL_BLEND);
   glDepthMask(GL_TRUE);
   std::vector<size_t> blended;
-  for (size_t i = 0; i < d.meshes.size(); ++i) {
+  for (size_t i = 0; i < d.meshes.size() && options.mode != RenderMode::kSeeThrough; ++i) {
     if (!visible(i)) continue;
     const float opacity = i < styles.size() ? styles[i].opacity : 1.0f;
     if (options.mode == RenderMode::kTransparent && opacity < 0.999f) {

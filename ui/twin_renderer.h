@@ -12,7 +12,10 @@
 
 namespace twinlabel::ui {
 
-enum class RenderMode { kSolid, kTransparent, kWireframe, kSilhouette };
+// kSeeThrough: each structure drawn alone (its own depth test only) in `TwinRenderOptions::order`, blended with its
+// opacity, so that the tumour and vessels inside the parenchyma show through it, as the AR review video
+// (labelling/see_through_overlay.h) composites them.
+enum class RenderMode { kSolid, kTransparent, kWireframe, kSilhouette, kSeeThrough };
 const char* RenderModeName(RenderMode mode);
 
 // Display settings of one structure (colour RGB 0-1, opacity 0-1 used in transparent mode).
@@ -31,6 +34,9 @@ struct TwinRenderOptions {
   double far_mm = 0.0;
   // Unlit flat colours (for masks); otherwise a head-light Lambert shading.
   bool flat = false;
+  // kSeeThrough: the structures in drawing order (SeeThroughOrder of labelling/see_through_overlay.h: the
+  // parenchyma first); empty = every structure by index.
+  std::vector<int> order;
   // Silhouette contour thickness in pixels.
   int contour_px = 2;
   bool Check() const { return near_mm > 0 && contour_px >= 1; }

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "labelling/see_through_overlay.h"
+#include "ui/contour_view.h"
 #include "ui/manipulation.h"
 #include "ui/panels.h"
 #include "ui/workstation_layout.h"
@@ -14,24 +16,14 @@
 #include "ui/view_crop.h"
 #include "ui/residual_colors.h"
 #include "ui/twin_view.h"
+#include "ui/view_pixels.h"
 
 namespace twinlabel::ui {
 namespace {
 
-// Screen position of an image pixel centre and back (pixel centres at integer coordinates).
-ImVec2 ScreenFromPixel(const ViewState& v, const ImVec2& origin, double u, double w) {
-  return ImVec2(origin.x + v.pan_x + static_cast<float>((u + 0.5) * v.zoom),
-                origin.y + v.pan_y + static_cast<float>((w + 0.5) * v.zoom));
-}
-Eigen::Vector2d PixelFromScreen(const ViewState& v, const ImVec2& origin, const ImVec2& p) {
-  return {(p.x - origin.x - v.pan_x) / v.zoom - 0.5, (p.y - origin.y - v.pan_y) / v.zoom - 0.5};
-}
-
 // The pinhole pixel for an image pixel (the raw frame is distorted; the undistorted one is already pinhole).
 Eigen::Vector2d PinholePixel(const AppState& app, const Eigen::Vector2d& px) {
-  const CameraModel& cam = app.session->camera();
-  if (app.view.undistort || !cam.HasDistortion()) return px;
-  return cam.UndistortPixel(px);
+  return PinholeFromShown(app.view, app.session->camera(), px);
 }
 
 void Toolbar(AppState& app, int img_w, int img_h) {
@@ -48,7 +40,7 @@ void Toolbar(AppState& app, int img_w, int img_h) {
   ImGui::SameLine();
   ImGui::SetNextItemWidth(110);
   int mode = static_cast<int>(v.mode);
-  if (ImGui::Combo("##mode", &mode, "solid\0transparent\0wireframe\0silhouette\0")) {
+  if (ImGui::Combo("##mode", &mode, "solid\0transparent\0wireframe\0silhouette\0see-through\0")) {
     v.mode = static_cast<RenderMode>(mode);
     app.overlay_dirty = true;
   }
@@ -72,7 +64,11 @@ void Toolbar(AppState& app, int img_w, int img_h) {
   }
   ImGui::SameLine();
   ImGui::Text("%.0f%%  %dx%d", v.zoom * 100.0f, img_w, img_h);
-  if (app.roi.drawing) {
+  if (app.contour_draw.drawing) {
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(0.4f, 1, 0.6f, 1), "  CONTOUR (%s): click/drag, Enter, Esc",
+                       app.contour_draw.structure.c_str());
+  } else if (app.roi.drawing) {
     ImGui::SameLine();
     ImGui::TextColored(ImVec4(1, 0.55f, 0.15f, 1), "  REGION: click vertices (Backspace, Esc)");
   } else if (app.landmarks.active) {
@@ -100,6 +96,7 @@ void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
   options.mode = app.view.mode;
   options.styles = app.styles;
   options.contour_px = app.view.contour_px;
+  if (options.mode == RenderMode::kSeeThrough) options.order = SeeThroughOrder(*app.session->twin(), {});
   app.renderer->Render(pinhole, pose, options);
   last_pose = pose;
   last_styles = app.styles;
@@ -154,10 +151,9 @@ void DrawStructureLabels(AppState& app, ImDrawList* dl, const ImVec2& origin, co
   }
 }
 
-// The region of interest (raw pixels) in the view's pixels: undistorted when the view is.
+// The region of interest (raw pixels) on the screen, through the undistortion when the view is undistorted.
 ImVec2 ScreenFromRaw(const AppState& app, const ImVec2& origin, const Eigen::Vector2d& raw) {
-  const Eigen::Vector2d px = PinholePixel(app, raw);
-  return ScreenFromPixel(app.view, origin, px.x(), px.y());
+  return ScreenFromRawPixel(app.view, app.session->camera(), origin, raw);
 }
 
 // The region being drawn (vertices, the edge to the cursor) or the closed one of this sequence (dimmed when unused).
@@ -213,6 +209,8 @@ void HandleAlignment(AppState& app, const ImVec2& origin, const CameraModel& pin
     if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape))) ClearRoi(roi);
     return;
   }
+  // Drawing or editing observed contours (ui/contour_view.h) takes the mouse before the alignment gestures.
+  if (HandleContourInput(app, origin, hovered)) return;
   if (!twin || !session.has_pose()) return;
 
   // Landmark picking: first a twin point, then its image side (the pixel, or the stereo cloud point there); the
@@ -443,6 +441,7 @@ void DrawViewportPanel(AppState& app) {
   if (v.show_labels) DrawStructureLabels(app, dl, origin, pinhole);
   DrawLandmarks(app, dl, origin, pinhole);
   DrawRoi(app, dl, origin);
+  DrawContourOverlay(app, dl, origin);
   if (!app.frame_error.empty())
     dl->AddText(ImVec2(origin.x + 8, origin.y + size.y - 22), IM_COL32(255, 110, 110, 255), app.frame_error.c_str());
   if (app.drag.kind != DragState::Kind::kNone && app.drag.kind != DragState::Kind::kPan)

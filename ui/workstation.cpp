@@ -15,6 +15,7 @@
 
 #include "core/log.h"
 #include "core/rasterizer.h"
+#include "ui/contour_view.h"
 #include "ui/gl.h"
 #include "ui/background_jobs.h"
 #include "ui/gl_program.h"
@@ -229,9 +230,19 @@ int RunWorkstation(const WorkstationOptions& options) {
       if (script) {
         bool jobs_busy = false;
         for (const BackgroundJob& j : app.jobs) jobs_busy |= !j.finish_handled;
+        jobs_busy |= app.registration_running;
         for (const InputEvent& e : script->Next(input.pending() == 0, jobs_busy)) input.Inject(e);
         if (script->done()) {
-          Log().info("input script played ({} frames)", frame_number);
+          // Where the image lay (window pixels) and what the timeline drew: what script authors aim clicks at.
+          const LayoutRect& im = app.layout_report.image;
+          Log().info("input script played ({} frames); image at ({:.1f}, {:.1f})-({:.1f}, {:.1f}), zoom {:.4f}; "
+                     "timeline {} shapes",
+                     frame_number, im.x0, im.y0, im.x1, im.y1, app.view.zoom, app.layout_report.timeline_draw_calls);
+          bool stale = false;
+          if (const ContourErrorFigures* f = ContourErrorsAtWorkingPose(app, &stale))
+            Log().info("contour error at the working pose of frame {}: {:.3f} px / {:.3f} mm mean, Hausdorff {:.3f} px "
+                       "over {} of {} contours", app.session->frame(), f->mean_px, f->mean_mm, f->hausdorff_px,
+                       f->measured, f->rows.size());
           app.quit_requested = true;  // this frame is still drawn (and saved as the screenshot)
         }
       }

@@ -120,6 +120,7 @@ void DrawSidePanel(AppState& app, bool select) {
               case AlignTab::kLandmarks: DrawLandmarkPanel(app); break;
               case AlignTab::kRegister: DrawRegistrationPanel(app); break;
               case AlignTab::kLearned: DrawLearnedPanel(app); break;
+              case AlignTab::kContours: DrawContourPanel(app); break;
             }
             ImGui::EndTabItem();
           }
