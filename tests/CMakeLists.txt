@@ -27,4 +27,10 @@ if(TWINLABEL_BUILD_GUI AND TWINLABEL_GUI_SMOKE AND TARGET twinlabel)
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_script_test.sh $<TARGET_FILE:twinlabel>
                    ${PROJECT_BINARY_DIR}/gui_script)
   set_tests_properties(twinlabel_gui_script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # Observed contours in the workstation: draw, edit vertices, delete, undo each, the contour error at the GT pose,
+  # register to contours and accept; every result read back through the CLI (scripts/gui_contours_test.sh).
+  add_test(NAME twinlabel_gui_contours
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_contours_test.sh $<TARGET_FILE:twinlabel>
+                   ${PROJECT_BINARY_DIR}/gui_contours)
+  set_tests_properties(twinlabel_gui_contours PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
