@@ -21,7 +21,7 @@ bool SortedHasIn(const std::vector<int64_t>& v, int64_t a, int64_t b) {
 template <typename T>
 void MarkInterval(const TimelineBins& bins, int64_t first, int64_t last, T code, std::vector<T>& codes) {
   if (last < bins.first || first > bins.last) return;
-  const int c0 = bins.ColumnOf(std::max(first, bins.first)), c1 = bins.ColumnOf(std::min(last, bins.last));
+  const int c0 = bins.FirstColumnOf(std::max(first, bins.first)), c1 = bins.ColumnOf(std::min(last, bins.last));
   for (int c = c0; c <= c1; ++c) codes[c] = std::max(codes[c], code);
 }
 
@@ -50,9 +50,28 @@ int64_t TimelineBins::LastFrame(int c) const {
 }
 
 int TimelineBins::ColumnOf(int64_t frame) const {
-  const double span = static_cast<double>(last - first + 1);
-  const int c = static_cast<int>(std::floor((std::clamp(frame, first, last) - first) * columns / span));
-  return std::clamp(c, 0, columns - 1);
+  // The last column whose first frame is at or before `frame` (FirstFrame does not decrease with c).
+  frame = std::clamp(frame, first, last);
+  int lo = 0, hi = columns - 1;
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;
+    if (FirstFrame(mid) <= frame) lo = mid;
+    else hi = mid - 1;
+  }
+  return lo;
+}
+
+int TimelineBins::FirstColumnOf(int64_t frame) const {
+  frame = std::clamp(frame, first, last);
+  const int c = ColumnOf(frame);
+  if (FirstFrame(c) != frame) return c;  // the column started before the frame and holds it
+  int lo = 0, hi = c;                    // the first of the columns that start at the frame
+  while (lo < hi) {
+    const int mid = (lo + hi) / 2;
+    if (FirstFrame(mid) >= frame) hi = mid;
+    else lo = mid + 1;
+  }
+  return lo;
 }
 
 TimelineBins AggregateTimeline(const TimelineInputs& in, int64_t first, int64_t last, int columns) {

@@ -40,8 +40,9 @@ struct TimelineBins {
   // Column c covers frames [FirstFrame(c), LastFrame(c)] (one frame over several columns when zoomed in far).
   int64_t FirstFrame(int c) const;
   int64_t LastFrame(int c) const;
-  // The column of a frame (clamped to the range).
+  // The last and the first column that hold a frame (clamped to the range; the same unless zoomed in far).
   int ColumnOf(int64_t frame) const;
+  int FirstColumnOf(int64_t frame) const;
   std::vector<int> coverage;                // kCoverage* codes
   std::vector<int> gap;                     // kGap* codes
   std::vector<uint8_t> keyframe, reacquired, flag, weak, contour;  // 0/1
