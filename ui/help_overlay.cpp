@@ -36,6 +36,7 @@ void DrawHelpOverlay(AppState& app) {
       {"Ctrl+S", "save (every edit is already stored): shows \"saved\""},
       {"Ctrl+O", "open / create a project"},
       {"L", "landmark mode on / off"},
+      {"C", "draw an observed contour (click / drag points, Enter stores, Esc cancels; Delete removes a vertex or the selected contour in Align > Contours)"},
       {"? / F1", "this help (Esc closes the help windows)"},
       {"Ctrl+Q", "quit"},
       {"Shift+F / Num .", "fit twin: all visible structures centred at half the image, rotation kept"},

@@ -42,7 +42,8 @@ void DrawStructuresPanel(AppState& app) {
   }
   ImGui::Separator();
   ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
-  ImGui::TextWrapped("1-9 toggle structures; opacity is used in the see-through (default: internal structures show through the parenchyma, as `twinlabel render`) and transparent modes");
+  ImGui::TextWrapped("1-9 toggle structures; opacity is used in the see-through mode (the default: internal "
+                     "structures show through the parenchyma, as `twinlabel render`) and the transparent one");
   ImGui::PopStyleColor();
   ImGui::Separator();
   DrawShapeSection(app);
