@@ -56,6 +56,23 @@ TEST(InputScript, ClicksDragsScrollAndText) {
   EXPECT_EQ((*script)[3].events[1].code, '?');
 }
 
+TEST(InputScript, PressMovesReleaseMakeASlowDragOneCommandEach) {
+  auto script = ParseInputScript("press 5 6\nmove 7 8\nrelease 9 10 right\n");
+  ASSERT_TRUE(script.ok()) << script.status().message();
+  ASSERT_EQ(script->size(), 3u);
+  const auto& press = (*script)[0].events;
+  ASSERT_EQ(press.size(), 2u);
+  EXPECT_DOUBLE_EQ(press[0].x, 5);
+  EXPECT_EQ(press[1].code, GLFW_MOUSE_BUTTON_LEFT);
+  EXPECT_EQ(press[1].action, GLFW_PRESS);
+  const auto& release = (*script)[2].events;
+  EXPECT_DOUBLE_EQ(release[0].y, 10);
+  EXPECT_EQ(release[1].code, GLFW_MOUSE_BUTTON_RIGHT);
+  EXPECT_EQ(release[1].action, GLFW_RELEASE);
+  EXPECT_FALSE(ParseInputScript("press 5\n").ok());
+  EXPECT_FALSE(ParseInputScript("release 1 2 sideways\n").ok());
+}
+
 TEST(InputScript, ErrorsNameTheLine) {
   for (const char* bad : {"key\n", "key hyper+k\n", "key 1\nkey nokey\n", "click 10\n", "drag 1 2 3 4 sideways\n",
                           "wait\n", "wait soon\n", "wait 3 more\n", "jump 4\n"}) {
