@@ -8,6 +8,8 @@
 // or re-acquisition, poses stored on frames where the organ cannot be seen (goal: none), the cost of a
 // re-acquisition attempt, and frames per keyframe labelled within 2 mm.
 // Usage: bench_reacquisition [--frames N (3000)] [--size WxH (640x512)] [--seed S (1)] [--out DIR] [--threads T (2)]
+//        [--reference 0|1 (1: also run the earlier behaviour)] [--per-frame FILE (CSV: each frame's truth, source
+//        and vertex error with re-acquisition)]
 //        bench_reacquisition --scene DIR   (a folder written by `twinlabel synth --preset degraded`: no rendering)
 #include <algorithm>
 #include <chrono>
@@ -42,8 +44,9 @@ struct Score {
 };
 
 Score Evaluate(tl::ProjectStore& store, int64_t sequence_id, const tl::PoseTrack& gt,
-               const tl::SynthConditions& conditions, const tl::PatientTwin& twin) {
+               const tl::SynthConditions& conditions, const tl::PatientTwin& twin, FILE* per_frame) {
   Score s;
+  if (per_frame) std::fprintf(per_frame, "frame,visible,smoke_density,conditions,source,vertex_error_mm\n");
   auto poses = store.ReadFramePoses(sequence_id);
   auto keys = store.ListKeyframes(sequence_id);
   if (!poses.ok() || !keys.ok()) {
@@ -60,6 +63,21 @@ Score Evaluate(tl::ProjectStore& store, int64_t sequence_id, const tl::PoseTrack
     const bool visible = conditions.frames[i].visible;
     visible ? ++s.visible : ++s.invisible;
     const tl::FramePose* p = by_frame[i];
+    double e = 0, n = 0;  // mean over every vertex of every structure
+    if (p) {
+      for (const tl::TwinStructure& st : twin.structures) {
+        const double count = static_cast<double>(st.mesh.positions.size());
+        e += count * tl::MeanVertexError(st.mesh, p->cam_from_twin, gt.frames[i].cam_from_twin);
+        n += count;
+      }
+      e /= std::max(1.0, n);
+    }
+    if (per_frame) {
+      std::string names;
+      for (const std::string& c : conditions.frames[i].conditions) names += (names.empty() ? "" : " ") + c;
+      std::fprintf(per_frame, "%zu,%d,%.3f,%s,%s,%.4f\n", i, visible ? 1 : 0, conditions.frames[i].smoke_density,
+                   names.c_str(), p ? tl::PoseSourceName(p->source) : "none", p ? e : -1.0);
+    }
     if (!p) continue;
     if (!visible) {
       ++s.posed_invisible;
@@ -67,13 +85,6 @@ Score Evaluate(tl::ProjectStore& store, int64_t sequence_id, const tl::PoseTrack
     }
     ++s.posed_visible;
     if (p->source == tl::PoseSource::kInterpolated) ++s.interpolated_visible; else ++s.tracked_visible;
-    double e = 0, n = 0;  // mean over every vertex of every structure
-    for (const tl::TwinStructure& st : twin.structures) {
-      const double count = static_cast<double>(st.mesh.positions.size());
-      e += count * tl::MeanVertexError(st.mesh, p->cam_from_twin, gt.frames[i].cam_from_twin);
-      n += count;
-    }
-    e /= std::max(1.0, n);
     errors.push_back(e);
     if (e <= 2.0) ++s.within_2mm;
   }
@@ -91,7 +102,8 @@ int main(int argc, char** argv) {
   int frames = 3000, width = 640, height = 512, threads = 2;
   uint32_t seed = 1;
   std::string out = (fs::temp_directory_path() / "twinlabel_bench_reacquisition").string();
-  std::string scene_dir;
+  std::string scene_dir, per_frame_path;
+  bool reference = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) std::sscanf(argv[i + 1], "%dx%d", &width, &height);
@@ -99,6 +111,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--scene")) scene_dir = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--per-frame")) per_frame_path = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--reference")) reference = std::atoi(argv[i + 1]) != 0;
   }
   tl::SynthWriteResult written;
   const tl::SynthWriteResult* files = &written;
@@ -146,7 +160,7 @@ int main(int argc, char** argv) {
   Score scores[2];
   double seconds[2] = {0, 0};
   tl::TrackJobResult results[2];
-  for (int run = 0; run < 2; ++run) {
+  for (int run = reference ? 0 : 1; run < 2; ++run) {
     const std::string project = (fs::path(out) / ("bench" + std::to_string(run) + ".twinlabel")).string();
     for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(project + suffix);
     auto store = tl::ProjectStore::Create(project);
@@ -175,9 +189,11 @@ int main(int argc, char** argv) {
       return 1;
     }
     results[run] = *result;
-    scores[run] = Evaluate(**store, added->sequence.id, *gt, *conditions, *twin);
+    FILE* per_frame = run == 1 && !per_frame_path.empty() ? std::fopen(per_frame_path.c_str(), "w") : nullptr;
+    scores[run] = Evaluate(**store, added->sequence.id, *gt, *conditions, *twin, per_frame);
+    if (per_frame) std::fclose(per_frame);
   }
-  for (int run = 0; run < 2; ++run) {
+  for (int run = reference ? 0 : 1; run < 2; ++run) {
     const Score& s = scores[run];
     const tl::TrackJobResult& r = results[run];
     std::printf("\n%s: %.1f s, %.0f frames/s\n", names[run], seconds[run], frames / seconds[run]);
@@ -193,7 +209,8 @@ int main(int argc, char** argv) {
                 static_cast<long long>(r.num_lost_no_content), static_cast<long long>(r.num_lost_not_found));
     std::printf("  frames per keyframe within 2 mm: %.0f (2 keyframes)\n", s.within_2mm / 2.0);
   }
-  std::printf("\nratio with / without re-acquisition: frames within 2 mm %.2f, tracked share %.2f, mean error %.2f\n",
+  if (reference)
+    std::printf("\nratio with / without re-acquisition: frames within 2 mm %.2f, tracked share %.2f, mean error %.2f\n",
               static_cast<double>(scores[1].within_2mm) / std::max(1, scores[0].within_2mm),
               static_cast<double>(scores[1].tracked_visible) / std::max(1, scores[0].tracked_visible),
               scores[1].mean_mm / std::max(1e-9, scores[0].mean_mm));

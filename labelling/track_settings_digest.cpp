@@ -8,9 +8,9 @@ namespace {
 // Adding a field to one of these structs changes its size on the project's platform (x86-64 Linux, GCC): the
 // static_asserts stop the build here until the field is written below (or listed in kExcluded), and the size
 // is updated. The digest test checks each listed field by changing it.
-static_assert(sizeof(PropagationOptions) == 792, "PropagationOptions changed: update TrackSettingsFields");
-static_assert(sizeof(FeatureTrackerOptions) == 304, "FeatureTrackerOptions changed: update TrackSettingsFields");
-static_assert(sizeof(FusionOptions) == 80, "FusionOptions changed: update TrackSettingsFields");
+static_assert(sizeof(PropagationOptions) == 832, "PropagationOptions changed: update TrackSettingsFields");
+static_assert(sizeof(FeatureTrackerOptions) == 328, "FeatureTrackerOptions changed: update TrackSettingsFields");
+static_assert(sizeof(FusionOptions) == 88, "FusionOptions changed: update TrackSettingsFields");
 static_assert(sizeof(PnpOptions) == 40, "PnpOptions changed: update TrackSettingsFields");
 static_assert(sizeof(TwinViewOptions) == 56, "TwinViewOptions changed: update TrackSettingsFields");
 static_assert(sizeof(TemplateRefineOptions) == 32, "TemplateRefineOptions changed: update TrackSettingsFields");
@@ -85,6 +85,9 @@ void AddTracker(Fields& f, const std::string& p, const FeatureTrackerOptions& o)
   f.Add(p + "forward_backward_check", o.forward_backward_check);
   f.Add(p + "promote_age", o.promote_age);
   f.Add(p + "refine_templates", o.refine_templates);
+  f.Add(p + "template_rescue_below", o.template_rescue_below);
+  f.Add(p + "min_contrast", o.min_contrast);
+  f.Add(p + "good_contrast", o.good_contrast);
   AddRefine(f, p + "refine.", o.refine);
   f.Add(p + "refresh_every", o.refresh_every);
   f.Add(p + "max_jump_mm", o.max_jump_mm);
@@ -104,6 +107,7 @@ void AddFusion(Fields& f, const std::string& p, const FusionOptions& o) {
   f.Add(p + "drift_correction", o.drift_correction);
   f.Add(p + "max_correction_mm", o.max_correction_mm);
   f.Add(p + "max_correction_rad", o.max_correction_rad);
+  f.Add(p + "restart_error_frames", o.restart_error_frames);
   f.Add(p + "interpolate_gaps", o.interpolate_gaps);
   f.Add(p + "interpolated_confidence", o.interpolated_confidence);
   f.Add(p + "disagreement_scale_mm", o.disagreement_scale_mm);
@@ -173,6 +177,7 @@ std::vector<std::pair<std::string, std::string>> TrackSettingsFields(const Propa
   f.Add("max_tracking_width", o.max_tracking_width);
   f.Add("reacquire", o.reacquire);
   f.Add("max_reacquire_stride", o.max_reacquire_stride);
+  f.Add("max_backfill_frames", o.max_backfill_frames);
   f.Add("loop_closure_every", o.loop_closure_every);
   f.Add("loop_closure_min_mm", o.loop_closure_min_mm);
   f.Add("loop_closure_max_mm", o.loop_closure_max_mm);

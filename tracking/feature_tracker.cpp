@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/log.h"
 #include "tracking/track_fusion.h"
 
 namespace twinlabel {
@@ -16,11 +17,27 @@ bool FeatureTrackerOptions::Check() const {
          min_intensity < 255 && replenish_fraction >= 0 && replenish_fraction <= 1 && min_distance_px > 0 &&
          quality_level > 0 && block_size >= 3 && klt_window_px >= 5 && klt_levels >= 0 && fb_threshold_px > 0 &&
          klt_iterations >= 1 && klt_epsilon_px > 0 && klt_fast_levels >= -1 && klt_fast_min_fraction >= 0 &&
-         klt_fast_min_fraction <= 1 && refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 &&
+         klt_fast_min_fraction <= 1 && template_rescue_below >= 0 && template_rescue_below <= 1 && min_contrast >= 0 && good_contrast > 0 && refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 &&
          match_ratio > 0 && match_ratio <= 1 && relocalise_radius_px > 0 && promote_age >= 0 &&
          anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 && good_visible_fraction > 0 &&
          pnp.Check() && refine.Check() && view.Check();
 }
+
+namespace {
+
+// The image's texture contrast from the refined features (template contrast, image contrast): the median over the
+// features cut from the clearest references (the better half, at least 10), so that templates cut in haze, whose
+// gain is the least certain, weigh only when nothing clearer is tracked.
+double ImageContrast(std::vector<std::pair<double, double>> contrasts) {
+  std::sort(contrasts.begin(), contrasts.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  const size_t n = std::min(contrasts.size(), std::max<size_t>(10, contrasts.size() / 2));
+  std::vector<double> values;
+  for (size_t i = 0; i < n; ++i) values.push_back(contrasts[i].second);
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+}  // namespace
 
 FeatureTracker::FeatureTracker(const CameraModel& camera, const PatientTwin& twin,
                                const FeatureTrackerOptions& options)
@@ -113,6 +130,7 @@ void FeatureTracker::DetectFeatures(const cv::Mat& gray) {
       t->pixel = Eigen::Vector2d(c.x, c.y);
       t->normal_in_twin = s->normal_in_twin;
       t->cam_from_twin = pose_;
+      t->contrast = contrast_;
       tmpl = t;
     }
     features_.push_back({c, s->p_in_twin, 0, tmpl});
@@ -152,6 +170,7 @@ void FeatureTracker::MakeAnchor(const cv::Mat& gray, Anchor& anchor) {
       t->pixel = Eigen::Vector2d(keypoints[i].pt.x, keypoints[i].pt.y);
       t->normal_in_twin = s->normal_in_twin;
       t->cam_from_twin = view_.pose();
+      t->contrast = contrast_;
       anchor.templates.push_back(t);
       anchor.descriptors.push_back(descriptors.row(static_cast<int>(i)));
     }
@@ -182,6 +201,7 @@ Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) 
   const cv::Mat gray = ToGray(image);
   pose_ = cam_from_twin;
   velocity_ = Rigid3::Identity();
+  contrast_ = 1.0;
   features_.clear();
   view_.Render(pose_);
   if (view_.CoveredPixels() < 100.0) {
@@ -204,12 +224,13 @@ Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) 
 }
 
 Status FeatureTracker::Resume(const cv::Mat& image, const Rigid3& cam_from_twin,
-                              const std::vector<TemplatedPoint>& matches, bool keep_motion) {
+                              const std::vector<TemplatedPoint>& matches, bool keep_motion, double contrast) {
   if (static_cast<int>(matches.size()) < options_.pnp.min_inliers)
     return Status::Error("only " + std::to_string(matches.size()) + " view matches to resume from");
   const cv::Mat gray = ToGray(image);
   if (!keep_motion) velocity_ = Rigid3::Identity();
   pose_ = cam_from_twin;
+  contrast_ = contrast;
   features_.clear();
   for (const TemplatedPoint& m : matches)
     features_.push_back({m.pixel, m.p_in_twin, options_.promote_age, options_.refine_templates ? m.tmpl : nullptr});
@@ -254,8 +275,10 @@ StatusOr<PnpResult> FeatureTracker::SolveEstablished(const std::vector<Feature>&
 }
 
 std::vector<FeatureTracker::Feature> FeatureTracker::TrackFeatures(const std::vector<cv::Mat>& pyramid,
-                                                                   const Rigid3& predicted, int levels) const {
+                                                                   const Rigid3& predicted, int levels,
+                                                                   std::vector<char>* survived) const {
   std::vector<Feature> tracked;
+  if (survived) survived->assign(features_.size(), 0);
   if (features_.empty()) return tracked;
   std::vector<cv::Point2f> prev_pts, next_pts;
   prev_pts.reserve(features_.size());
@@ -298,6 +321,7 @@ std::vector<FeatureTracker::Feature> FeatureTracker::TrackFeatures(const std::ve
     const cv::Point2f& p = next_pts[i];
     if (p.x < 0 || p.y < 0 || p.x > w - 1 || p.y > h - 1) continue;
     tracked.push_back({p, features_[i].p_in_twin, features_[i].age, features_[i].tmpl});
+    if (survived) (*survived)[i] = 1;
   }
   return tracked;
 }
@@ -314,35 +338,66 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   // Most steps need only the finest levels: the constant-velocity prediction starts each feature within a pixel or
   // two. When too many features fail there, the step is redone with the whole pyramid (fast motion, a jerk).
   std::vector<Feature> tracked;
+  std::vector<char> survived;
   if (options_.klt_fast_levels >= 0 && options_.klt_fast_levels < options_.klt_levels) {
-    tracked = TrackFeatures(pyramid, predicted, options_.klt_fast_levels);
+    tracked = TrackFeatures(pyramid, predicted, options_.klt_fast_levels, &survived);
     if (static_cast<double>(tracked.size()) < options_.klt_fast_min_fraction * static_cast<double>(features_.size())) {
-      tracked = TrackFeatures(pyramid, predicted, options_.klt_levels);
+      tracked = TrackFeatures(pyramid, predicted, options_.klt_levels, &survived);
     }
   } else {
-    tracked = TrackFeatures(pyramid, predicted, options_.klt_levels);
+    tracked = TrackFeatures(pyramid, predicted, options_.klt_levels, &survived);
   }
+  const size_t klt_kept = tracked.size();
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
   StatusOr<PnpResult> pnp = SolveEstablished(tracked, predicted, &points, &pixels);
-  if (pnp.ok() && options_.refine_templates) {
-    // Pull each feature back onto its original appearance, then solve again from the first pose.
+  size_t rescued = 0;
+  std::vector<std::pair<double, double>> contrasts;  // per refined feature: its template's contrast, the image's
+  if (options_.refine_templates) {
+    // Pull each feature back onto its original appearance, then solve again from the first pose (or, when KLT
+    // kept too few for one, from the motion prediction).
+    const Rigid3 search_pose = pnp.ok() ? pnp->cam_from_twin : predicted;
     std::vector<Feature> verified;
-    verified.reserve(tracked.size());
-    for (Feature& f : tracked) {
-      if (!f.tmpl) {
-        verified.push_back(f);
-        continue;
-      }
-      const cv::Point2f projected = ProjectRaw(pnp->cam_from_twin, f.p_in_twin);
+    verified.reserve(features_.size());
+    const auto refine = [&](Feature f) {
+      const cv::Point2f projected = ProjectRaw(search_pose, f.p_in_twin);
+      double relative = 0;
       const auto x = RefineAgainstTemplate(gray, Eigen::Vector2d(projected.x, projected.y), *f.tmpl, f.p_in_twin,
-                                           pnp->cam_from_twin, camera_, options_.refine);
-      if (!x) continue;
+                                           search_pose, camera_, options_.refine, &relative);
+      if (!x) return false;
       f.pixel = cv::Point2f(static_cast<float>(x->x()), static_cast<float>(x->y()));
       verified.push_back(f);
+      contrasts.push_back({f.tmpl->contrast, relative * f.tmpl->contrast});
+      return true;
+    };
+    if (pnp.ok()) {
+      for (Feature& f : tracked) {
+        if (!f.tmpl) verified.push_back(f);
+        else refine(f);
+      }
     }
-    tracked = std::move(verified);
-    pnp = SolveEstablished(tracked, pnp->cam_from_twin, &points, &pixels);
+    // KLT compares consecutive images without a gain model (see template_rescue_below).
+    if (options_.template_rescue_below > 0 &&
+        (!pnp.ok() || static_cast<double>(klt_kept) < options_.template_rescue_below * features_.size())) {
+      for (size_t i = 0; i < features_.size(); ++i) {
+        const bool retry = !pnp.ok() || !survived[i];
+        if (retry && features_[i].tmpl && refine(features_[i])) ++rescued;
+      }
+    }
+    if (pnp.ok() || rescued > 0) {
+      tracked = std::move(verified);
+      pnp = SolveEstablished(tracked, search_pose, &points, &pixels);
+    }
+  }
+  const double contrast = contrasts.empty() ? contrast_ : ImageContrast(contrasts);
+  if (Log().should_log(spdlog::level::trace))
+    Log().trace("tracker frame {}: {} features, {} through KLT, {} after template refinement ({} rescued), "
+                "contrast {:.3f}", index, features_.size(), klt_kept, tracked.size(), rescued, contrast);
+  if (pnp.ok() && options_.refine_templates && contrast < options_.min_contrast) {
+    std::swap(prev_pyramid_, pyramid);
+    features_.clear();
+    return Status::Error("frame " + std::to_string(index) + ": too hazy to track (texture contrast " +
+                         std::to_string(contrast) + " of the reference's)");
   }
   if (!pnp.ok()) {
     std::swap(prev_pyramid_, pyramid);
@@ -376,6 +431,10 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   out.cam_from_twin = pnp->cam_from_twin;
   out.quality = Quality(static_cast<int>(features_.size()), static_cast<int>(inliers.size()), median,
                         pnp->cam_from_twin);
+  out.quality.contrast = contrast;
+  if (options_.refine_templates)
+    out.quality.confidence *= std::clamp(contrast / options_.good_contrast, 0.0, 1.0);
+  contrast_ = contrast;
   features_ = std::move(inliers);
   velocity_ = pnp->cam_from_twin * pose_.Inverse();
   pose_ = pnp->cam_from_twin;

@@ -58,6 +58,18 @@ struct FeatureTrackerOptions {
   // feature that follows something else (an instrument) no longer matches and is dropped.
   bool refine_templates = true;
   TemplateRefineOptions refine;
+  // With refine_templates: when KLT keeps fewer than this share of the features (a change of the whole image: haze
+  // thickening from frame to frame, an exposure step, a blur burst; KLT has no gain model), the ones it lost are
+  // searched again from their projection at the step's pose against their template, which models gain and bias.
+  // Features lost one by one (a sliding highlight, an instrument) are not: a highlight that the illumination model
+  // half absorbs would bias the point along its path. 0: never.
+  double template_rescue_below = 0.7;
+  // With refine_templates: the texture contrast of the twin against its appearance at the start (the median gain of
+  // the refined features, times the contrast their templates were cut at; haze, a darker exposure and blur lower
+  // it). A step below min_contrast is a loss (the organ is hidden in smoke: tracking on there drifts, and a wrong
+  // pose is worse than a gap); below good_contrast the confidence falls in proportion.
+  double min_contrast = 0.12;
+  double good_contrast = 0.3;
   // Re-render at the current pose every this many frames to drop hidden features and replenish.
   int refresh_every = 5;
   // A pose further than this from the constant-velocity prediction (mm at the twin radius) is a failure.
@@ -103,9 +115,10 @@ class FeatureTracker {
   // matches (raw pixels in this image, twin points, the view's appearance as templates) become the established
   // features, so the next steps are pulled onto the view's appearance and inherit no error of the old features;
   // fresh features are added as usual. The motion model is kept when `keep_motion` (a loop closure while tracking).
-  // Fails like Start when too few matches are given.
+  // Fails like Start when too few matches are given. `contrast`: the image's texture contrast relative to the
+  // pass's reference, as the match measured it (Reacquisition::contrast).
   [[nodiscard]] Status Resume(const cv::Mat& image, const Rigid3& cam_from_twin,
-                              const std::vector<TemplatedPoint>& matches, bool keep_motion);
+                              const std::vector<TemplatedPoint>& matches, bool keep_motion, double contrast = 1.0);
 
   // Pixels (0/255 CV_8U mask of the image's size, or empty) where no feature may be: a burned-in overlay. Features
   // already inside it are dropped.
@@ -133,7 +146,9 @@ class FeatureTracker {
   void BuildPyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) const;
   // KLT of every feature from prev_pyramid_ into `pyramid` with `levels` levels, started at the projection at
   // `predicted`; returns the features passing the forward-backward check, at their new pixels.
-  std::vector<Feature> TrackFeatures(const std::vector<cv::Mat>& pyramid, const Rigid3& predicted, int levels) const;
+  // `survived` (when given) gets 1 per feature of features_ that is among the returned ones.
+  std::vector<Feature> TrackFeatures(const std::vector<cv::Mat>& pyramid, const Rigid3& predicted, int levels,
+                                     std::vector<char>* survived = nullptr) const;
   void DetectFeatures(const cv::Mat& gray);
   StatusOr<PnpResult> SolveEstablished(const std::vector<Feature>& features, const Rigid3& prior,
                                        std::vector<Eigen::Vector3d>* points,
@@ -161,6 +176,7 @@ class FeatureTracker {
   Rigid3 velocity_;  // cam-frame motion of the last step: pose_t * pose_{t-1}^-1
   int frames_since_refresh_ = 0;
   size_t detected_count_ = 0;  // features right after the last detection
+  double contrast_ = 1.0;      // the last step's texture contrast relative to the start (see min_contrast)
   int frames_since_anchor_ = 0;
   cv::Mat excluded_;  // see SetExcluded
   Anchor key_anchor_;

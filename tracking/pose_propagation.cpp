@@ -3,10 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <deque>
+#include <cstdio>
 #include <map>
+#include <set>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+
+#include "core/log.h"
 
 namespace twinlabel {
 namespace {
@@ -83,6 +88,16 @@ class ReverseFrameCache {
   std::map<int64_t, cv::Mat> frames_;
 };
 
+// A pose as "qw qx qy qz tx ty tz" for the trace log.
+std::string PoseText(const Rigid3& pose) {
+  const Eigen::Quaterniond& q = pose.rotation;
+  const Eigen::Vector3d& t = pose.translation;
+  char text[160];
+  std::snprintf(text, sizeof(text), "%.6f %.6f %.6f %.6f %.4f %.4f %.4f", q.w(), q.x(), q.y(), q.z(), t.x(), t.y(),
+                t.z());
+  return text;
+}
+
 PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& twin) {
   options.fusion.pivot_in_twin = twin.Centroid();
   options.fusion.twin_radius_mm = std::max(1.0, 0.5 * twin.Bounds().Diagonal());
@@ -93,7 +108,7 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && loop_closure_every >= 0 &&
+         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 && loop_closure_every >= 0 &&
          loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 &&
          content.Check() && database.Check() && overlay.Check();
 }
@@ -129,7 +144,8 @@ StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int
   ++result.reacquire_attempts;
   if (!found.ok()) return Status::Error("frame " + std::to_string(index) + ": " + found.status().message());
   // Resume from the refined matches (the view's appearance) when there are enough, else from fresh features.
-  Status started = tracker.Resume(image, found->cam_from_twin, found->points, /*keep_motion=*/false);
+  Status started = tracker.Resume(image, found->cam_from_twin, found->points, /*keep_motion=*/false,
+                                  found->contrast);
   if (!started.ok()) started = tracker.Start(image, found->cam_from_twin);
   if (!started.ok()) return Status::Error("frame " + std::to_string(index) + ": re-acquired but " + started.message());
   tracker.SetExcluded(excluded);
@@ -178,13 +194,32 @@ bool CloseLoop(FeatureTracker& tracker, const cv::Mat& image, TrackedPose& pose,
       moved >= options.loop_closure_max_mm)
     return false;
   // Resuming replaces the tracker's features; when it fails the tracker goes on as it was.
-  if (!tracker.Resume(image, closure->cam_from_twin, closure->points, /*keep_motion=*/true).ok()) return false;
+  if (!tracker.Resume(image, closure->cam_from_twin, closure->points, /*keep_motion=*/true, closure->contrast).ok())
+    return false;
   SpreadCorrection(result.poses, last_restart, pose.index, pose.cam_from_twin, closure->cam_from_twin,
                    twin.Centroid());
   pose.cam_from_twin = closure->cam_from_twin;
   pose.quality.relocalised = true;
   ++result.loop_closures;
   return true;
+}
+
+// Back-fill after a re-acquisition at `image` / `pose`: a fresh tracker started there steps back through the lost
+// frames (`lost`: index and tracking image, in stepping order, all with content) from the nearest one, while each
+// step reaches min_confidence. Returns the poses, nearest to the re-acquisition first.
+std::vector<TrackedPose> BackFill(const cv::Mat& image, const Rigid3& pose,
+                                  const std::deque<std::pair<int64_t, cv::Mat>>& lost, const CameraModel& camera,
+                                  const PatientTwin& twin, const cv::Mat& excluded, const PropagationOptions& options) {
+  std::vector<TrackedPose> filled;
+  FeatureTracker back(camera, twin, options.tracker);
+  if (!excluded.empty()) back.SetExcluded(excluded);
+  if (!back.Start(image, pose).ok()) return filled;
+  for (auto it = lost.rbegin(); it != lost.rend(); ++it) {
+    StatusOr<TrackedPose> step = back.Step(it->second, it->first);
+    if (!step.ok() || step->quality.confidence < options.min_confidence) break;
+    filled.push_back(*step);
+  }
+  return filled;
 }
 
 }  // namespace
@@ -232,6 +267,7 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
   int content_run = 0;  // of which with content
   int since_closure = 0;  // tracked frames since the last loop-closure attempt
   int64_t last_restart = start;  // the start, or the last frame the tracker restarted at (re-acquisition, closure)
+  std::deque<std::pair<int64_t, cv::Mat>> lost_images;  // the current loss's frames with content, for back-fill
   int64_t done = 0;
   for (int64_t i = start + step;; i += step) {
     if (hooks.cancel && hooks.cancel->load()) {
@@ -269,10 +305,40 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     // A verified re-acquisition is accepted whatever its confidence; tracked steps must reach min_confidence.
     const bool accepted =
         pose.ok() && (pose->quality.confidence >= options.min_confidence || (memory && pose->quality.relocalised));
+    if (Log().should_log(spdlog::level::trace)) {
+      // One line per frame and direction (TWINLABEL_LOG=trace): what a loss on a real recording was made of.
+      if (pose.ok())
+        Log().trace("track {} frame {}: {} conf {:.3f} inliers {}/{} median {:.2f} px pose {}", step > 0 ? "fwd" : "bwd",
+                    i, accepted ? (pose->quality.relocalised ? "reacquired" : "tracked") : "rejected",
+                    pose->quality.confidence, pose->quality.inliers, pose->quality.features,
+                    pose->quality.median_reprojection_px, PoseText(pose->cam_from_twin));
+      else
+        Log().trace("track {} frame {}: lost ({})", step > 0 ? "fwd" : "bwd", i, pose.status().message());
+    }
     if (accepted) {
       if (pose->quality.relocalised) {
         ++result.relocalisations;
         last_restart = i;
+        if (memory && options.max_backfill_frames > 0 && !lost_images.empty()) {
+          const std::vector<TrackedPose> filled = BackFill(tracked_image, pose->cam_from_twin, lost_images,
+                                                           prepare.camera(), twin, excluded, options);
+          std::set<int64_t> found;
+          for (auto it = filled.rbegin(); it != filled.rend(); ++it) {  // in stepping order, before this pose
+            TrackedPose p = *it;
+            p.quality.median_reprojection_px *= prepare.factor();
+            result.poses.push_back(p);
+            found.insert(p.index);
+            if (Log().should_log(spdlog::level::trace))
+              Log().trace("track {} frame {}: backfilled conf {:.3f} inliers {}/{} median {:.2f} px pose {}",
+                          step > 0 ? "fwd" : "bwd", p.index, p.quality.confidence, p.quality.inliers,
+                          p.quality.features, p.quality.median_reprojection_px, PoseText(p.cam_from_twin));
+          }
+          result.lost.erase(std::remove_if(result.lost.begin(), result.lost.end(),
+                                           [&found](const LostFrame& l) { return found.count(l.index) > 0; }),
+                            result.lost.end());
+          result.lost_frames -= static_cast<int>(found.size());
+          result.backfilled += static_cast<int>(found.size());
+        }
       } else if (memory && options.loop_closure_every > 0 && ++since_closure >= options.loop_closure_every) {
         since_closure = 0;
         if (CloseLoop(tracker, tracked_image, *pose, start, last_restart, *memory, excluded, twin, options, result))
@@ -282,12 +348,20 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
       tracking = true;
       lost_run = 0;
       content_run = 0;
+      lost_images.clear();
       if (memory && !pose->quality.relocalised && memory->database().WantsView(i, pose->quality.confidence))
-        memory->database().AddView(tracked_image, pose->cam_from_twin, i, /*keyframe=*/false, excluded);
+        memory->database().AddView(tracked_image, pose->cam_from_twin, i, /*keyframe=*/false, excluded,
+                                   pose->quality.contrast);
     } else {
       ++result.lost_frames;
       ++lost_run;
       if (has_content) ++content_run;
+      // Back-fill cannot cross a frame without content: only the frames after the last one are kept.
+      if (!has_content) lost_images.clear();
+      else if (memory && options.max_backfill_frames > 0) {
+        lost_images.emplace_back(i, tracked_image.clone());  // the source may reuse its buffer
+        if (static_cast<int>(lost_images.size()) > options.max_backfill_frames) lost_images.pop_front();
+      }
       tracking = false;
       result.lost.push_back({i, has_content ? GapReason::kNotFound : GapReason::kNoContent});
       if (!memory && lost_run > options.max_lost_frames) {

@@ -41,6 +41,10 @@ struct PropagationOptions {
   // frames with content, every 2nd up to 40, then every `max_reacquire_stride`-th (1: every frame). A frame skipped
   // stays lost; the other direction of an interval usually covers it.
   int max_reacquire_stride = 4;
+  // Back-fill: after a re-acquisition, a second tracker starts at the re-acquired frame and tracks back over the
+  // frames with content lost just before it (at most this many, never across a frame without content), so the
+  // frames after an interruption are tracked from the side where the twin was found again. 0: off.
+  int max_backfill_frames = 120;
   // Loop closure: while tracking (with re-acquisition on), every this many frames the image is matched against the
   // view of the keyframe the pass started from, whose pose is exact (ViewDatabase::MatchKeyframe: verified, inliers
   // refined against the view's appearance). A match that differs from the tracked pose by more than
@@ -88,6 +92,7 @@ struct PropagationResult {
   int reacquisitions = 0;          // of which by the view database
   double reacquire_ms = 0.0;       // time spent searching for the twin after losses (view database)
   int reacquire_attempts = 0;
+  int backfilled = 0;              // lost frames tracked back from a later re-acquisition (in poses, not lost)
   int loop_closures = 0;           // tracked poses reset onto a keyframe view's match
   int loop_closure_attempts = 0;
   double loop_closure_ms = 0.0;

@@ -45,7 +45,7 @@ bool TemplateRefineOptions::Check() const {
 std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const Eigen::Vector2d& start,
                                                      const FeatureTemplate& tmpl, const Eigen::Vector3d& p_in_twin,
                                                      const Rigid3& cam_from_twin, const CameraModel& camera,
-                                                     const TemplateRefineOptions& options) {
+                                                     const TemplateRefineOptions& options, double* contrast_out) {
   if (!tmpl.image || tmpl.image->empty()) return std::nullopt;
   const Eigen::Vector3d point_cam = cam_from_twin * p_in_twin;
   const Eigen::Vector3d normal_cam = cam_from_twin.rotation * tmpl.normal_in_twin;
@@ -120,7 +120,7 @@ std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const 
   const Eigen::LDLT<Eigen::Matrix4d> A_ldlt(A);
   Eigen::Vector2d x = start;
   std::vector<double> iv(static_cast<size_t>(n));
-  double ncc = -1;
+  double ncc = -1, gain = 0, level = 0;
   for (int it = 0; it < options.max_iterations; ++it) {
     // The patch is x + integer offsets: one set of bilinear weights serves every pixel. Any pixel outside the
     // image (with a one-pixel border) ends the refinement, as a per-pixel check would.
@@ -148,7 +148,8 @@ std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const 
       rhs[3] += dv * row_sum;
     }
     const Eigen::Vector4d m = A_ldlt.solve(rhs);
-    const double gain = m[0];
+    gain = m[0];
+    level = m[1];
     if (!(gain > 1e-3) || !m.allFinite()) return std::nullopt;
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     double cov = 0, i_var = 0;
@@ -171,6 +172,9 @@ std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const 
     if (delta.norm() < options.epsilon_px) break;
   }
   if (ncc < options.min_ncc) return std::nullopt;
+  // Texture contrast relative to brightness, against the template's: 1 under any change of illumination or
+  // exposure (the patch scales as a whole), below 1 where a haze adds light of its own or blur flattens the texture.
+  if (contrast_out) *contrast_out = level > 1e-3 && t_mean > 1e-3 ? gain * t_mean / level : 0.0;
   return x;
 }
 

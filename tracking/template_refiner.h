@@ -32,6 +32,9 @@ struct FeatureTemplate {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
   Eigen::Vector3d normal_in_twin = Eigen::Vector3d::UnitZ();
   Rigid3 cam_from_twin;
+  // The texture contrast of the reference image where the feature was cut, relative to the tracking pass's
+  // reference (its keyframe or stored view = 1): under haze the template itself is faint.
+  double contrast = 1.0;
 };
 
 // A twin point found in an image (raw pixel) with the appearance it is matched against.
@@ -42,11 +45,14 @@ struct TemplatedPoint {
 };
 
 // Refines the raw pixel of twin point p_in_twin in `grey` (CV_8U, raw geometry) from `start`, with the template
-// warped by the pose `cam_from_twin` of the current image. nullopt when the search fails the checks.
+// warped by the pose `cam_from_twin` of the current image. nullopt when the search fails the checks. `contrast`,
+// when given, receives the patch's texture contrast relative to its brightness against the template's (the fitted
+// gain times the template's mean over the patch's): 1 under a change of light or exposure, lower in haze or blur.
 std::optional<Eigen::Vector2d> RefineAgainstTemplate(const cv::Mat& grey, const Eigen::Vector2d& start,
                                                      const FeatureTemplate& feature_template,
                                                      const Eigen::Vector3d& p_in_twin, const Rigid3& cam_from_twin,
                                                      const CameraModel& camera,
-                                                     const TemplateRefineOptions& options = {});
+                                                     const TemplateRefineOptions& options = {},
+                                                     double* contrast = nullptr);
 
 }  // namespace twinlabel

@@ -21,8 +21,10 @@ PreparedTrack PrepareTrack(const std::vector<TrackedPose>& track, int64_t near_k
                            const Rigid3& far_pose, const FusionOptions& options) {
   PreparedTrack out;
   const TrackedPose* at_far = nullptr;
+  int64_t restart = near_key;  // the last restart before the arrival (the near keyframe when none)
   for (const TrackedPose& p : track) {
     if (p.index == far_key) at_far = &p;
+    else if (p.quality.relocalised) restart = p.index;
     out.by_index[p.index] = p;
   }
   if (at_far == nullptr) return out;
@@ -34,10 +36,14 @@ PreparedTrack PrepareTrack(const std::vector<TrackedPose>& track, int64_t near_k
   const Rigid3 correction = pivot.Inverse() * at_far->cam_from_twin.Inverse() * far_pose * pivot;
   const bool correct = options.drift_correction && out.residual_mm <= options.max_correction_mm &&
                        angle <= options.max_correction_rad;
-  const double span = static_cast<double>(far_key - near_key);
+  const double offset = restart == near_key ? 0.0 : options.restart_error_frames;
+  const double span = offset + static_cast<double>(std::llabs(far_key - restart));
+  const bool towards_far = far_key > near_key;
   for (auto& [index, p] : out.by_index) {
     if (!correct) continue;
-    const double s = std::clamp(static_cast<double>(index - near_key) / span, 0.0, 1.0);
+    const bool after_restart = towards_far ? index >= restart : index <= restart;
+    if (!after_restart || span <= 0) continue;
+    const double s = std::clamp((offset + static_cast<double>(std::llabs(index - restart))) / span, 0.0, 1.0);
     const Rigid3 partial = InterpolateScrew(Rigid3::Identity(), correction, s);
     p.cam_from_twin = p.cam_from_twin * pivot * partial * pivot.Inverse();
   }
@@ -51,7 +57,8 @@ PreparedTrack PrepareTrack(const std::vector<TrackedPose>& track, int64_t near_k
 }  // namespace
 
 bool FusionOptions::Check() const {
-  return max_correction_mm >= 0 && max_correction_rad >= 0 && max_interpolated_frames >= -1 &&
+  return max_correction_mm >= 0 && max_correction_rad >= 0 && restart_error_frames >= 0 &&
+         max_interpolated_frames >= -1 &&
          interpolated_confidence >= 0 &&
          interpolated_confidence <= 1 && disagreement_scale_mm > 0 && twin_radius_mm > 0 && pivot_in_twin.allFinite();
 }

@@ -16,6 +16,11 @@ struct FusionOptions {
   // A track whose residual at the far keyframe is above these limits is not corrected (and gets less weight).
   double max_correction_mm = 30.0;
   double max_correction_rad = 0.35;
+  // A track that restarted on the way (re-acquired, loop-closed: poses marked relocalised) carries no drift from
+  // before its last restart into the arrival, so the residual is spread over the frames since that restart only,
+  // growing from what the restart's own error is worth (this many frames of drift) to all of it at the keyframe.
+  // Without a restart it grows from none at the near keyframe (exact) to all of it.
+  double restart_error_frames = 30.0;
   // Fill frames that neither direction reached by SE(3) interpolation between the nearest poses on both sides.
   bool interpolate_gaps = true;
   // Runs of at most this many frames with content that neither direction posed are interpolated (0.25 s at 60 fps:

@@ -25,6 +25,7 @@ struct FrameQuality {
   double median_reprojection_px = 0.0;  // median reprojection error of the inliers
   double visible_fraction = 0.0;        // fraction of the twin's sampled vertices projecting into the image
   double disagreement_mm = -1.0;        // fused frames: forward vs backward pose at the twin's radius; -1 otherwise
+  double contrast = 1.0;                // texture contrast against the pass's reference (tracked steps; 1 otherwise)
   double confidence = 0.0;              // 0..1 summary of the figures above
   bool relocalised = false;             // the pose came from descriptor matching after tracking was lost
 };

@@ -116,7 +116,7 @@ bool ViewDatabase::WantsView(int64_t frame, double confidence) const {
 }
 
 bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int64_t frame, bool keyframe,
-                           const cv::Mat& exclude) {
+                           const cv::Mat& exclude, double contrast) {
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
     throw std::invalid_argument("ViewDatabase::AddView: a grey image of the camera's size is needed");
   view_.Render(cam_from_twin);
@@ -140,6 +140,8 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
   v.image = std::make_shared<const cv::Mat>(gray.clone());
   v.thumbnail = Thumbnail(gray);
   v.sharpness = MeasureFrameContent(gray).sharpness;
+  v.contrast = contrast;
+  v.serial = ++added_;
   for (auto it = views_.begin(); it != views_.end(); ++it) {
     if (it->frame != frame) continue;
     v.keyframe = v.keyframe || it->keyframe;
@@ -147,11 +149,15 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
     return true;
   }
   if (static_cast<int>(views_.size()) >= options_.max_views) {
-    auto oldest = views_.end();
+    // The tracked view farthest in time from the new one goes: a pass needs the views of where it is heading (the
+    // other direction stored those), not of where it came from. (Dropping the lowest frame first made a backward
+    // pass evict exactly the forward pass's views ahead of it.)
+    auto farthest = views_.end();
     for (auto it = views_.begin(); it != views_.end(); ++it)
-      if (!it->keyframe && (oldest == views_.end() || it->frame < oldest->frame)) oldest = it;
-    if (oldest == views_.end()) return false;  // only keyframe views: keep them
-    views_.erase(oldest);
+      if (!it->keyframe && (farthest == views_.end() || std::llabs(it->frame - frame) > std::llabs(farthest->frame - frame)))
+        farthest = it;
+    if (farthest == views_.end()) return false;  // only keyframe views: keep them
+    views_.erase(farthest);
   }
   views_.push_back(std::move(v));
   return true;
@@ -202,6 +208,7 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
   std::vector<TemplatedPoint> matched;
+  std::vector<double> contrasts;
   const size_t n = c.inliers.size();
   const size_t take = std::min(n, kMaxRefined);
   for (size_t j = 0; j < take; ++j) {
@@ -212,10 +219,14 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
     tmpl->pixel = Eigen::Vector2d(view.pixels[t].x, view.pixels[t].y);
     tmpl->normal_in_twin = view.normals[t];
     tmpl->cam_from_twin = view.cam_from_twin;
+    tmpl->contrast = view.contrast;
     const Eigen::Vector2d start = camera_.Project(c.found.cam_from_twin * c.points[k]);
-    const std::optional<Eigen::Vector2d> x =
-        RefineAgainstTemplate(gray, start, *tmpl, c.points[k], c.found.cam_from_twin, camera_, options_.refine);
+    double relative = 0;
+    const std::optional<Eigen::Vector2d> x = RefineAgainstTemplate(gray, start, *tmpl, c.points[k],
+                                                                   c.found.cam_from_twin, camera_, options_.refine,
+                                                                   &relative);
     if (!x) continue;
+    contrasts.push_back(relative * view.contrast);
     points.push_back(c.points[k]);
     pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(*x) : *x);
     matched.push_back({cv::Point2f(static_cast<float>(x->x()), static_cast<float>(x->y())), c.points[k], tmpl});
@@ -232,6 +243,7 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
   c.found.points.clear();
   for (int i : pnp->inliers) c.found.points.push_back(matched[static_cast<size_t>(i)]);
   c.found.refined_spread = Spread(c.found.points, view_.FeatureMask());
+  c.found.contrast = Median(contrasts);
   c.found.sigma_mm = PoseSigmaMm(pnp->cam_from_twin, points, pnp->errors_px, pnp->inliers, K_, twin_.Centroid(),
                                  std::max(1.0, 0.5 * twin_.Bounds().Diagonal()));
   return true;
@@ -309,13 +321,13 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   if (static_cast<int>(keypoints.size()) < options_.min_inliers)
     return Status::Error("only " + std::to_string(keypoints.size()) + " features in the image");
 
-  // Shortlist: the views most alike in global appearance, the newest view and the keyframe views.
+  // Shortlist: the views most alike in global appearance, the view added last and the keyframe views.
   const cv::Mat thumb = Thumbnail(gray);
   std::vector<std::pair<double, size_t>> ranked;
   size_t newest = 0;
   for (size_t i = 0; i < views_.size(); ++i) {
     ranked.emplace_back(-thumb.dot(views_[i].thumbnail), i);
-    if (views_[i].frame > views_[newest].frame) newest = i;
+    if (views_[i].serial > views_[newest].serial) newest = i;
   }
   std::sort(ranked.begin(), ranked.end());
   std::vector<size_t> shortlist;

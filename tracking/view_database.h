@@ -28,7 +28,7 @@ struct ViewDatabaseOptions {
   // ORB features per view and per query image; FAST threshold of the detector.
   int orb_features = 800;
   int fast_threshold = 12;
-  // Views kept at most; the oldest tracked view goes first (keyframe views stay).
+  // Views kept at most; the tracked view farthest in time from a new one goes first (keyframe views stay).
   int max_views = 48;
   // A tracked frame becomes a view when its confidence is at least this and it is this many frames from the
   // nearest stored view.
@@ -95,6 +95,9 @@ struct Reacquisition {
   // Expected error of the refined pose (mm, in the measure of PoseDifferenceMm about the twin's centroid): from the
   // pose covariance of the refined inliers' reprojection errors. 0 when not refined.
   double sigma_mm = 0.0;
+  // The query's texture contrast relative to the tracking reference (through the refined inliers and the view's
+  // own contrast; see FeatureTemplate::contrast). 1 when not refined.
+  double contrast = 1.0;
   // The refined inliers (raw pixels of the query, twin points, the view's appearance): a tracker resumes from them.
   std::vector<TemplatedPoint> points;
 };
@@ -108,9 +111,10 @@ class ViewDatabase {
   bool WantsView(int64_t frame, double confidence) const;
   // Adds the view of a grey image at a known pose; `exclude` (optional 0/255 mask of the image's size) marks
   // pixels that must not give features (a burned-in overlay). A view of a frame already held replaces it.
-  // Returns false when the twin gave too few features.
+  // Returns false when the twin gave too few features. `contrast`: the image's texture contrast relative to the
+  // tracking reference (FrameQuality::contrast), carried by the templates cut from the view.
   bool AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int64_t frame, bool keyframe,
-               const cv::Mat& exclude = cv::Mat());
+               const cv::Mat& exclude = cv::Mat(), double contrast = 1.0);
   // Finds the twin in a grey image with no prior pose; fails with the reason when no view gives a verified pose.
   StatusOr<Reacquisition> Reacquire(const cv::Mat& gray, const cv::Mat& exclude = cv::Mat());
   // Loop closure while tracking: matches the image against the keyframe view of `keyframe` only (its pose is
@@ -135,6 +139,8 @@ class ViewDatabase {
     std::shared_ptr<const cv::Mat> image; // the view's grey image, for the template refinement
     cv::Mat thumbnail;                    // CV_32F, zero mean, unit norm: global appearance
     double sharpness = 0.0;               // MeasureFrameContent(image).sharpness
+    double contrast = 1.0;                // texture contrast relative to the tracking reference
+    int64_t serial = 0;                   // order of addition (the newest view is the last one added)
   };
   // One view's correspondences with the query, its verified pose and (refined) figures.
   struct Candidate {
@@ -160,6 +166,7 @@ class ViewDatabase {
   TwinView view_;
   cv::Ptr<cv::ORB> orb_;
   std::vector<View> views_;
+  int64_t added_ = 0;  // views added so far
 };
 
 }  // namespace twinlabel

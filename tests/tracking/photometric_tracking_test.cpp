@@ -1,0 +1,201 @@
+// Tracking through changes of the whole image that KLT (no gain model) cannot follow: features KLT drops are found
+// again by their gain/bias-compensated templates, an exposure step leaves the measured contrast alone, a haze lowers the measured texture contrast until
+// the tracker declares the frame too hazy (a gap, not a drifting pose), a loss followed by a re-acquisition is
+// tracked back from the re-acquired frame, and fusion spreads an arrival residual only since the last restart.
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <vector>
+
+#include "tests/tracking/tracking_scene.h"
+#include "tracking/feature_tracker.h"
+#include "tracking/pose_propagation.h"
+#include "tracking/track_fusion.h"
+
+namespace twinlabel {
+namespace {
+
+using testing::MakeTrackingScene;
+using testing::TrackingScene;
+using testing::TrackingSceneOptions;
+using testing::VertexError;
+
+TrackingScene Scene(int frames) {
+  TrackingSceneOptions o;
+  o.frames = frames;
+  o.seed = 5;
+  return MakeTrackingScene(o);
+}
+
+// The frame seen through a grey-white haze of opacity `alpha`, with sensor noise.
+cv::Mat Hazed(const cv::Mat& grey, double alpha, uint64_t seed) {
+  cv::Mat f, noise(grey.size(), CV_32F);
+  grey.convertTo(f, CV_32F);
+  f = (1.0 - alpha) * f + alpha * 205.0;
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.2);
+  f += noise;
+  cv::Mat out;
+  f.convertTo(out, CV_8U);
+  return out;
+}
+
+TEST(PhotometricTracking, AnExposureStepLeavesTheMeasuredContrastAlone) {
+  const TrackingScene scene = Scene(41);
+  FeatureTracker tracker(scene.camera, scene.twin);
+  ASSERT_TRUE(tracker.Start(scene.frames[0], scene.gt[0]).ok());
+  for (size_t i = 1; i < scene.frames.size(); ++i) {
+    const cv::Mat frame = Hazed(scene.frames[i] * (i < 20 ? 1.0 : 0.55), 0.0, i);  // the exposure step at 20
+    StatusOr<TrackedPose> p = tracker.Step(frame, static_cast<int64_t>(i));
+    ASSERT_TRUE(p.ok()) << "frame " << i << ": " << p.status().message();
+    EXPECT_LT(VertexError(scene.twin, p->cam_from_twin, scene.gt[i])[0], 0.5) << "frame " << i;
+    // The texture scales with the brightness: the contrast relative to it stays the reference's.
+    EXPECT_NEAR(p->quality.contrast, 1.0, 0.2) << "frame " << i;
+  }
+}
+
+TEST(PhotometricTracking, FeaturesThatKltDropsAreFoundAgainByTheirTemplates) {
+  const TrackingScene scene = Scene(41);
+  // A steady haze (opacity 0.75) under a 5 % flicker, compressed: the faint texture left is blocky and moves by
+  // several grey levels from frame to frame. KLT (no gain model) keeps almost none of the features; their
+  // templates, cut in the same haze and compensated for gain and bias, still find them.
+  auto frame = [&](size_t i) {
+    cv::Mat hazed = Hazed(scene.frames[i], 0.75, i) * (i % 2 == 0 ? 1.0 : 1.05);
+    std::vector<uint8_t> jpeg;
+    cv::imencode(".jpg", hazed, jpeg, {cv::IMWRITE_JPEG_QUALITY, 30});
+    return cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
+  };
+  auto run = [&](double rescue_below, double* worst_mm) {
+    FeatureTrackerOptions o;
+    o.template_rescue_below = rescue_below;
+    FeatureTracker tracker(scene.camera, scene.twin, o);
+    if (!tracker.Start(frame(0), scene.gt[0]).ok()) return -2;
+    *worst_mm = 0;
+    for (size_t i = 1; i < scene.frames.size(); ++i) {
+      StatusOr<TrackedPose> p = tracker.Step(frame(i), static_cast<int64_t>(i));
+      if (!p.ok()) return static_cast<int>(i);
+      *worst_mm = std::max(*worst_mm, VertexError(scene.twin, p->cam_from_twin, scene.gt[i])[0]);
+    }
+    return -1;
+  };
+  double worst = 0, worst_plain = 0;
+  EXPECT_EQ(run(0.7, &worst), -1) << "lost with the rescue";
+  EXPECT_LT(worst, 1.0);
+  EXPECT_GT(run(0.0, &worst_plain), 0) << "without the rescue the twin should be lost";
+}
+
+TEST(PhotometricTracking, ContrastFallsWithTheHazeAndDenseHazeIsALossNotADriftingPose) {
+  const TrackingScene scene = Scene(60);
+  FeatureTracker tracker(scene.camera, scene.twin);
+  ASSERT_TRUE(tracker.Start(scene.frames[0], scene.gt[0]).ok());
+  std::vector<double> contrast;
+  int lost_at = -1;
+  double lost_alpha = 0;
+  std::string why;
+  for (size_t i = 1; i < scene.frames.size(); ++i) {
+    const double alpha = i < 10 ? 0.0 : std::min(0.99, 0.03 * (i - 9));  // thickens by 3 % a frame
+    StatusOr<TrackedPose> p = tracker.Step(Hazed(scene.frames[i], alpha, i), static_cast<int64_t>(i));
+    if (!p.ok()) {
+      lost_at = static_cast<int>(i);
+      lost_alpha = alpha;
+      why = p.status().message();
+      break;
+    }
+    contrast.push_back(p->quality.contrast);
+    EXPECT_LT(VertexError(scene.twin, p->cam_from_twin, scene.gt[i])[0], 1.0) << "frame " << i << " alpha " << alpha;
+  }
+  ASSERT_GT(lost_at, 0) << "tracked on into a haze of opacity 0.99";
+  EXPECT_NE(why.find("too hazy"), std::string::npos) << why;
+  EXPECT_GT(lost_alpha, 0.6) << "a moderate haze must be tracked through";
+  ASSERT_GE(contrast.size(), 20u);
+  EXPECT_NEAR(contrast[3], 1.0, 0.15);  // clear frames: the reference's contrast
+  EXPECT_LT(contrast.back(), 0.25);
+  // Falls with the haze (allowing frame-to-frame noise).
+  EXPECT_LT(contrast[contrast.size() - 1], contrast[contrast.size() - 6]);
+  EXPECT_LT(contrast[contrast.size() - 6], contrast[10]);
+}
+
+TEST(PhotometricTracking, FramesLostBeforeAReacquisitionAreTrackedBackFromIt) {
+  const TrackingScene scene = Scene(90);
+  // Frames 20-59 show tissue but not the twin (the camera turned away: lost, with content, long enough for the
+  // search to be sparse); from 60 on the twin is back.
+  std::vector<cv::Mat> frames = scene.frames;
+  for (size_t i = 20; i < 60; ++i) {
+    cv::Mat tissue(frames[i].size(), CV_8U);
+    for (int y = 0; y < tissue.rows; ++y)
+      for (int x = 0; x < tissue.cols; ++x)
+        tissue.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(
+            255.0 * (0.3 + 0.5 * FractalNoise(Eigen::Vector3f(x / 12.0f, y / 12.0f, 0.1f * i), 3, 99)));
+    frames[i] = tissue;
+  }
+  const FrameSource source = [&frames](int64_t index) -> StatusOr<cv::Mat> {
+    if (index < 0 || index >= static_cast<int64_t>(frames.size())) return Status::Error("frame out of range");
+    return frames[static_cast<size_t>(index)];
+  };
+  PropagationOptions o;
+  o.max_reacquire_stride = 8;
+  o.loop_closure_every = 0;
+  auto run = [&](int backfill) {
+    PropagationOptions with = o;
+    with.max_backfill_frames = backfill;
+    return Propagate(source, 0, 89, scene.gt[0], scene.camera, scene.twin, with);
+  };
+  const PropagationResult plain = run(0);
+  const PropagationResult filled = run(120);
+  ASSERT_TRUE(plain.completed && filled.completed);
+  ASSERT_GE(filled.reacquisitions, 1);
+  std::set<int64_t> posed_plain, posed_filled;
+  for (const TrackedPose& p : plain.poses) posed_plain.insert(p.index);
+  for (const TrackedPose& p : filled.poses) {
+    posed_filled.insert(p.index);
+    EXPECT_LT(VertexError(scene.twin, p.cam_from_twin, scene.gt[static_cast<size_t>(p.index)])[0], 1.0)
+        << "frame " << p.index;
+  }
+  // Frames 60+ that the sparse search skipped are posed by the back-fill; none of the frames without the twin is.
+  EXPECT_GT(filled.backfilled, 0);
+  EXPECT_EQ(posed_filled.size(), posed_plain.size() + static_cast<size_t>(filled.backfilled));
+  for (int64_t i = 20; i < 60; ++i) EXPECT_EQ(posed_filled.count(i), 0u) << "frame " << i << " without the twin posed";
+  for (int64_t i = 60; i < 90; ++i) EXPECT_EQ(posed_filled.count(i), 1u) << "frame " << i << " not posed";
+  EXPECT_EQ(filled.lost.size(), plain.lost.size() - static_cast<size_t>(filled.backfilled));
+}
+
+TEST(TrackFusion, AnArrivalResidualIsSpreadOnlySinceTheTracksLastRestart) {
+  // A forward track exact up to frame 59, re-acquired at 60 with a 3 mm error it keeps to the far keyframe.
+  const Rigid3 truth(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 200));
+  const Rigid3 off(Eigen::Quaterniond::Identity(), Eigen::Vector3d(3, 0, 200));
+  IntervalTracks tracks;
+  tracks.k0 = 0;
+  tracks.k1 = 100;
+  tracks.pose0 = tracks.pose1 = truth;
+  for (int64_t i = 1; i <= 100; ++i) {
+    TrackedPose p;
+    p.index = i;
+    p.cam_from_twin = i < 60 ? truth : off;
+    p.quality.confidence = 1.0;
+    p.quality.relocalised = i == 60;
+    tracks.forward.push_back(p);
+  }
+  FusionOptions options;
+  options.twin_radius_mm = 30;
+  const IntervalFusionResult fused = FuseInterval(tracks, options);
+  auto error_at = [&](int64_t frame) {
+    for (const PropagatedPose& p : fused.poses)
+      if (p.index == frame) return (p.cam_from_twin.translation - truth.translation).norm();
+    return -1.0;
+  };
+  EXPECT_NEAR(fused.forward_residual_mm, 3.0, 1e-6);
+  // Before the restart nothing moves (the residual did not come from there).
+  EXPECT_NEAR(error_at(30), 0.0, 1e-9);
+  EXPECT_NEAR(error_at(59), 0.0, 1e-9);
+  // From the restart on the correction grows from what the restart's own error is worth to all of it.
+  const double w = options.restart_error_frames;
+  EXPECT_NEAR(error_at(60), 3.0 * (1.0 - w / (w + 40.0)), 1e-6);
+  EXPECT_NEAR(error_at(99), 3.0 * (1.0 - (w + 39.0) / (w + 40.0)), 1e-6);
+  EXPECT_LT(error_at(80), error_at(60));
+}
+
+}  // namespace
+}  // namespace twinlabel
