@@ -178,6 +178,7 @@ std::vector<std::pair<std::string, std::string>> TrackSettingsFields(const Propa
   f.Add("reacquire", o.reacquire);
   f.Add("max_reacquire_stride", o.max_reacquire_stride);
   f.Add("max_backfill_frames", o.max_backfill_frames);
+  f.Add("track_across_gap_frames", o.track_across_gap_frames);
   f.Add("loop_closure_every", o.loop_closure_every);
   f.Add("loop_closure_min_mm", o.loop_closure_min_mm);
   f.Add("loop_closure_max_mm", o.loop_closure_max_mm);

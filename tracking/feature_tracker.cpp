@@ -333,7 +333,11 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   // derivatives) cost more in page faults than in arithmetic.
   std::vector<cv::Mat>& pyramid = next_pyramid_;
   BuildPyramid(gray, pyramid);
-  const Rigid3 predicted = velocity_ * pose_;
+  // After skipped frames (SkipFrames) the motion model spans them too.
+  const double span = 1.0 + skipped_;
+  const Rigid3 predicted = skipped_ > 0 ? InterpolateScrew(Rigid3::Identity(), velocity_, span) * pose_
+                                        : velocity_ * pose_;
+  skipped_ = 0;
 
   // Most steps need only the finest levels: the constant-velocity prediction starts each feature within a pixel or
   // two. When too many features fail there, the step is redone with the whole pyramid (fast motion, a jerk).
@@ -437,6 +441,7 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   contrast_ = contrast;
   features_ = std::move(inliers);
   velocity_ = pnp->cam_from_twin * pose_.Inverse();
+  if (span > 1.0) velocity_ = InterpolateScrew(Rigid3::Identity(), velocity_, 1.0 / span);  // per frame again
   pose_ = pnp->cam_from_twin;
   std::swap(prev_pyramid_, pyramid);
   ++frames_since_refresh_;
@@ -452,6 +457,8 @@ StatusOr<TrackedPose> FeatureTracker::Step(const cv::Mat& image, int64_t index) 
   }
   return out;
 }
+
+void FeatureTracker::SkipFrames(int frames) { skipped_ += std::max(0, frames); }
 
 StatusOr<TrackedPose> FeatureTracker::Relocalise(const cv::Mat& image, int64_t index) {
   if (!started_) throw std::logic_error("FeatureTracker::Relocalise before Start");

@@ -108,6 +108,9 @@ class FeatureTracker {
   // Tracks into the next image (BGR or grey, the video's size). Fails when tracking is lost; the tracker can
   // then try Relocalise on later images.
   StatusOr<TrackedPose> Step(const cv::Mat& image, int64_t index);
+  // The next Step comes this many frames later than the last image (frames without content between them): the
+  // motion prediction spans them, and the features are tracked from the last image across the gap.
+  void SkipFrames(int frames);
   // After a failure: finds the twin by descriptor matching around the last good pose; on success tracking
   // resumes from this image.
   StatusOr<TrackedPose> Relocalise(const cv::Mat& image, int64_t index);
@@ -174,6 +177,7 @@ class FeatureTracker {
   std::vector<cv::Mat> next_pyramid_;  // the current image's pyramid, swapped with prev_pyramid_ (buffers reused)
   Rigid3 pose_;
   Rigid3 velocity_;  // cam-frame motion of the last step: pose_t * pose_{t-1}^-1
+  int skipped_ = 0;  // frames skipped since the last image (SkipFrames)
   int frames_since_refresh_ = 0;
   size_t detected_count_ = 0;  // features right after the last detection
   double contrast_ = 1.0;      // the last step's texture contrast relative to the start (see min_contrast)

@@ -108,7 +108,7 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 && loop_closure_every >= 0 &&
+         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 && track_across_gap_frames >= 0 && loop_closure_every >= 0 &&
          loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 &&
          content.Check() && database.Check() && overlay.Check();
 }
@@ -297,9 +297,21 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     }
     StatusOr<TrackedPose> pose = Status::Error("frame " + std::to_string(i) + ": no content (black or blank)");
     if (has_content) {
-      pose = tracking ? tracker.Step(tracked_image, i)
-                      : Recover(tracker, tracked_image, i, lost_run + 1, content_run + 1, memory, excluded, options,
-                                result);
+      if (tracking) {
+        pose = tracker.Step(tracked_image, i);
+      } else {
+        // A loss made only of frames without content (a short black or blank insert) left the tracker as it was:
+        // its features are first tracked across the gap from the last image, with the motion spanning the gap.
+        if (memory && lost_run > 0 && content_run == 0 && lost_run <= options.track_across_gap_frames) {
+          tracker.SkipFrames(lost_run);
+          pose = tracker.Step(tracked_image, i);
+          if (pose.ok() && pose->quality.confidence < options.min_confidence)
+            pose = Status::Error("frame " + std::to_string(i) + ": tracked across the gap with confidence " +
+                                 std::to_string(pose->quality.confidence));
+        }
+        if (!pose.ok())
+          pose = Recover(tracker, tracked_image, i, lost_run + 1, content_run + 1, memory, excluded, options, result);
+      }
     }
     if (pose.ok()) pose->quality.median_reprojection_px *= prepare.factor();
     // A verified re-acquisition is accepted whatever its confidence; tracked steps must reach min_confidence.

@@ -45,6 +45,10 @@ struct PropagationOptions {
   // frames with content lost just before it (at most this many, never across a frame without content), so the
   // frames after an interruption are tracked from the side where the twin was found again. 0: off.
   int max_backfill_frames = 120;
+  // After at most this many frames without content (a black or blank insert) that interrupted a good track, the
+  // tracker first follows its features across the gap from the last image (the motion model spanning the gap)
+  // before searching: the camera seldom moves far in a fraction of a second. 0: always search.
+  int track_across_gap_frames = 30;
   // Loop closure: while tracking (with re-acquisition on), every this many frames the image is matched against the
   // view of the keyframe the pass started from, whose pose is exact (ViewDatabase::MatchKeyframe: verified, inliers
   // refined against the view's appearance). A match that differs from the tracked pose by more than

@@ -116,6 +116,7 @@ TEST(LoopClosure, ATrackThatInheritedDriftIsPutBackOnItsKeyframe) {
     PropagationOptions o;
     o.loop_closure_every = every;
     o.max_lost_frames = 0;                 // straight to the view database after the loss
+    o.track_across_gap_frames = 0;         // (not across the black frames by the tracker itself)
     o.database.keyframe_preference = 1.0;  // the nearest (drifted) view wins
     TrackingMemory memory(scene.camera, scene.twin, o);
     if (!memory.database().AddView(scene.frames[42], Off(scene.gt[42], 2.5), 42, false)) return -1.0;

@@ -136,7 +136,9 @@ TEST(Reacquisition, InterruptionsGetNoPoseAndTrackingComesBack) {
               r.forward.reacquire_attempts,
               r.forward.reacquire_attempts ? r.forward.reacquire_ms / r.forward.reacquire_attempts : 0.0,
               r.backward.reacquisitions, seconds);
-  EXPECT_GE(r.forward.relocalisations, 2);
+  // The tracker crosses a short insert itself when its features are still in reach (the 8 blank frames, 9 frames
+  // of motion); after the black one the scene is 82 frames on and is found again by relocalisation.
+  EXPECT_GE(r.forward.relocalisations, 1);
   EXPECT_GE(tracked, static_cast<int>(0.95 * content));
   EXPECT_LT(sum / std::max<size_t>(1, posed.size()), 2.0);
 }

@@ -1,7 +1,8 @@
 // Tracking through changes of the whole image that KLT (no gain model) cannot follow: features KLT drops are found
 // again by their gain/bias-compensated templates, an exposure step leaves the measured contrast alone, a haze lowers the measured texture contrast until
 // the tracker declares the frame too hazy (a gap, not a drifting pose), a loss followed by a re-acquisition is
-// tracked back from the re-acquired frame, and fusion spreads an arrival residual only since the last restart.
+// tracked back from the re-acquired frame, a short black insert is crossed by the tracker itself, and fusion spreads
+// an arrival residual only since the last restart.
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
@@ -43,7 +44,7 @@ cv::Mat Hazed(const cv::Mat& grey, double alpha, uint64_t seed) {
   return out;
 }
 
-TEST(PhotometricTracking, AnExposureStepLeavesTheMeasuredContrastAlone) {
+TEST(DegradedTracking, AnExposureStepLeavesTheMeasuredContrastAlone) {
   const TrackingScene scene = Scene(41);
   FeatureTracker tracker(scene.camera, scene.twin);
   ASSERT_TRUE(tracker.Start(scene.frames[0], scene.gt[0]).ok());
@@ -57,7 +58,7 @@ TEST(PhotometricTracking, AnExposureStepLeavesTheMeasuredContrastAlone) {
   }
 }
 
-TEST(PhotometricTracking, FeaturesThatKltDropsAreFoundAgainByTheirTemplates) {
+TEST(DegradedTracking, FeaturesThatKltDropsAreFoundAgainByTheirTemplates) {
   const TrackingScene scene = Scene(41);
   // A steady haze (opacity 0.75) under a 5 % flicker, compressed: the faint texture left is blocky and moves by
   // several grey levels from frame to frame. KLT (no gain model) keeps almost none of the features; their
@@ -87,7 +88,7 @@ TEST(PhotometricTracking, FeaturesThatKltDropsAreFoundAgainByTheirTemplates) {
   EXPECT_GT(run(0.0, &worst_plain), 0) << "without the rescue the twin should be lost";
 }
 
-TEST(PhotometricTracking, ContrastFallsWithTheHazeAndDenseHazeIsALossNotADriftingPose) {
+TEST(DegradedTracking, ContrastFallsWithTheHazeAndDenseHazeIsALossNotADriftingPose) {
   const TrackingScene scene = Scene(60);
   FeatureTracker tracker(scene.camera, scene.twin);
   ASSERT_TRUE(tracker.Start(scene.frames[0], scene.gt[0]).ok());
@@ -118,7 +119,7 @@ TEST(PhotometricTracking, ContrastFallsWithTheHazeAndDenseHazeIsALossNotADriftin
   EXPECT_LT(contrast[contrast.size() - 6], contrast[10]);
 }
 
-TEST(PhotometricTracking, FramesLostBeforeAReacquisitionAreTrackedBackFromIt) {
+TEST(DegradedTracking, FramesLostBeforeAReacquisitionAreTrackedBackFromIt) {
   const TrackingScene scene = Scene(90);
   // Frames 20-59 show tissue but not the twin (the camera turned away: lost, with content, long enough for the
   // search to be sparse); from 60 on the twin is back.
@@ -160,6 +161,33 @@ TEST(PhotometricTracking, FramesLostBeforeAReacquisitionAreTrackedBackFromIt) {
   for (int64_t i = 20; i < 60; ++i) EXPECT_EQ(posed_filled.count(i), 0u) << "frame " << i << " without the twin posed";
   for (int64_t i = 60; i < 90; ++i) EXPECT_EQ(posed_filled.count(i), 1u) << "frame " << i << " not posed";
   EXPECT_EQ(filled.lost.size(), plain.lost.size() - static_cast<size_t>(filled.backfilled));
+}
+
+TEST(DegradedTracking, AShortBlackInsertIsCrossedByTheTrackerNotBySearching) {
+  const TrackingScene scene = Scene(70);
+  std::vector<cv::Mat> frames = scene.frames;
+  for (size_t i = 30; i < 42; ++i) frames[i] = cv::Mat::zeros(frames[i].size(), CV_8U);  // 0.2 s scope out
+  const FrameSource source = [&frames](int64_t index) -> StatusOr<cv::Mat> {
+    if (index < 0 || index >= static_cast<int64_t>(frames.size())) return Status::Error("frame out of range");
+    return frames[static_cast<size_t>(index)];
+  };
+  PropagationOptions o;
+  o.loop_closure_every = 0;
+  const PropagationResult across = Propagate(source, 0, 69, scene.gt[0], scene.camera, scene.twin, o);
+  o.track_across_gap_frames = 0;
+  const PropagationResult searched = Propagate(source, 0, 69, scene.gt[0], scene.camera, scene.twin, o);
+  ASSERT_TRUE(across.completed && searched.completed);
+  EXPECT_EQ(across.reacquisitions, 0);
+  EXPECT_EQ(across.relocalisations, 0);
+  EXPECT_GE(searched.reacquisitions + searched.relocalisations, 1);
+  std::set<int64_t> posed;
+  for (const TrackedPose& p : across.poses) {
+    posed.insert(p.index);
+    EXPECT_LT(VertexError(scene.twin, p.cam_from_twin, scene.gt[static_cast<size_t>(p.index)])[0], 0.5)
+        << "frame " << p.index;
+  }
+  for (int64_t i = 30; i < 42; ++i) EXPECT_EQ(posed.count(i), 0u) << "black frame " << i << " posed";
+  for (int64_t i = 42; i < 70; ++i) EXPECT_EQ(posed.count(i), 1u) << "frame " << i << " not posed";
 }
 
 TEST(TrackFusion, AnArrivalResidualIsSpreadOnlySinceTheTracksLastRestart) {
