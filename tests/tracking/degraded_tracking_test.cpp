@@ -119,6 +119,24 @@ TEST(DegradedTracking, ContrastFallsWithTheHazeAndDenseHazeIsALossNotADriftingPo
   EXPECT_LT(contrast[contrast.size() - 6], contrast[10]);
 }
 
+TEST(DegradedTracking, ATrackerStartedInHazeMeasuresAgainstThePassReferenceNotItsOwnStart) {
+  // A tracker started at a frame seen through haze (a re-acquisition in light smoke, whose match measured its
+  // contrast against a clear view) carries that contrast: the haze that follows is judged against the clear
+  // reference, so a back-fill or a resumed track stops where a track from the clear keyframe would.
+  const TrackingScene scene = Scene(21);
+  auto hazed = [&](size_t i) { return Hazed(scene.frames[i], 0.5, i); };
+  FeatureTracker own(scene.camera, scene.twin), carried(scene.camera, scene.twin);
+  ASSERT_TRUE(own.Start(hazed(0), scene.gt[0]).ok());
+  ASSERT_TRUE(carried.Start(hazed(0), scene.gt[0], 0.4).ok());
+  for (size_t i = 1; i < scene.frames.size(); ++i) {
+    StatusOr<TrackedPose> a = own.Step(hazed(i), static_cast<int64_t>(i));
+    StatusOr<TrackedPose> b = carried.Step(hazed(i), static_cast<int64_t>(i));
+    ASSERT_TRUE(a.ok() && b.ok()) << "frame " << i;
+    EXPECT_NEAR(a->quality.contrast, 1.0, 0.15) << "frame " << i;
+    EXPECT_NEAR(b->quality.contrast, 0.4 * a->quality.contrast, 0.06) << "frame " << i;
+  }
+}
+
 TEST(DegradedTracking, FramesLostBeforeAReacquisitionAreTrackedBackFromIt) {
   const TrackingScene scene = Scene(90);
   // Frames 20-59 show tissue but not the twin (the camera turned away: lost, with content, long enough for the
