@@ -9,7 +9,9 @@
 
 #include "app/command.h"
 #include "core/job.h"
+#include "labelling/sequence_context.h"
 #include "labelling/track_job.h"
+#include "labelling/track_shard.h"
 
 namespace twinlabel::app {
 namespace {
@@ -23,7 +25,30 @@ struct TrackCliOptions {
   int threads = 1;
   bool force = false;
   bool json = false;
+  std::string out_poses;
 };
+
+// Writes the run's task outputs as a shard file (labelling/track_shard.h) for `poses merge`.
+Status WriteShardFile(const ProjectStore& store, const TrackJobOptions& options, const TrackJobResult& result,
+                      const std::string& path) {
+  StatusOr<SequenceRecord> sequence = store.GetSequence(result.sequence_id);
+  if (!sequence.ok()) return sequence.status();
+  StatusOr<TrackShardIdentity> identity = ShardIdentityOf(store, *sequence);
+  if (!identity.ok()) return identity.status();
+  TrackShard shard;
+  shard.identity = *identity;
+  shard.project_path = store.path();
+  shard.camera = SequenceCamera(*sequence);
+  shard.fps = sequence->fps;
+  shard.frame_count = result.frame_count;
+  shard.settings_digest = result.settings_digest;
+  shard.keyframes = result.keyframes;
+  shard.shard_index = options.shard_index;
+  shard.shard_count = options.shard_count;
+  shard.tasks_in_plan = result.tasks_in_plan;
+  shard.tasks = result.outputs;
+  return WriteTrackShard(path, shard);
+}
 
 // Progress on stderr: a bar redrawn in place on a terminal, otherwise a line every few seconds.
 void ShowProgress(const Job& job, const std::atomic<bool>& done) {
@@ -81,9 +106,17 @@ int RunTrack(const TrackCliOptions& o) {
   }
   options.threads = o.threads;
   options.force = o.force;
-  StatusOr<std::unique_ptr<ProjectStore>> store = ProjectStore::Open(o.project, OpenMode::kReadWrite);
+  const bool to_file = !o.out_poses.empty();
+  if (to_file && (o.from != 0 || o.to >= 0)) {
+    std::cerr << "twinlabel: --out-poses writes whole tasks; it does not take --from/--to" << std::endl;
+    return kExitUsage;
+  }
+  options.collect_outputs = to_file;
+  // A shard that writes its own file only reads the project (which may be a read-only copy on a cluster node).
+  StatusOr<std::unique_ptr<ProjectStore>> store =
+      ProjectStore::Open(o.project, to_file ? OpenMode::kReadOnly : OpenMode::kReadWrite);
   if (!store.ok()) return Fail(store.status());
-  if ((*store)->read_only()) return Fail("cannot track: " + (*store)->read_only_reason());
+  if (!to_file && (*store)->read_only()) return Fail("cannot track: " + (*store)->read_only_reason());
 
   Job job("track");
   std::atomic<bool> done{false};
@@ -97,6 +130,9 @@ int RunTrack(const TrackCliOptions& o) {
   done = true;
   progress.join();
   if (!result.ok()) return Fail(result.status());
+  if (to_file) {
+    if (Status s = WriteShardFile(**store, options, *result, o.out_poses); !s.ok()) return Fail(s);
+  }
 
   nlohmann::json tasks = nlohmann::json::array();
   for (const TrackTaskReport& r : result->tasks) {
@@ -115,7 +151,7 @@ int RunTrack(const TrackCliOptions& o) {
     if (r.failed) std::cerr << "twinlabel: task " << r.task.first << "-" << r.task.last << " failed: " << r.message
                             << std::endl;
   }
-  const nlohmann::json doc = {{"project", o.project},
+  nlohmann::json doc = {{"project", o.project},
                               {"sequence", result->sequence_name},
                               {"tasks", result->tasks_planned},
                               {"tasks_tracked", result->tasks_run},
@@ -139,6 +175,7 @@ int RunTrack(const TrackCliOptions& o) {
                               {"seconds", result->seconds},
                               {"frames_per_second", result->frames_per_second},
                               {"task_list", tasks}};
+  if (to_file) doc["out_poses"] = o.out_poses;
   if (o.json) PrintJson(doc); else {
     nlohmann::json brief = doc;
     brief.erase("task_list");
@@ -159,6 +196,9 @@ void SetupTrack(CLI::App& command, Runner& run) {
   command.add_option("--threads", o->threads, "worker threads, each with its own decoder")
       ->check(CLI::Range(1, 256));
   command.add_flag("--force", o->force, "re-track tasks that are already up to date");
+  command.add_option("--out-poses", o->out_poses,
+                     "write the results to this shard file (pose-track JSON) instead of the project, which is only "
+                     "read; merge the shards with `twinlabel poses merge`");
   command.add_flag("--json", o->json, "print one JSON document on stdout");
   run = [o] { return RunTrack(*o); };
 }

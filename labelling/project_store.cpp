@@ -358,6 +358,14 @@ StatusOr<std::vector<AuditEntry>> ProjectStore::ReadAudit(int64_t after_id, int6
   });
 }
 
+StatusOr<int64_t> ProjectStore::LastAuditId() const {
+  std::lock_guard lock(mutex_);
+  return Guarded("read the audit log", [&]() -> StatusOr<int64_t> {
+    sqlite::Statement get(db_, "SELECT COALESCE(MAX(id), 0) FROM audit_log");
+    return get.Step() ? get.Int(0) : int64_t{0};
+  });
+}
+
 StatusOr<std::vector<SequenceSummary>> ProjectStore::Summarise() const {
   std::lock_guard lock(mutex_);
   StatusOr<std::vector<SequenceRecord>> sequences = ListSequences();

@@ -177,6 +177,9 @@ class ProjectStore {
 
   // Audit rows with id > after_id, oldest first (limit 0 = all).
   StatusOr<std::vector<AuditEntry>> ReadAudit(int64_t after_id = 0, int64_t limit = 0) const;
+  // The id of the newest audit row (0 when none). Every change of the document adds one, so an unchanged id means
+  // an unchanged project (used by `twinlabel batch` to skip up-to-date work).
+  StatusOr<int64_t> LastAuditId() const;
 
   // Counts per sequence, for `twinlabel info`.
   StatusOr<std::vector<SequenceSummary>> Summarise() const;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -40,7 +41,21 @@ int64_t TaskWork(const TrackTask& t) {
   return t.kind == TrackTaskKind::kInterval ? 2 * (t.key1 - t.key0) : t.NumFrames();
 }
 
+// The propagation options of a job on `sequence`: the interpolation limit in seconds becomes frames.
+PropagationOptions JobPropagation(const TrackJobOptions& options, const SequenceRecord& sequence) {
+  PropagationOptions propagation = options.propagation;
+  if (options.max_interpolation_s >= 0 && sequence.fps > 0) {
+    propagation.fusion.max_interpolated_frames =
+        static_cast<int>(std::floor(options.max_interpolation_s * sequence.fps + 1e-9));
+  }
+  return propagation;
+}
+
 }  // namespace
+
+std::string TrackJobSettingsDigest(const TrackJobOptions& options, const SequenceRecord& sequence) {
+  return TrackSettingsDigest(JobPropagation(options, sequence));
+}
 
 bool TrackJobOptions::Check() const {
   return from >= 0 && to >= from && shard_count >= 1 && shard_index >= 0 && shard_index < shard_count &&
@@ -107,12 +122,12 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
   result.sequence_id = sequence->id;
   result.sequence_name = sequence->name;
   result.tasks_planned = static_cast<int>(tasks.size());
-  PropagationOptions propagation = options.propagation;
-  if (options.max_interpolation_s >= 0 && sequence->fps > 0) {
-    propagation.fusion.max_interpolated_frames =
-        static_cast<int>(std::floor(options.max_interpolation_s * sequence->fps + 1e-9));
-  }
+  const PropagationOptions propagation = JobPropagation(options, *sequence);
   const std::string digest = TrackSettingsDigest(propagation);
+  result.keyframes = keyframes;
+  result.frame_count = frame_count;
+  result.settings_digest = digest;
+  result.tasks_in_plan = static_cast<int>(plan->size());
   std::vector<std::string> signatures(tasks.size());
   std::vector<bool> to_run(tasks.size(), true);
   int64_t total_work = 0;
@@ -132,6 +147,7 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
   std::atomic<size_t> next{0};
   std::atomic<bool> cancel{false};
   std::mutex write_mutex;
+  std::vector<std::optional<TrackTaskOutput>> collected(tasks.size());
   auto worker = [&]() {
     VideoOpenOptions open_options;
     open_options.cache_bytes = size_t(64) << 20;  // tracking keeps its own frames
@@ -205,39 +221,29 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
           if (!r->track.completed) report.message += "stopped: " + r->track.stop_reason + "; ";
         }
         if (job) job->Advance(TaskWork(t) - reported);
-        std::vector<FramePose> rows;
+        TrackTaskOutput output;
+        output.task = t;
+        output.signature = signatures[i];
+        output.clear_first = std::max(t.first, options.from);
+        output.clear_last = std::min(t.last, options.to);
+        output.whole = t.first >= options.from && t.last <= options.to;
+        output.arrivals = std::move(arrivals);
         for (const PropagatedPose& p : poses) {
           if (p.index < options.from || p.index > options.to) continue;
-          rows.push_back(ToFramePose(p));
+          output.poses.push_back(ToFramePose(p));
         }
-        const int64_t clear_first = std::max(t.first, options.from);
-        const int64_t clear_last = std::min(t.last, options.to);
-        const bool whole = t.first >= options.from && t.last <= options.to;
-        std::vector<TrackGap> gap_rows;
         for (const TrackGapSpan& g : gaps) {
-          const int64_t a = std::max(g.first, clear_first), b = std::min(g.last, clear_last);
-          if (a <= b) gap_rows.push_back(TrackGap{a, b, GapReasonName(g.reason)});
+          const int64_t a = std::max(g.first, output.clear_first), b = std::min(g.last, output.clear_last);
+          if (a <= b) output.gaps.push_back(TrackGap{a, b, GapReasonName(g.reason)});
         }
         std::lock_guard<std::mutex> lock(write_mutex);
-        Status written = store.RunInTransaction([&]() -> Status {
-          for (PoseSource s : {PoseSource::kTrackedForward, PoseSource::kTrackedBackward, PoseSource::kFused,
-                               PoseSource::kInterpolated}) {
-            StatusOr<int64_t> removed = store.DeleteFramePoses(sequence->id, clear_first, clear_last, s);
-            if (!removed.ok()) return removed.status();
-          }
-          if (!rows.empty()) {
-            if (Status s = store.WriteFramePoses(sequence->id, rows, "track"); !s.ok()) return s;
-          }
-          if (!arrivals.empty()) {
-            if (Status s = store.WriteTrackArrivals(sequence->id, arrivals); !s.ok()) return s;
-          }
-          if (clear_first <= clear_last) {
-            if (Status s = store.ReplaceTrackGaps(sequence->id, clear_first, clear_last, gap_rows); !s.ok()) return s;
-          }
-          if (whole) return store.SetSetting(TrackSignatureKey(sequence->id, t), signatures[i]);
-          return Status::Ok();
-        });
-        if (!written.ok()) throw std::runtime_error(written.message());
+        if (options.collect_outputs) {
+          collected[i] = output;
+        } else if (Status written = WriteTrackTaskOutput(store, sequence->id, output); !written.ok()) {
+          throw std::runtime_error(written.message());
+        }
+        const std::vector<FramePose>& rows = output.poses;
+        const std::vector<TrackGap>& gap_rows = output.gaps;
         report.frames_written = static_cast<int64_t>(rows.size());
         result.reacquisitions += stats.reacquisitions;
         result.reacquire_attempts += stats.attempts;
@@ -290,6 +296,8 @@ StatusOr<TrackJobResult> RunTrackJob(ProjectStore& store, const TrackJobOptions&
       result.reacquire_attempts > 0 ? result.reacquire_ms_per_attempt / static_cast<double>(result.reacquire_attempts)
                                     : 0.0;
   result.tasks = std::move(reports);
+  for (std::optional<TrackTaskOutput>& o : collected)
+    if (o) result.outputs.push_back(std::move(*o));
   result.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
   result.frames_per_second = result.seconds > 0 ? static_cast<double>(covered) / result.seconds : 0.0;
   if (cancel || (job && job->IsCancelRequested())) return Status::Error("tracking cancelled");

@@ -11,6 +11,7 @@
 #include "core/job.h"
 #include "core/status.h"
 #include "labelling/project_store.h"
+#include "labelling/track_output.h"
 #include "tracking/pose_propagation.h"
 #include "tracking/track_plan.h"
 
@@ -34,6 +35,9 @@ struct TrackJobOptions {
   // propagation options' frame count.
   double max_interpolation_s = 0.25;
   PropagationOptions propagation;
+  // Keep each task's output in TrackJobResult::outputs instead of writing it into the project (shard files of
+  // `track --out-poses`); the store is then only read and may be read-only.
+  bool collect_outputs = false;
   bool Check() const;
 };
 
@@ -71,7 +75,18 @@ struct TrackJobResult {
   double seconds = 0.0;
   double frames_per_second = 0.0;  // video frames covered by the run tasks per wall second
   std::vector<TrackTaskReport> tasks;
+  // What the run was made from: the keyframes, the video's frame count and the settings digest (TrackSettingsDigest
+  // of the propagation options as the sequence's frame rate sets them), the plan's task count over the job's range.
+  std::vector<PlanKeyframe> keyframes;
+  int64_t frame_count = 0;
+  std::string settings_digest;
+  int tasks_in_plan = 0;
+  // collect_outputs: the output of every task tracked without failure, in frame order.
+  std::vector<TrackTaskOutput> outputs;
 };
+
+// The settings digest a tracking job with `options` uses on `sequence` (its frame rate sets the interpolation limit).
+std::string TrackJobSettingsDigest(const TrackJobOptions& options, const SequenceRecord& sequence);
 
 // Runs tracking on one sequence of an open project. Bad input (no keyframes, a keyframe outside the video,
 // a keyframe whose twin projects outside the image, missing video or twin) fails before anything is written.
