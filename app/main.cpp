@@ -24,10 +24,11 @@ const CommandEntry kCommands[] = {
     {"track", "Propagate keyframe poses to every frame", SetupTrack},
     {"check", "Run anomaly detection and store the flags", SetupCheck},
     {"review", "List anomaly flags, or accept / fix / exclude / re-open them", SetupReview},
-    {"poses", "Export poses as pose-track JSON", SetupPoses},
+    {"poses", "Export poses as pose-track JSON; merge track shard files", SetupPoses},
     {"export", "Export a labelled dataset (regression, BOP, CSV)", SetupExport},
     {"render", "Render an AR review video", SetupRender},
     {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned, snap, contours", SetupRegister},
+    {"batch", "Run one step (track, check, export, render) over many projects, resumably", SetupBatch},
     {"calibrate", "Calibrate a camera or stereo rig from board images or video", SetupCalibrate},
 };
 

@@ -10,7 +10,7 @@ PACKAGES=(
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev ffmpeg
   libglfw3-dev libimgui-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev
-  xvfb xauth xdotool x11-apps imagemagick sqlite3 python3-numpy
+  xvfb xauth xdotool x11-apps imagemagick sqlite3 python3-numpy parallel
   clang libclang-rt-14-dev llvm
 )
 missing=()
