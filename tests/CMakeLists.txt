@@ -12,6 +12,13 @@ if(TARGET twinlabel_app_test)
   add_dependencies(twinlabel_app_test twinlabel)
   target_compile_definitions(twinlabel_app_test PRIVATE TWINLABEL_EXE="$<TARGET_FILE:twinlabel>")
 endif()
+# The GNU parallel runners of docs/cluster.md (scripts/parallel_track.sh, parallel_batch.sh) on this machine.
+if(TARGET twinlabel)
+  add_test(NAME twinlabel_parallel_scripts
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/parallel_test.sh $<TARGET_FILE:twinlabel>
+                   ${PROJECT_BINARY_DIR}/parallel_test)
+  set_tests_properties(twinlabel_parallel_scripts PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
 # The workstation driven end to end with xdotool under Xvfb (scripts/gui_smoke.sh; exit 77 = tool missing).
 # It sends its X events without waiting for frames: the workstation queues input and hands it to ImGui a frame at a
 # time (ui/input_trickle.h), so the result does not depend on how fast the software renderer draws.
