@@ -2,6 +2,9 @@
 # Installs exactly the Debian 12 packages that twinlabel's build, tests and demo need. Idempotent: does
 # nothing when every package is already installed. clang, its sanitizer and libFuzzer runtimes (libclang-rt-14-dev)
 # and llvm (llvm-symbolizer, for readable sanitizer reports) serve `make test-sanitize` and `make fuzz-smoke`.
+# parallel, slurm-wlm and munge serve the cluster-script tests (scripts/parallel_test.sh, scripts/slurm_test.sh; the
+# Slurm test starts its own daemons with a private configuration: Debian's slurm units do not start without
+# /etc/slurm/slurm.conf).
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
@@ -12,6 +15,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   xvfb xauth xdotool x11-apps imagemagick sqlite3 python3-numpy parallel
   clang libclang-rt-14-dev llvm
+  slurm-wlm munge
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -18,6 +18,11 @@ if(TARGET twinlabel)
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/parallel_test.sh $<TARGET_FILE:twinlabel>
                    ${PROJECT_BINARY_DIR}/parallel_test)
   set_tests_properties(twinlabel_parallel_scripts PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # The Slurm job-array scripts on a private single-node Slurm that the test starts and stops (skips without root,
+  # slurm-wlm or munge).
+  add_test(NAME twinlabel_slurm_scripts
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm_test.sh $<TARGET_FILE:twinlabel> ${PROJECT_BINARY_DIR}/slurm_test)
+  set_tests_properties(twinlabel_slurm_scripts PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 # The workstation driven end to end with xdotool under Xvfb (scripts/gui_smoke.sh; exit 77 = tool missing).
 # It sends its X events without waiting for frames: the workstation queues input and hands it to ImGui a frame at a
