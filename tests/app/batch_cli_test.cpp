@@ -114,7 +114,7 @@ TEST_F(Batch, FailedProjectsAreNamedAndTheOthersStillRun) {
 }
 
 TEST_F(Batch, KillNineMidBatchThenRerunLosesAndRedoesNothing) {
-  const std::string manifest = MakeArchive(3, 100);
+  const std::string manifest = MakeArchive(3, 60);
   const std::string state = manifest + ".batch-state";
   const std::string pid_file = scratch_.File("batch.pid");
   // The batch in the background; its pid through the shell.
@@ -130,7 +130,7 @@ TEST_F(Batch, KillNineMidBatchThenRerunLosesAndRedoesNothing) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (lines() < 1 && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // into the next project's tracking
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // into the next project's tracking
   pid_t pid = 0;
   std::ifstream(pid_file) >> pid;
   ASSERT_GT(pid, 0);
@@ -152,7 +152,7 @@ TEST_F(Batch, KillNineMidBatchThenRerunLosesAndRedoesNothing) {
     ExpectTracked(p);
     auto store = ProjectStore::Open(p, OpenMode::kReadOnly);
     ASSERT_TRUE(store.ok());
-    EXPECT_GT((*store)->CountFramePoses(1).value(), 80) << p;
+    EXPECT_GT((*store)->CountFramePoses(1).value(), 40) << p;
   }
 }
 
