@@ -241,9 +241,10 @@ int RunBatch(const BatchCliOptions& o) {
       } else {
         const ChildCommand& c = r.commands[outcome.commands_run];
         r.outcome = Outcome::kFailed;
-        const std::string last = LastLine(c.stderr_path);
-        r.message = (outcome.exit_code < 0 ? std::string("killed or could not start") : last.empty() ? "exit " +
-                     std::to_string(outcome.exit_code) : last) + " (log: " + c.stderr_path + ")";
+        std::string why = LastLine(c.stderr_path);
+        if (outcome.exit_code < 0) why = "killed by a signal, or could not start";
+        else if (why.empty()) why = "exit " + std::to_string(outcome.exit_code);
+        r.message = why + " (log: " + c.stderr_path + ")";
       }
       job.Advance();
       job.SetStatusText(r.project.label + " " + OutcomeName(r.outcome));
