@@ -42,7 +42,9 @@ SAN_CTEST_ARGS ?=
 # fusion, the track job) runs instrumented in the Propagation.* and TrackJobTest.* tests. Also left out:
 # RegisterSnapCli.StereoProjects..., whose `synth --preset stereo` renders two videos (over 4 CPU minutes under ASan);
 # the stereo code runs instrumented in SequenceStereo.* and RegisterSnapCli.RegisterStereoOnARowInterlacedVideo.
-SAN_CTEST_EXCLUDE ?= ^SynthKidneyTracking\.|^RegisterSnapCli\.StereoProjectsHoldTheRightViewAndSnapWithBothViews$$
+# Also the cluster-script tests (they test shell scripts and daemons, not instrumented code: the same commands run
+# instrumented in Batch.* and ShardMerge.*) and the batch kill -9 test (50 s under ASan; its code runs in Batch.*).
+SAN_CTEST_EXCLUDE ?= ^SynthKidneyTracking\.|^RegisterSnapCli\.StereoProjectsHoldTheRightViewAndSnapWithBothViews$$|^twinlabel_(parallel|slurm)_scripts$$|^Batch\.KillNineMidBatchThenRerunLosesAndRedoesNothing$$
 SAN_ENV := ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 sanitize-configure: deps
 	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

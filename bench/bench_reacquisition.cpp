@@ -9,7 +9,7 @@
 // re-acquisition attempt, and frames per keyframe labelled within 2 mm.
 // Usage: bench_reacquisition [--frames N (3000)] [--size WxH (640x512)] [--seed S (1)] [--out DIR] [--threads T (2)]
 //        [--reference 0|1 (1: also run the earlier behaviour)] [--per-frame FILE (CSV: each frame's truth, source
-//        and vertex error with re-acquisition)]
+//        and vertex error with re-acquisition)] [--min-contrast C (the tracker's, default 0.12)]
 //        bench_reacquisition --scene DIR   (a folder written by `twinlabel synth --preset degraded`: no rendering)
 #include <algorithm>
 #include <chrono>
@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
   std::string out = (fs::temp_directory_path() / "twinlabel_bench_reacquisition").string();
   std::string scene_dir, per_frame_path;
   bool reference = true;
+  double min_contrast = -1;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) std::sscanf(argv[i + 1], "%dx%d", &width, &height);
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--scene")) scene_dir = argv[i + 1];
     else if (!std::strcmp(argv[i], "--per-frame")) per_frame_path = argv[i + 1];
     else if (!std::strcmp(argv[i], "--reference")) reference = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--min-contrast")) min_contrast = std::atof(argv[i + 1]);
   }
   tl::SynthWriteResult written;
   const tl::SynthWriteResult* files = &written;
@@ -180,6 +182,7 @@ int main(int argc, char** argv) {
     tl::TrackJobOptions track;
     track.threads = threads;
     track.propagation.reacquire = run == 1;
+    if (min_contrast >= 0) track.propagation.tracker.min_contrast = min_contrast;
     if (run == 0) track.max_interpolation_s = -1, track.propagation.fusion.max_interpolated_frames = -1;
     const auto t1 = std::chrono::steady_clock::now();
     auto result = tl::RunTrackJob(**store, track);
