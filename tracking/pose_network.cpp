@@ -79,6 +79,36 @@ PoseNetworkCard ParseCard(const json& j) {
   card.refinement_in_graph = j.value("iterative_refinement_in_graph", false);
   if (j.contains("mean_pose")) card.mean_pose = ReadPose(j.at("mean_pose"));
   if (j.contains("training")) card.training_summary = j.at("training").dump();
+  if (j.contains("training_distribution")) {
+    const json& d = j.at("training_distribution");
+    const json& o = d.at("outputs");
+    PoseTrainingDistribution dist;
+    dist.min = ReadArray<12>(o, "min");
+    dist.max = ReadArray<12>(o, "max");
+    dist.mean = ReadArray<12>(o, "mean");
+    dist.std = ReadArray<12>(o, "std");
+    dist.count = o.value("count", int64_t{0});
+    for (size_t i = 0; i < 12; ++i)
+      if (!(dist.min[i] <= dist.max[i]))
+        throw std::runtime_error("\"training_distribution.outputs\": min must not exceed max");
+    if (d.contains("rotation")) {
+      const auto r = ReadArray<9>(d.at("rotation"), "mean_R");
+      Eigen::Matrix3d R;
+      for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = r[static_cast<size_t>(i)];
+      if (!R.allFinite() || !R.isUnitary(1e-6) || R.determinant() <= 0)
+        throw std::runtime_error("\"training_distribution.rotation.mean_R\" must be a rotation matrix");
+      dist.mean_rotation = R;
+      dist.max_angle_from_mean = d.at("rotation").at("max_angle_deg").get<double>() * M_PI / 180.0;
+    }
+    if (d.contains("image")) {
+      const json& im = d.at("image");
+      if (im.value("colour_order", std::string("rgb")) != "rgb")
+        throw std::runtime_error("\"training_distribution.image.colour_order\" must be \"rgb\"");
+      dist.image_mean_rgb = ReadArray<3>(im, "channel_mean");
+      dist.image_mean_std_rgb = ReadArray<3>(im, "channel_mean_std");
+    }
+    card.distribution = dist;
+  }
   return card;
 }
 
@@ -233,6 +263,8 @@ StatusOr<PoseNetworkPrediction> PoseNetwork::Predict(const cv::Mat& standardised
   auto raw = Run(*blob);
   if (!raw.ok()) return raw.status();
   PoseNetworkPrediction p;
+  const cv::Scalar bgr = cv::mean(standardised_bgr);
+  p.image_mean_rgb = {bgr[2], bgr[1], bgr[0]};
   auto pose = PoseFromNetworkOutput(*raw, card_.layout, &p.orthonormality_error);
   if (!pose.ok()) return pose.status();
   p.raw = std::move(*raw);

@@ -5,6 +5,7 @@
 // network sees exactly the pixels it was trained on.
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <opencv2/core.hpp>
@@ -27,6 +28,19 @@ enum class PoseOutputLayout {
 // The frame of the pose the network predicts: cam_from_prototype (the regression export's label) or cam_from_twin.
 enum class PoseNetworkFrame { kPrototype = 0, kTwin = 1 };
 
+// What the training data looked like (card key "training_distribution"), for the out-of-range check of
+// tracking/pose_network_range.h: per pose value (R row-major then t mm, in the card's frame) the training labels'
+// range, mean and std, the spread of the rotations, and per colour channel (RGB, 0-255) the mean and std of the
+// training images' own means.
+struct PoseTrainingDistribution {
+  std::array<double, 12> min{}, max{}, mean{}, std{};
+  int64_t count = 0;  // training labels
+  // The labels' mean rotation and the largest geodesic angle (rad) of a label from it; absent in older cards.
+  std::optional<Eigen::Matrix3d> mean_rotation;
+  double max_angle_from_mean = 0;
+  std::optional<std::array<double, 3>> image_mean_rgb, image_mean_std_rgb;
+};
+
 // The model card (JSON, format "twinlabel-pose-network-1"); see tools/train/README.md for the file.
 struct PoseNetworkCard {
   std::string version;
@@ -40,6 +54,7 @@ struct PoseNetworkCard {
   PoseNetworkFrame frame = PoseNetworkFrame::kPrototype;
   bool refinement_in_graph = false;         // iterative error feedback is part of the exported graph
   std::optional<Rigid3> mean_pose;          // mean training label (in `frame`), the no-information baseline
+  std::optional<PoseTrainingDistribution> distribution;  // absent in cards of older trainers
   std::string training_summary;             // free text (data, epochs, figures), shown by `register learned`
   int OutputCount() const { return layout == PoseOutputLayout::kRotation9 ? 12 : 9; }
 };
@@ -60,6 +75,7 @@ struct PoseNetworkPrediction {
   Rigid3 cam_from_twin;
   std::vector<float> raw;         // output values as the network gave them
   double orthonormality_error = 0;  // Frobenius distance of the raw rotation to the orthonormalised one
+  std::array<double, 3> image_mean_rgb{};  // mean of the standardised input image per channel (R, G, B; 0-255)
 };
 
 class PoseNetwork {

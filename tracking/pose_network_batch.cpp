@@ -13,33 +13,17 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-double MeanVertexDistanceMm(const PatientTwin& twin, const Rigid3& a, const Rigid3& b, size_t step) {
-  if (twin.structures.empty()) return 0.0;
-  const int idx = twin.FindRole(StructureRole::kParenchyma);
-  const TriangleMesh& mesh = twin.structures.at(idx >= 0 ? idx : 0).mesh;
-  step = std::max<size_t>(step, 1);
-  double sum = 0;
-  size_t n = 0;
-  for (size_t i = 0; i < mesh.positions.size(); i += step, ++n) {
-    const Eigen::Vector3d p = mesh.positions[i].cast<double>();
-    sum += (a * p - b * p).norm();
-  }
-  return n ? sum / static_cast<double>(n) : 0.0;
-}
-
-PoseError ComparePoses(const PatientTwin& twin, const Rigid3& predicted, const Rigid3& label) {
-  PoseError e;
-  e.translation_mm = TranslationDistance(predicted, label);
-  e.rotation_deg = RotationDistance(predicted, label) * 180.0 / M_PI;
-  e.vertex_mm = MeanVertexDistanceMm(twin, predicted, label);
-  return e;
-}
-
 double LearnedBatchResult::MeanMs() const {
   if (frames.empty()) return 0.0;
   double sum = 0;
   for (const LearnedFrameResult& f : frames) sum += f.ms;
   return sum / static_cast<double>(frames.size());
+}
+
+int64_t LearnedBatchResult::FramesOutsideTrainingRange() const {
+  int64_t n = 0;
+  for (const LearnedFrameResult& f : frames) n += f.range.outside ? 1 : 0;
+  return n;
 }
 
 PoseError LearnedBatchResult::MeanError(int64_t* labelled) const {
@@ -50,12 +34,14 @@ PoseError LearnedBatchResult::MeanError(int64_t* labelled) const {
     mean.translation_mm += f.error->translation_mm;
     mean.rotation_deg += f.error->rotation_deg;
     mean.vertex_mm += f.error->vertex_mm;
+    mean.origin_translation_mm += f.error->origin_translation_mm;
     ++n;
   }
   if (n) {
     mean.translation_mm /= static_cast<double>(n);
     mean.rotation_deg /= static_cast<double>(n);
     mean.vertex_mm /= static_cast<double>(n);
+    mean.origin_translation_mm /= static_cast<double>(n);
   }
   if (labelled) *labelled = n;
   return mean;
@@ -67,6 +53,7 @@ StatusOr<LearnedBatchResult> RunPoseNetworkBatch(PoseNetwork& network, VideoSour
                                                  const std::function<void(const LearnedFrameResult&)>& on_frame) {
   auto standardiser = network.MakeStandardiser(camera);
   if (!standardiser.ok()) return standardiser.status();
+  const PoseErrorReference reference = MakePoseErrorReference(twin);
   LearnedBatchResult result;
   result.frames.reserve(frames.size());
   if (job) job->SetTotal(static_cast<int64_t>(frames.size()));
@@ -88,8 +75,9 @@ StatusOr<LearnedBatchResult> RunPoseNetworkBatch(PoseNetwork& network, VideoSour
     if (!p.ok()) return p.status().WithContext("frame " + std::to_string(f));
     r.cam_from_twin = p->cam_from_twin;
     r.orthonormality_error = p->orthonormality_error;
+    r.range = CheckTrainingRange(network.card(), *p);
     if (auto label = labels.find(f); label != labels.end()) {
-      r.error = ComparePoses(twin, r.cam_from_twin, label->second.cam_from_twin);
+      r.error = ComparePoses(reference, r.cam_from_twin, label->second.cam_from_twin);
       r.label_source = label->second.source;
     }
     if (on_frame) on_frame(r);

@@ -1,7 +1,8 @@
 #pragma once
 // A pose network run over frames of one video, as `twinlabel register learned` and the workstation's Learned tab
 // do it: decode, standardise, predict cam_from_twin, time each frame, and compare with the frame's label when the
-// caller has one (translation mm, rotation deg, mean parenchyma vertex distance mm). Stops at a Job's cancel.
+// caller has one (tracking/pose_errors.h: translation at the twin's centroid mm, geodesic rotation deg, mean
+// vertex distance mm). Stops at a Job's cancel.
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -12,21 +13,11 @@
 #include "assets/video_source.h"
 #include "core/job.h"
 #include "core/twin.h"
+#include "tracking/pose_errors.h"
 #include "tracking/pose_network.h"
+#include "tracking/pose_network_range.h"
 
 namespace twinlabel {
-
-// Distance of a predicted pose to a label, both cam_from_twin.
-struct PoseError {
-  double translation_mm = 0;  // |t_pred - t_label|
-  double rotation_deg = 0;    // angle of R_pred * R_label^T
-  double vertex_mm = 0;       // mean distance of the parenchyma's vertices (every 8th) under the two poses
-};
-
-// Mean distance (mm) of the twin's parenchyma vertices (every `step`-th; all structures' first when there is no
-// parenchyma) under two poses. The figure `register learned` calls vertex_error_mm.
-double MeanVertexDistanceMm(const PatientTwin& twin, const Rigid3& a, const Rigid3& b, size_t step = 8);
-PoseError ComparePoses(const PatientTwin& twin, const Rigid3& predicted, const Rigid3& label);
 
 // A frame's label to compare with: its pose and where it came from ("manual", "fused" ...).
 struct PoseLabel {
@@ -40,6 +31,7 @@ struct LearnedFrameResult {
   double ms = 0;                    // standardise + inference + post-processing (decode excluded)
   double decode_ms = 0;
   double orthonormality_error = 0;  // PoseNetworkPrediction::orthonormality_error
+  TrainingRangeCheck range;         // whether the prediction lies within the model's training data
   std::optional<PoseError> error;   // against the frame's label, when there is one
   std::string label_source;
 };
@@ -49,6 +41,8 @@ struct LearnedBatchResult {
   bool cancelled = false;
   double wall_s = 0;                       // whole run including decoding
   double MeanMs() const;
+  // Frames whose prediction lies outside the model's training data (TrainingRangeCheck::outside).
+  int64_t FramesOutsideTrainingRange() const;
   // Means over the frames with a label (0 when none); count in `labelled`.
   PoseError MeanError(int64_t* labelled = nullptr) const;
   double FramesPerSecond() const { return wall_s > 0 ? static_cast<double>(frames.size()) / wall_s : 0.0; }
