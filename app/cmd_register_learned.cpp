@@ -71,14 +71,14 @@ int RunLearned(const LearnedArgs& a) {
   if (!labels.ok()) return Fail(labels.status());
   // A prototype-frame network gives cam_from_prototype; without the twin's prototype_from_twin the poses would be
   // off by that whole transform (hundreds of mm on a real twin), so refuse rather than print them.
-  if (network->card().frame == PoseNetworkFrame::kPrototype && !ctx->twin.prototype_from_twin &&
-      !a.assume_prototype_frame) {
-    const std::string twin = ctx->twin_record.description_path.empty() ? "TWIN" : ctx->twin_record.description_path;
-    return Fail("the model predicts poses in the shape prototype's frame, but the twin of sequence " +
-                sequence->name + " has no prototype_from_twin, so its poses would be off by the whole twin-to-"
-                "prototype transform. Register the twin first: `twinlabel register canonical '" +
-                (*store)->ResolvePath(twin) + "' --project " + a.project +
-                "`; or pass --assume-prototype-frame if the twin's meshes already are in the prototype's frame");
+  if (network->card().frame == PoseNetworkFrame::kPrototype && !a.assume_prototype_frame) {
+    const Status registered = RequirePrototypeRegistration(
+        **store, *ctx, a.project,
+        "the model predicts poses in the shape prototype's frame (its poses would be off by the whole twin-to-"
+        "prototype transform without one)");
+    if (!registered.ok())
+      return Fail(registered.message() +
+                  "; or pass --assume-prototype-frame if the twin's meshes already are in the prototype's frame");
   }
   auto batch = RunPoseNetworkBatch(*network, *ctx->video, ctx->camera, ctx->twin, *frames, *labels);
   if (!batch.ok()) return Fail(batch.status().WithContext("sequence " + sequence->name));
@@ -99,9 +99,11 @@ int RunLearned(const LearnedArgs& a) {
     j["index"] = r.frame;
     j["ms"] = r.ms;
     j["orthonormality"] = r.orthonormality_error;
+    if (r.range.outside) j["outside_training_range"] = r.range.reasons;
     if (r.error) {
       j["vertex_error_mm"] = r.error->vertex_mm;
       j["translation_error_mm"] = r.error->translation_mm;
+      j["translation_error_at_file_origin_mm"] = r.error->origin_translation_mm;
       j["rotation_error_deg"] = r.error->rotation_deg;
       j["label_source"] = r.label_source;
     }
@@ -154,10 +156,25 @@ int RunLearned(const LearnedArgs& a) {
                         {"mean_ms", batch->MeanMs()},
                         {"fps", batch->FramesPerSecond()}};
   if (!a.bop_csv.empty()) doc["bop_csv"] = a.bop_csv;
+  // Predictions beyond what the model was trained on: said on stderr too, so a wrong model is not trusted silently.
+  const int64_t outside = batch->FramesOutsideTrainingRange();
+  doc["training_range_known"] = network->card().distribution.has_value();
+  doc["frames_outside_training_range"] = outside;
+  if (outside > 0) {
+    const LearnedFrameResult* first = nullptr;
+    for (const LearnedFrameResult& r : batch->frames)
+      if (r.range.outside && first == nullptr) first = &r;
+    std::fprintf(stderr,
+                 "twinlabel: warning: %lld of %zu predictions lie outside the model's training data (frame %lld: %s); "
+                 "the model may be used on another anatomy or camera than it was trained on\n",
+                 static_cast<long long>(outside), batch->frames.size(), static_cast<long long>(first->frame),
+                 first->range.reasons.front().c_str());
+  }
   if (labelled) {
     doc["labelled"] = labelled;
     doc["mean_vertex_error_mm"] = mean_error.vertex_mm;
     doc["mean_translation_error_mm"] = mean_error.translation_mm;
+    doc["mean_translation_error_at_file_origin_mm"] = mean_error.origin_translation_mm;
     doc["mean_rotation_error_deg"] = mean_error.rotation_deg;
   }
   if (contours_measured > 0) {

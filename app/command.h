@@ -45,6 +45,7 @@ void SetupTwin(CLI::App& command, Runner& run);
 void SetupContours(CLI::App& command, Runner& run);
 void SetupEvaluate(CLI::App& command, Runner& run);
 void SetupBatch(CLI::App& command, Runner& run);
+void SetupTrain(CLI::App& command, Runner& run);
 
 // Prints "twinlabel: <message>" on stderr and returns kExitFailed.
 int Fail(const std::string& message);

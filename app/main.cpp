@@ -30,6 +30,7 @@ const CommandEntry kCommands[] = {
     {"register", "Registrations: icp, global, canonical, align, stereo, landmarks, learned, snap, contours", SetupRegister},
     {"batch", "Run one step (track, check, export, render) over many projects, resumably", SetupBatch},
     {"calibrate", "Calibrate a camera or stereo rig from board images or video", SetupCalibrate},
+    {"train", "Train the image -> pose network on labelled projects, with held-out patients (Table 1)", SetupTrain},
 };
 
 int Main(int argc, char** argv) {

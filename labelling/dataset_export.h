@@ -2,6 +2,8 @@
 // Dataset export of a labelled project: the pose-regression format of the kidney study (standardised images and
 // cam_from_prototype labels), the BOP scenewise layout, and CSV/pose-track JSON. Deterministic (same project ->
 // same bytes) and resumable (finished files are verified and skipped on a re-run).
+#include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,9 @@ struct DatasetExportOptions {
   std::string sequence;          // name or id; empty = every sequence
   ExportFilter filter;
   int size = 224;                // regression: output images are size x size
+  // regression: the intrinsics of the output images; unset = the project setting "export.K_default", else derived
+  // from the first sequence. Set it to give exports of several projects one K_default (`twinlabel train`).
+  std::optional<Eigen::Matrix3d> K_default;
   std::string image_ext = ".jpg";  // regression: ".jpg" or ".png"
   int jpeg_quality = 95;
   int threads = 2;               // encoding threads

@@ -6,7 +6,7 @@
 #include <optional>
 
 #include "labelling/sequence_context.h"
-#include "tracking/pose_network_batch.h"
+#include "tracking/pose_errors.h"
 
 namespace twinlabel {
 namespace {
@@ -86,19 +86,22 @@ StatusOr<std::vector<SequenceEvaluation>> EvaluateProject(const ProjectStore& st
     e.sequence = seq.name;
     e.patient_id = seq.patient_id;
     e.frames = static_cast<int64_t>(poses->size());
-    const Eigen::Vector3d centroid = ctx->twin.Centroid();
-    std::vector<double> t, r, v;
+    const PoseErrorReference reference = MakePoseErrorReference(ctx->twin);
+    std::vector<double> t, r, v, origin;
     for (const KeyframeRecord& k : *keys) {
       auto it = poses->find(k.frame);
       if (it == poses->end()) continue;
-      t.push_back((it->second * centroid - k.cam_from_twin * centroid).norm());
-      r.push_back(RotationDistance(it->second, k.cam_from_twin) * 180.0 / M_PI);
-      v.push_back(MeanVertexDistanceMm(ctx->twin, it->second, k.cam_from_twin, 1));
+      const PoseError err = ComparePoses(reference, it->second, k.cam_from_twin);
+      t.push_back(err.translation_mm);
+      r.push_back(err.rotation_deg);
+      v.push_back(err.vertex_mm);
+      origin.push_back(err.origin_translation_mm);
     }
     e.labelled_frames = static_cast<int64_t>(t.size());
     e.translation_mm = Summarise(t);
     e.rotation_deg = Summarise(r);
     e.vertex_mm = Summarise(v);
+    e.origin_translation_mm = Summarise(origin);
 
     std::map<std::string, std::vector<double>> mean_px, haus_px, mean_mm, haus_mm;
     for (const ObservedContour& c : *contours) {
@@ -169,6 +172,7 @@ nlohmann::json EvaluationToJson(const std::vector<SequenceEvaluation>& sequences
                     {"translation_mm", StatsJson(e.translation_mm)},
                     {"rotation_deg", StatsJson(e.rotation_deg)},
                     {"vertex_mm", StatsJson(e.vertex_mm)},
+                    {"translation_at_file_origin_mm", StatsJson(e.origin_translation_mm)},
                     {"contour", by},
                     {"contours", contours},
                     {"contours_without_pose", e.contours_without_pose}});

@@ -1,10 +1,10 @@
 #pragma once
 // `twinlabel evaluate`: how far a project's poses of one source are from its labels and from the contours the
 // experts observed, per sequence (patient), as the kidney study's Table 1 reports it. Pose errors are taken on the
-// frames that have both a pose of the source and a keyframe (the label): translation at the twin's centroid (mm),
-// rotation as the geodesic angle (deg) and the mean parenchyma vertex distance (mm, MeanVertexDistanceMm over every
-// vertex). Contour errors are taken on every observed contour of a frame with a pose of the source
-// (tracking/contour_metrics.h).
+// frames that have both a pose of the source and a keyframe (the label), as tracking/pose_errors.h defines them
+// (docs/metrics.md): translation at the twin's centroid (mm), rotation as the geodesic angle (deg) and the mean
+// parenchyma vertex distance (mm); the translation at the mesh file's origin is an extra figure. Contour errors
+// are taken on every observed contour of a frame with a pose of the source (tracking/contour_metrics.h).
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -53,6 +53,7 @@ struct SequenceEvaluation {
   int64_t frames = 0;           // frames with a pose of the source
   int64_t labelled_frames = 0;  // of which have a keyframe
   ErrorStats translation_mm, rotation_deg, vertex_mm;
+  ErrorStats origin_translation_mm;  // |t_pred - t_label|, at the mesh file's origin (not the organ)
   std::vector<ContourEvaluation> contours;                // every observed contour on a posed frame
   std::map<std::string, StructureContourStats> by_structure;  // over the measured ones
   int64_t contours_without_pose = 0;                      // observed on frames the source has no pose for
@@ -63,7 +64,8 @@ struct SequenceEvaluation {
 StatusOr<std::vector<SequenceEvaluation>> EvaluateProject(const ProjectStore& store, const EvaluationOptions& options);
 
 // {"source", "sequences": [{"sequence", "patient_id", "frames", "labelled_frames", "translation_mm": {n, mean, sd,
-// max}, "rotation_deg", "vertex_mm", "contour": {STRUCTURE: {"mean_px", "hausdorff_px", "mean_mm", "hausdorff_mm"}},
+// max}, "rotation_deg", "vertex_mm", "translation_at_file_origin_mm", "contour": {STRUCTURE: {"mean_px",
+// "hausdorff_px", "mean_mm", "hausdorff_mm"}},
 // "contours": [{"id", "frame", "structure", "mean_px", ...} or {"id", "frame", "structure", "problem"}],
 // "contours_without_pose"}]}.
 nlohmann::json EvaluationToJson(const std::vector<SequenceEvaluation>& sequences, const std::string& source);

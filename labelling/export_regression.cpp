@@ -112,7 +112,8 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
   DatasetExportResult result;
   const fs::path out(options.out_dir);
   if (Status s = export_util::MakeDirs((out / "images").string()); !s.ok()) return s;
-  auto K_default = ResolveKDefault(store, sequences.front(), options.size);
+  auto K_default = options.K_default ? StatusOr<Eigen::Matrix3d>(*options.K_default)
+                                     : ResolveKDefault(store, sequences.front(), options.size);
   if (!K_default.ok()) return K_default.status();
 
   auto loaded = LoadExportInputs(store, sequences, options.filter, &result);
@@ -229,6 +230,8 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
     if (!r.observed_contours.is_null()) frames.back()["observed_contours"] = r.observed_contours;
     patients.insert(r.patient);
   }
+  const Eigen::Vector3d centroid_in_prototype =
+      contexts.front().twin.prototype_from_twin.value_or(Rigid3::Identity()) * contexts.front().twin.Centroid();
   nlohmann::json manifest = {
       {"format", "twinlabel-regression-1"},
       {"size", options.size},
@@ -237,6 +240,11 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
       {"label", "cam_from_prototype: 12 values, R row-major then t (mm); OpenCV camera of K_default"},
       {"observed_contours", "per frame when drawn: structure, closed, points [[x, y], ...] in the exported image's pixels"},
       {"prototype_mesh", "prototype.ply"},
+      // The reference of the pose errors (tracking/pose_errors.h, docs/metrics.md), in the prototype frame: the
+      // translation error is taken at this point, the vertex error over prototype.ply's vertices.
+      {"error_reference",
+       {{"centroid_in_prototype", {centroid_in_prototype.x(), centroid_in_prototype.y(), centroid_in_prototype.z()}},
+        {"vertices", "prototype_mesh"}}},
       {"frames", frames},
       {"excluded", ExclusionsJson(result.exclusions, options.filter)}};
   if (Status s = export_util::WriteTextAtomic((out / "manifest.csv").string(), csv); !s.ok()) return s;

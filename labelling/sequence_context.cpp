@@ -73,4 +73,14 @@ StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const S
   return ctx;
 }
 
+Status RequirePrototypeRegistration(const ProjectStore& store, const SequenceContext& ctx,
+                                    const std::string& project_path, const std::string& why) {
+  if (ctx.twin.prototype_from_twin) return Status::Ok();
+  const std::string twin =
+      ctx.twin_record.description_path.empty() ? "TWIN" : store.ResolvePath(ctx.twin_record.description_path);
+  return Status::Error(why + ", but the twin of sequence " + ctx.sequence.name +
+                       " has no prototype_from_twin. Register the twin first: `twinlabel register canonical '" + twin +
+                       "' --project " + project_path + "`");
+}
+
 }  // namespace twinlabel

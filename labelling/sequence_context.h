@@ -27,4 +27,10 @@ struct SequenceContext {
 StatusOr<SequenceContext> LoadSequenceContext(const ProjectStore& store, const SequenceRecord& sequence,
                                               bool open_video = true);
 
+// Ok when the sequence's twin is registered to the shape prototype (has prototype_from_twin); else an error that
+// says why it is needed (`why`, e.g. "the model predicts poses in the prototype's frame") and names the command
+// that registers it: `twinlabel register canonical TWIN --project PROJECT`.
+Status RequirePrototypeRegistration(const ProjectStore& store, const SequenceContext& ctx,
+                                    const std::string& project_path, const std::string& why);
+
 }  // namespace twinlabel
