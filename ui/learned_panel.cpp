@@ -142,6 +142,16 @@ void BatchSection(AppState& app, LearnedState& st) {
   const PoseError e = b.MeanError(&labelled);
   ImGui::TextWrapped("%zu frames in %.1f s: %.1f fps, network %.1f ms/frame", b.frames.size(), b.wall_s,
                      b.FramesPerSecond(), b.MeanMs());
+  if (const int64_t outside = b.FramesOutsideTrainingRange(); outside > 0) {
+    const LearnedFrameResult* first = nullptr;
+    for (const LearnedFrameResult& f : b.frames)
+      if (f.range.outside && !first) first = &f;
+    ImGui::TextColored(ImVec4(1.0f, 0.6f, 0.2f, 1.0f), "%lld frames outside the model's training data",
+                       static_cast<long long>(outside));
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("frame %lld: %s\nthe model may be used on another anatomy or camera than it was trained on",
+                        static_cast<long long>(first->frame), first->range.reasons.front().c_str());
+  }
   if (labelled) {
     ImGui::Text("against %lld labelled frames (mean):", static_cast<long long>(labelled));
     ImGui::Text("  translation %.1f mm, rotation %.1f deg", e.translation_mm, e.rotation_deg);
