@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Unit tests of the training tools' pieces that need no dataset: JPEG augmentation, curriculum ramp, backbone
-selection (and its message without torchvision), the leave-one-patient-out table. Run by
+selection (and its message without torchvision), the missing-package message, the card's training distribution,
+the leave-one-patient-out table. Run by
 tests/app/train_tools_test.cpp (skipped there when /usr/bin/python3 has no torch), or directly:
   /usr/bin/python3 tools/train/test_train_tools.py
 """
@@ -98,6 +99,40 @@ class Backbones(unittest.TestCase):
         self.assertTrue(torch.equal(net.conv1.weight, src.conv1.weight))  # the file's weights, not new ones
         model = tp.PoseNet(64, np.zeros(12), np.ones(12), backbone=net, feat=feat).eval()
         self.assertEqual(tuple(model(torch.zeros(1, 3, 64, 64)).shape), (1, 12))
+
+
+class Dependencies(unittest.TestCase):
+    def test_a_missing_module_is_named_with_the_install_command(self):
+        code = ("import sys; sys.modules['onnx'] = None; sys.path.insert(0, %r); import train_pose_net" % HERE)
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        self.assertEqual(r.returncode, tp.EXIT_MISSING_DEPS)
+        self.assertIn("needs onnx", r.stderr)
+        self.assertIn("make train-deps", r.stderr)
+        self.assertIn("apt-get install python3-onnx", r.stderr)
+
+    def test_check_deps_passes_here(self):
+        r = subprocess.run([sys.executable, os.path.join(HERE, "train_pose_net.py"), "--check-deps"],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+
+
+class TrainingDistribution(unittest.TestCase):
+    def test_ranges_rotation_spread_and_image_means(self):
+        angles = np.radians([0.0, 10.0, -20.0])
+        labels = []
+        for a in angles:
+            c, s = np.cos(a), np.sin(a)
+            labels.append([c, -s, 0, s, c, 0, 0, 0, 1, a * 10, 0, 150 + a])
+        labels = np.array(labels)
+        u8 = torch.stack([torch.full((3, 8, 8), v, dtype=torch.uint8) for v in (100, 110, 120)])
+        d = tp.training_distribution(labels, u8)
+        self.assertEqual(d["outputs"]["count"], 3)
+        self.assertAlmostEqual(d["outputs"]["max"][9], np.radians(10) * 10)
+        self.assertAlmostEqual(d["outputs"]["min"][9], np.radians(-20) * 10)
+        # Mean rotation about z at about -3.3 deg: the farthest label (-20 deg) is ~16.7 deg from it.
+        self.assertAlmostEqual(d["rotation"]["max_angle_deg"], 20 - 10 / 3, delta=0.05)
+        self.assertEqual(d["image"]["channel_mean"], [110.0, 110.0, 110.0])
+        self.assertAlmostEqual(d["image"]["channel_mean_std"][0], np.std([100, 110, 120]))
 
 
 class LopoTable(unittest.TestCase):

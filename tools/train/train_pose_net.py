@@ -13,46 +13,52 @@ import shutil
 import sys
 import time
 
-import numpy as np
-import torch
-import torch.nn as nn
-import torch.nn.functional as F
-from PIL import Image
+# Module -> the Debian package that provides it for /usr/bin/python3 (`make train-deps` installs them all).
+REQUIRED = (("numpy", "python3-numpy"), ("torch", "python3-torch"), ("onnx", "python3-onnx"), ("PIL", "python3-pil"))
+EXIT_MISSING_DEPS = 3
+
+
+def missing_dependencies():
+    """The (module, Debian package) pairs of REQUIRED that this interpreter cannot import."""
+    missing = []
+    for module, package in REQUIRED:
+        try:
+            __import__(module)
+        except ImportError:
+            missing.append((module, package))
+    return missing
+
+
+def require_dependencies():
+    """Stops with the list of missing modules and the command that installs them."""
+    missing = missing_dependencies()
+    if missing:
+        names = ", ".join(m for m, _ in missing)
+        packages = " ".join(p for _, p in missing)
+        print(f"the trainer needs {names}, which {sys.executable} cannot import. Install them with `make train-deps` "
+              f"(or: apt-get install {packages}); Debian's packages serve /usr/bin/python3 only, so run the trainer "
+              f"with /usr/bin/python3", file=sys.stderr)
+        sys.exit(EXIT_MISSING_DEPS)
+
+
+require_dependencies()  # before the imports below, also when lopo.py imports this module
+if __name__ == "__main__" and "--check-deps" in sys.argv[1:]:
+    print("trainer dependencies present", file=sys.stderr)
+    sys.exit(0)
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+import torch.nn as nn  # noqa: E402
+import torch.nn.functional as F  # noqa: E402
+from PIL import Image  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ply_vertices import read_ply_vertices  # noqa: E402
+from pose_errors import orthonormalise, pose_errors  # noqa: E402
 
 FORMAT = "twinlabel-pose-network-1"
 MEAN = [0.5, 0.5, 0.5]   # after scaling to [0, 1], RGB
 STD = [0.25, 0.25, 0.25]
-
-
-def read_ply_vertices(path):
-    """Vertices of a PLY (ascii or binary_little_endian) written by the export: float x, y, z first."""
-    with open(path, "rb") as f:
-        header = []
-        while True:
-            line = f.readline().decode("ascii").strip()
-            header.append(line)
-            if line == "end_header":
-                break
-        fmt = next(l for l in header if l.startswith("format")).split()[1]
-        count = 0
-        props = []
-        in_vertex = False
-        for l in header:
-            p = l.split()
-            if p[0] == "element":
-                in_vertex = p[1] == "vertex"
-                if in_vertex:
-                    count = int(p[2])
-            elif p[0] == "property" and in_vertex:
-                props.append((p[1], p[2]))
-        if fmt == "ascii":
-            rows = [f.readline().split() for _ in range(count)]
-            return np.array([[float(r[0]), float(r[1]), float(r[2])] for r in rows], dtype=np.float64)
-        sizes = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8", "uchar": "u1", "uint8": "u1",
-                 "int": "<i4", "int32": "<i4", "uint": "<u4", "uint32": "<u4", "short": "<i2", "ushort": "<u2"}
-        dtype = np.dtype([(name, sizes[t]) for t, name in props])
-        data = np.frombuffer(f.read(count * dtype.itemsize), dtype=dtype, count=count)
-        return np.stack([data["x"], data["y"], data["z"]], axis=1).astype(np.float64)
 
 
 def load_export(folder, n_vertices, rng, stride=1):
@@ -66,10 +72,20 @@ def load_export(folder, n_vertices, rng, stride=1):
         images.append(img.transpose(2, 0, 1))
         p = fr["cam_from_prototype"]
         labels.append(list(p["R"]) + list(p["t"]))
+    if not m["frames"]:
+        sys.exit(f"{folder}: the export holds no frames (see its manifest's \"excluded\")")
     verts = read_ply_vertices(os.path.join(folder, m["prototype_mesh"]))
     pick = rng.choice(len(verts), size=min(n_vertices, len(verts)), replace=False)
+    ref = m.get("error_reference", {})
+    if "centroid_in_prototype" in ref:
+        centroid = np.array(ref["centroid_in_prototype"], dtype=np.float64)
+    else:  # an export of an older twinlabel: the vertex mean stands in for the twin's centroid
+        print(f"{folder}: manifest has no error_reference; translation errors are taken at the vertex mean",
+              file=sys.stderr)
+        centroid = verts.mean(0)
     return {"name": os.path.basename(os.path.normpath(folder)), "size": m["size"], "K_default": m["K_default"],
             "images": np.stack(images), "labels": np.array(labels, dtype=np.float64), "vertices": verts[pick],
+            "all_vertices": verts, "centroid": centroid,
             "patients": sorted({fr["patient_id"] for fr in m["frames"]}), "manifest": m}
 
 
@@ -235,26 +251,21 @@ def vertex_error(pred, label, verts):
     return (vp - vl).norm(dim=2).mean(1)
 
 
-def orthonormalise(p):
-    R = p[:, :9].reshape(-1, 3, 3)
-    U, _, Vt = np.linalg.svd(R)
-    d = np.sign(np.linalg.det(U @ Vt))
-    D = np.tile(np.eye(3), (len(p), 1, 1))
-    D[:, 2, 2] = d
-    R = U @ D @ Vt
-    return np.concatenate([R.reshape(-1, 9), p[:, 9:]], axis=1)
-
-
-def pose_errors(pred, label, verts):
-    pred = orthonormalise(pred.astype(np.float64))
-    Rp, Rl = pred[:, :9].reshape(-1, 3, 3), label[:, :9].reshape(-1, 3, 3)
-    cos = (np.einsum("bij,bij->b", Rp, Rl) - 1) / 2
-    rot = np.degrees(np.arccos(np.clip(cos, -1, 1)))
-    trans = np.linalg.norm(pred[:, 9:] - label[:, 9:], axis=1)
-    vp = np.einsum("bij,vj->bvi", Rp, verts) + pred[:, None, 9:]
-    vl = np.einsum("bij,vj->bvi", Rl, verts) + label[:, None, 9:]
-    vert = np.linalg.norm(vp - vl, axis=2).mean(1)
-    return trans, rot, vert
+def training_distribution(labels, images_u8):
+    """What `register learned` compares a prediction with (tracking/pose_network_range.h): per output value (R
+    row-major then t mm) the training labels' min, max, mean and std; the labels' mean rotation and the largest
+    geodesic angle of a label from it; per colour channel (RGB, 0-255) the mean and std over the training images
+    of each image's mean."""
+    per_image = images_u8.double().mean(dim=(2, 3)).numpy()  # (N, 3)
+    mean_R = mean_pose(labels)[:9]
+    spread = pose_errors(labels, np.tile(np.concatenate([mean_R, np.zeros(3)]), (len(labels), 1)),
+                         np.zeros((1, 3)), np.zeros(3))["rotation_deg"]
+    return {"outputs": {"layout": "r9t3", "count": int(len(labels)),
+                        "min": [float(v) for v in labels.min(0)], "max": [float(v) for v in labels.max(0)],
+                        "mean": [float(v) for v in labels.mean(0)], "std": [float(v) for v in labels.std(0)]},
+            "rotation": {"mean_R": [float(v) for v in mean_R], "max_angle_deg": float(spread.max())},
+            "image": {"colour_order": "rgb", "channel_mean": [float(v) for v in per_image.mean(0)],
+                      "channel_mean_std": [float(v) for v in per_image.std(0)]}}
 
 
 def mean_pose(labels):
@@ -320,6 +331,8 @@ def make_parser():
     ap.add_argument("--no-export", action="store_true",
                     help="train and evaluate only (no ONNX, card or reference files): what lopo.py uses per fold")
     ap.add_argument("--quiet", action="store_true", help="no per-epoch lines")
+    ap.add_argument("--check-deps", action="store_true",
+                    help="only check that torch, onnx, PIL and numpy import (exit 0) or say what is missing (exit 3)")
     return ap
 
 
@@ -409,7 +422,8 @@ def run(a):
         if a.curriculum > 0:
             line += f" (augmentation {strength:.2f})"
         for s in val:
-            _, _, v = pose_errors(predict(torch.from_numpy(s["images"])), s["labels"], s["vertices"])
+            v = pose_errors(predict(torch.from_numpy(s["images"])), s["labels"], s["all_vertices"],
+                            s["centroid"])["vertex_mm"]
             line += f" | {s['name']} vertex {v.mean():.2f} mm"
         print(line + f" ({time.time() - t0:.0f} s)", file=sys.stderr)
     os.makedirs(a.out, exist_ok=True)
@@ -419,14 +433,18 @@ def run(a):
     evaluation = []
     for s in val:
         pred = predict(torch.from_numpy(s["images"]))
-        tr, rot, vert = pose_errors(pred, s["labels"], s["vertices"])
-        _, _, base = pose_errors(np.tile(mpose, (len(pred), 1)), s["labels"], s["vertices"])
+        e = pose_errors(pred, s["labels"], s["all_vertices"], s["centroid"])
+        tr, rot, vert = e["translation_mm"], e["rotation_deg"], e["vertex_mm"]
+        base = pose_errors(np.tile(mpose, (len(pred), 1)), s["labels"], s["all_vertices"], s["centroid"])
         evaluation.append({"export": s["name"], "patients": s["patients"], "frames": len(pred),
                            "translation_mm": float(tr.mean()), "rotation_deg": float(rot.mean()),
                            "vertex_mm": float(vert.mean()), "vertex_mm_std": float(vert.std()),
-                           "mean_pose_vertex_mm": float(base.mean())})
+                           "translation_at_file_origin_mm": float(e["origin_translation_mm"].mean()),
+                           "mean_pose_vertex_mm": float(base["vertex_mm"].mean()),
+                           "mean_pose_translation_mm": float(base["translation_mm"].mean()),
+                           "mean_pose_rotation_deg": float(base["rotation_deg"].mean())})
         print(f"{s['name']}: {len(pred)} frames, translation {tr.mean():.2f} mm, rotation {rot.mean():.2f} deg, "
-              f"vertex {vert.mean():.2f} +- {vert.std():.2f} mm (mean pose: {base.mean():.2f} mm)", file=sys.stderr)
+              f"vertex {vert.mean():.2f} +- {vert.std():.2f} mm (mean pose: {base['vertex_mm'].mean():.2f} mm)", file=sys.stderr)
 
     training = {"exports": [s["name"] for s in train], "held_out": [s["name"] for s in val],
                 "frames": int(len(tr_lab)), "stride": a.stride, "epochs": a.epochs, "batch": a.batch, "lr": a.lr,
@@ -484,6 +502,7 @@ def run(a):
         "pose_frame": "prototype",
         "iterative_refinement_in_graph": True,
         "mean_pose": {"R": [float(v) for v in mpose[:9]], "t": [float(v) for v in mpose[9:]]},
+        "training_distribution": training_distribution(tr_lab, tr_img),
         "training": training,
     }
     json.dump(card, open(os.path.join(a.out, "pose_net.card.json"), "w"), indent=1)
