@@ -6,10 +6,14 @@ XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 LAUNCHER := $(shell command -v ccache >/dev/null 2>&1 && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 DEMO ?= demo
 
-.PHONY: deps configure build test demo bench clean sanitize-configure test-sanitize fuzz-smoke
+.PHONY: deps train-deps configure build test demo bench clean sanitize-configure test-sanitize fuzz-smoke
 
 deps:
 	scripts/install-deps.sh
+
+# Only what the trainer (tools/train, `twinlabel train`) needs, for /usr/bin/python3 (Debian's python3-torch).
+train-deps:
+	scripts/install-deps.sh --train
 
 # Benchmarks are built by `make bench` (they measure, they do not test), so `make test` stays lean.
 configure: deps
