@@ -1,8 +1,12 @@
 // `twinlabel train` end to end on tiny synthetic patients: a twin without prototype_from_twin and an unknown
 // --holdout patient are refused with a message saying what to do; `train --lopo` over three patients writes a
 // loadable model per fold (checked in OpenCV against PyTorch) and a Table 1 whose figures `register learned`
-// reproduces on the held-out patient's frames. The training test skips when /usr/bin/python3 lacks torch.
+// reproduces on the held-out patient's frames; Ctrl+C stops the trainer. The training tests skip when
+// /usr/bin/python3 lacks torch.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -10,6 +14,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
 #include "tests/app/cli_test_util.h"
 
@@ -109,6 +114,49 @@ TEST(TrainCli, LopoOverThreePatientsWritesModelsAndATable1ThatRegisterLearnedRep
     EXPECT_NEAR(l.at("mean_rotation_error_deg").get<double>(), fold.at("rotation_deg").at("mean").get<double>(), 1e-9);
     EXPECT_TRUE(l.at("training_range_known").get<bool>());
   }
+}
+
+TEST(TrainCli, CtrlCStopsTheTrainerAndWritesNoModel) {
+  if (!HaveTrainerDeps()) GTEST_SKIP() << "/usr/bin/python3 lacks torch, onnx, PIL or numpy: run `make train-deps`";
+  TestDir dir("train_cancel");
+  const std::string a = Patient(dir, "a", 1), b = Patient(dir, "b", 2);
+  const std::string out = dir.File("m"), err = dir.File("err.txt");
+  const std::string log = out + "/folds/synthetic-seed-2/train.log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (std::freopen(err.c_str(), "w", stderr) == nullptr) ::_exit(99);
+    ::execl(TWINLABEL_EXE, TWINLABEL_EXE, "train", a.c_str(), b.c_str(), "--out", out.c_str(), "--holdout",
+            "synthetic-seed-2", "--epochs", "1000", "--size", "32", "--width", "8", static_cast<char*>(nullptr));
+    ::_exit(98);
+  }
+  // Wait until the trainer is in its epochs, then press Ctrl+C.
+  bool training = false;
+  for (int i = 0; i < 600 && !training; ++i) {
+    training = testing::SlurpFile(log).find("epoch 2/1000") != std::string::npos;
+    if (!training) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(training) << testing::SlurpFile(err);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  while (::waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(20)) {
+      ::kill(pid, SIGKILL);
+      FAIL() << "train did not stop within 20 s of Ctrl+C";
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_NE(testing::SlurpFile(err).find("training cancelled (Ctrl+C); the trainer was stopped"), std::string::npos)
+      << testing::SlurpFile(err);
+  // The trainer is gone: its log stops growing, and no model was written.
+  const std::string before = testing::SlurpFile(log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(testing::SlurpFile(log), before);
+  EXPECT_FALSE(fs::exists(out + "/folds/synthetic-seed-2/pose_net.onnx"));
+  EXPECT_FALSE(fs::exists(out + "/table1.md"));
 }
 
 }  // namespace
