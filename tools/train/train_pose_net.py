@@ -256,7 +256,8 @@ def training_distribution(labels, images_u8):
     row-major then t mm) the training labels' min, max, mean and std; the labels' mean rotation and the largest
     geodesic angle of a label from it; per colour channel (RGB, 0-255) the mean and std over the training images
     of each image's mean."""
-    per_image = images_u8.double().mean(dim=(2, 3)).numpy()  # (N, 3)
+    per_image = torch.cat([images_u8[i:i + 256].double().mean(dim=(2, 3))  # (N, 3), in chunks: bounded memory
+                           for i in range(0, len(images_u8), 256)]).numpy()
     mean_R = mean_pose(labels)[:9]
     spread = pose_errors(labels, np.tile(np.concatenate([mean_R, np.zeros(3)]), (len(labels), 1)),
                          np.zeros((1, 3)), np.zeros(3))["rotation_deg"]
