@@ -186,7 +186,8 @@ std::string EvaluationReport(const std::vector<SequenceEvaluation>& sequences, c
     text += "\nsequence " + e.sequence + " (patient " + (e.patient_id.empty() ? "unknown" : e.patient_id) + ")\n";
     text += "  frames with a pose: " + std::to_string(e.frames) + ", with a label too: " +
             std::to_string(e.labelled_frames) + "\n";
-    text += "  translation error:  " + MeanSd(e.translation_mm, "mm") + "\n";
+    text += "  translation error:  " + MeanSd(e.translation_mm, "mm") + " (at the twin's centroid; at the mesh file's "
+            "origin: " + MeanSd(e.origin_translation_mm, "mm") + ")\n";
     text += "  rotation error:     " + MeanSd(e.rotation_deg, "deg") + "\n";
     text += "  vertex error:       " + MeanSd(e.vertex_mm, "mm") + "\n";
     int64_t failed = 0;
