@@ -36,8 +36,7 @@ struct LineBuffer {
 
 }  // namespace
 
-StatusOr<ChildProcessResult> RunChildProcess(const std::vector<std::string>& argv,
-                                             const std::function<void(const std::string& line, bool is_stderr)>& on_line,
+StatusOr<ChildProcessResult> RunChildProcess(const std::vector<std::string>& argv, const ChildLineCallback& on_line,
                                              const std::function<bool()>& should_cancel,
                                              const ChildProcessOptions& options) {
   if (argv.empty() || argv[0].empty()) return Status::Error("no program to run");

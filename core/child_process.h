@@ -22,11 +22,13 @@ struct ChildProcessResult {
   bool cancelled = false;  // ended because should_cancel returned true
 };
 
-// Runs argv[0] (a path; no PATH search) with argv. on_line gets every line the child writes on stdout or stderr
-// (without the newline; is_stderr tells which), on the calling thread. should_cancel is polled about every 100 ms.
-// Fails when the program cannot be started; a non-zero exit is a result, not a failure.
-StatusOr<ChildProcessResult> RunChildProcess(const std::vector<std::string>& argv,
-                                             const std::function<void(const std::string& line, bool is_stderr)>& on_line,
+// Gets one line of the child's output (without the newline) and which stream it came on.
+using ChildLineCallback = std::function<void(const std::string& line, bool is_stderr)>;
+
+// Runs argv[0] (a path; no PATH search) with argv. on_line gets every line the child writes on stdout or stderr,
+// on the calling thread. should_cancel is polled about every 100 ms. Fails when the program cannot be started; a
+// non-zero exit is a result, not a failure.
+StatusOr<ChildProcessResult> RunChildProcess(const std::vector<std::string>& argv, const ChildLineCallback& on_line,
                                              const std::function<bool()>& should_cancel,
                                              const ChildProcessOptions& options = {});
 

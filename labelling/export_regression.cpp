@@ -243,7 +243,8 @@ StatusOr<DatasetExportResult> ExportRegression(const ProjectStore& store,
       // The reference of the pose errors (tracking/pose_errors.h, docs/metrics.md), in the prototype frame: the
       // translation error is taken at this point, the vertex error over prototype.ply's vertices.
       {"error_reference",
-       {{"centroid_in_prototype", {centroid_in_prototype.x(), centroid_in_prototype.y(), centroid_in_prototype.z()}},
+       {{"centroid_in_prototype",
+         {centroid_in_prototype.x(), centroid_in_prototype.y(), centroid_in_prototype.z()}},
         {"vertices", "prototype_mesh"}}},
       {"frames", frames},
       {"excluded", ExclusionsJson(result.exclusions, options.filter)}};

@@ -436,8 +436,10 @@ nlohmann::json TrainResultToJson(const TrainResult& result) {
                      {"opencv_pytorch_max_diff", f.reference_max_diff},
                      {"pytorch_vertex_mm", f.pytorch_vertex_mm},
                      {"seconds", f.seconds}});
-  json doc = {{"exports", result.exports}, {"folds", folds}, {"seconds", result.seconds},
-              {"errors", "docs/metrics.md: translation at the twin's centroid, geodesic rotation, mean vertex distance"}};
+  json doc = {{"exports", result.exports},
+              {"folds", folds},
+              {"seconds", result.seconds},
+              {"errors", "docs/metrics.md: translation at the twin's centroid, geodesic rotation, mean vertex error"}};
   if (!result.model.empty()) {
     doc["model"] = result.model;
     doc["opencv_pytorch_max_diff"] = result.model_reference_max_diff;

@@ -445,7 +445,8 @@ def run(a):
                            "mean_pose_translation_mm": float(base["translation_mm"].mean()),
                            "mean_pose_rotation_deg": float(base["rotation_deg"].mean())})
         print(f"{s['name']}: {len(pred)} frames, translation {tr.mean():.2f} mm, rotation {rot.mean():.2f} deg, "
-              f"vertex {vert.mean():.2f} +- {vert.std():.2f} mm (mean pose: {base['vertex_mm'].mean():.2f} mm)", file=sys.stderr)
+              f"vertex {vert.mean():.2f} +- {vert.std():.2f} mm (mean pose: {base['vertex_mm'].mean():.2f} mm)",
+              file=sys.stderr)
 
     training = {"exports": [s["name"] for s in train], "held_out": [s["name"] for s in val],
                 "frames": int(len(tr_lab)), "stride": a.stride, "epochs": a.epochs, "batch": a.batch, "lr": a.lr,
