@@ -1,5 +1,5 @@
-// `twinlabel train` end to end on tiny synthetic patients: a twin without prototype_from_twin and an unknown
-// --holdout patient are refused with a message saying what to do; `train --lopo` over three patients writes a
+// `twinlabel train` end to end on tiny synthetic patients: a twin without prototype_from_twin, an unknown --holdout
+// patient and missing trainer packages are refused with a message saying what to do; `train --lopo` over three patients writes a
 // loadable model per fold (checked in OpenCV against PyTorch) and a Table 1 whose figures `register learned`
 // reproduces on the held-out patient's frames; Ctrl+C stops the trainer. The training tests skip when
 // /usr/bin/python3 lacks torch.
@@ -64,6 +64,22 @@ TEST(TrainCli, RefusesATwinWithoutPrototypeRegistrationNamingRegisterCanonical) 
       << h.err;
   auto u = RunTwinlabel("train '" + registered + "' --out '" + dir.File("m") + "' --holdout x --lopo", dir.path());
   EXPECT_EQ(u.code, 2) << u.err;
+}
+
+TEST(TrainCli, MissingTrainerPackagesAreNamedWithTheInstallCommandBeforeAnyExport) {
+  TestDir dir("train_deps");
+  const std::string a = Patient(dir, "a", 1), b = Patient(dir, "b", 2);
+  // A torch that cannot be imported, first on the trainer's path, as on a machine without python3-torch.
+  fs::create_directories(dir.File("shadow"));
+  std::ofstream(dir.File("shadow/torch.py")) << "raise ImportError('no torch here')\n";
+  ASSERT_EQ(::setenv("PYTHONPATH", dir.File("shadow").c_str(), 1), 0);
+  auto r = RunTwinlabel("train '" + a + "' '" + b + "' --out '" + dir.File("m") + "' --lopo", dir.path());
+  ::unsetenv("PYTHONPATH");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("the trainer needs torch"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("make train-deps"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("apt-get install python3-torch"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.File("m") + "/data")) << "nothing is exported before the check";
 }
 
 TEST(TrainCli, LopoOverThreePatientsWritesModelsAndATable1ThatRegisterLearnedReproduces) {
