@@ -1,8 +1,8 @@
-// `twinlabel train` end to end on tiny synthetic patients: a twin without prototype_from_twin, an unknown --holdout
-// patient and missing trainer packages are refused with a message saying what to do; `train --lopo` over three patients writes a
-// loadable model per fold (checked in OpenCV against PyTorch) and a Table 1 whose figures `register learned`
-// reproduces on the held-out patient's frames; Ctrl+C stops the trainer. The training tests skip when
-// /usr/bin/python3 lacks torch.
+// `twinlabel train` end to end on tiny synthetic patients: a twin without prototype_from_twin, an unknown
+// --holdout patient and missing trainer packages are refused with a message saying what to do; `train --lopo`
+// over three patients writes a loadable model per fold (checked in OpenCV against PyTorch) and a Table 1 whose
+// figures `register learned` reproduces on the held-out patient's frames; Ctrl+C stops the trainer. The training
+// tests skip when /usr/bin/python3 lacks torch.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
