@@ -197,11 +197,11 @@ FrameQuality FeatureTracker::Quality(int features, int inliers, double median_px
   return TrackingQuality(features, inliers, median_px, view_.InViewFraction(pose), options_);
 }
 
-Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin) {
+Status FeatureTracker::Start(const cv::Mat& image, const Rigid3& cam_from_twin, double contrast) {
   const cv::Mat gray = ToGray(image);
   pose_ = cam_from_twin;
   velocity_ = Rigid3::Identity();
-  contrast_ = 1.0;
+  contrast_ = contrast;
   features_.clear();
   view_.Render(pose_);
   if (view_.CoveredPixels() < 100.0) {

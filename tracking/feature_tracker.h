@@ -104,7 +104,9 @@ class FeatureTracker {
 
   // Starts at a frame whose cam_from_twin is known (a keyframe). Fails when the twin covers too little of the
   // image to place features.
-  Status Start(const cv::Mat& image, const Rigid3& cam_from_twin);
+  // `contrast`: the image's texture contrast relative to the pass's reference when it is not the reference itself
+  // (a tracker started at a re-acquired frame in haze; see min_contrast).
+  Status Start(const cv::Mat& image, const Rigid3& cam_from_twin, double contrast = 1.0);
   // Tracks into the next image (BGR or grey, the video's size). Fails when tracking is lost; the tracker can
   // then try Relocalise on later images.
   StatusOr<TrackedPose> Step(const cv::Mat& image, int64_t index);

@@ -146,7 +146,7 @@ StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int
   // Resume from the refined matches (the view's appearance) when there are enough, else from fresh features.
   Status started = tracker.Resume(image, found->cam_from_twin, found->points, /*keep_motion=*/false,
                                   found->contrast);
-  if (!started.ok()) started = tracker.Start(image, found->cam_from_twin);
+  if (!started.ok()) started = tracker.Start(image, found->cam_from_twin, found->contrast);
   if (!started.ok()) return Status::Error("frame " + std::to_string(index) + ": re-acquired but " + started.message());
   tracker.SetExcluded(excluded);
   TrackedPose out;
@@ -155,6 +155,7 @@ StatusOr<TrackedPose> Recover(FeatureTracker& tracker, const cv::Mat& image, int
   out.quality = TrackingQuality(found->matches, found->inliers, found->median_px, found->visible_fraction,
                                 options.tracker);
   out.quality.relocalised = true;
+  out.quality.contrast = found->contrast;
   ++result.reacquisitions;
   return out;
 }
@@ -204,16 +205,17 @@ bool CloseLoop(FeatureTracker& tracker, const cv::Mat& image, TrackedPose& pose,
   return true;
 }
 
-// Back-fill after a re-acquisition at `image` / `pose`: a fresh tracker started there steps back through the lost
-// frames (`lost`: index and tracking image, in stepping order, all with content) from the nearest one, while each
-// step reaches min_confidence. Returns the poses, nearest to the re-acquisition first.
-std::vector<TrackedPose> BackFill(const cv::Mat& image, const Rigid3& pose,
+// Back-fill after a re-acquisition at `image` / `pose` (with its contrast as measured against the view): a fresh
+// tracker started there steps back through the lost frames (`lost`: index and tracking image, in stepping order,
+// all with content) from the nearest one, while each step reaches min_confidence. Returns the poses, nearest to the
+// re-acquisition first.
+std::vector<TrackedPose> BackFill(const cv::Mat& image, const TrackedPose& pose,
                                   const std::deque<std::pair<int64_t, cv::Mat>>& lost, const CameraModel& camera,
                                   const PatientTwin& twin, const cv::Mat& excluded, const PropagationOptions& options) {
   std::vector<TrackedPose> filled;
   FeatureTracker back(camera, twin, options.tracker);
   if (!excluded.empty()) back.SetExcluded(excluded);
-  if (!back.Start(image, pose).ok()) return filled;
+  if (!back.Start(image, pose.cam_from_twin, pose.quality.contrast).ok()) return filled;
   for (auto it = lost.rbegin(); it != lost.rend(); ++it) {
     StatusOr<TrackedPose> step = back.Step(it->second, it->first);
     if (!step.ok() || step->quality.confidence < options.min_confidence) break;
@@ -332,7 +334,7 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
         ++result.relocalisations;
         last_restart = i;
         if (memory && options.max_backfill_frames > 0 && !lost_images.empty()) {
-          const std::vector<TrackedPose> filled = BackFill(tracked_image, pose->cam_from_twin, lost_images,
+          const std::vector<TrackedPose> filled = BackFill(tracked_image, *pose, lost_images,
                                                            prepare.camera(), twin, excluded, options);
           std::set<int64_t> found;
           for (auto it = filled.rbegin(); it != filled.rend(); ++it) {  // in stepping order, before this pose
