@@ -67,6 +67,12 @@ int RunSnap(const SnapArgs& a) {
   doc["matched"] = r->matched;
   doc["sampled"] = r->sampled;
   doc["converged"] = r->converged;
+  // What "converged" was judged by (the last rounds at the final search range): net motion of the contour along its
+  // normals, pose step and the robust edge cost's relative improvement per round.
+  doc["last_step_px"] = r->last_step_px;
+  doc["last_step_mm"] = r->last_step_mm;
+  doc["last_step_deg"] = r->last_step_deg;
+  doc["last_relative_improvement"] = r->last_relative_improvement;
   // How well the edges fix the rotation (the snap's figures in the GUI): the standard deviation about the least
   // constrained axis (camera frame), and the edge misfit the candidate snaps were compared by.
   doc["weakest_rotation_sigma_deg"] = r->weakest_rotation_sigma_deg;

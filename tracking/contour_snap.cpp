@@ -234,7 +234,10 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
                                       double rotation_max_search_px = std::numeric_limits<double>::infinity()) {
   ContourSnapResult result;
   Rigid3 pose = init_ref_from_twin;  // reference (left) camera from twin
-  const int rounds = static_cast<int>(std::max<size_t>(options.search_px.size(), 1));
+  const int rounds = static_cast<int>(options.search_px.size()) + options.extra_rounds;
+  std::vector<Rigid3> round_starts;  // the pose at the start of each round
+  std::vector<double> improvements;  // each round's relative decrease of the robust cost with its matches
+  int final_rounds = 0;              // consecutive rounds at the final search range, up to now
   for (int round = 0; round < rounds; ++round) {
     const double range = options.search_px[static_cast<size_t>(std::min<int>(round, options.search_px.size() - 1))];
     const bool rotate = range <= rotation_max_search_px;
@@ -259,9 +262,15 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
       for (double x : r) sum += x * x;
       return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
     };
+    auto robust_cost = [&](const std::vector<double>& res) {
+      double sum = 0;
+      for (double x : res) sum += Huber(x, options.huber_px);
+      return sum;
+    };
     std::vector<double> r;
     residuals(pose, &r);
     if (round == 0) result.rms_before_px = rms(r);
+    const double cost_at_start = robust_cost(r);
     const Rigid3 round_start = pose;
     Eigen::Matrix<double, 6, 6> last_H = Eigen::Matrix<double, 6, 6>::Zero();
     double last_weighted_sq = 0, last_weights = 0;
@@ -327,12 +336,37 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
     result.rms_px = rms(r);
     result.rounds = round + 1;
     SetRotationConditioning(last_H, last_weighted_sq, last_weights, &result);
-    if (TranslationDistance(pose, round_start) < options.min_translation_step &&
-        RotationDistance(pose, round_start) < options.min_rotation_step && round + 1 >= 2 &&
-        (rotate || rotation_max_search_px <= 0)) {
-      result.converged = true;
-      break;
+    // The fit has stopped improving when fresh matches at the final search range neither move the pose nor lower
+    // the cost by more than the thresholds, for converged_rounds rounds in a row.
+    // The fit has stopped improving when, over the last converged_rounds rounds, all at the final search range
+    // with fresh matches each, the pose moved the matched contour points along their normals by less than
+    // min_step_px net (sliding along the contour is invisible to the edges; the matches' own jitter moves the pose
+    // a few tenths of a pixel back and forth) and lowered the robust edge cost by less than
+    // min_relative_improvement per round on average.
+    const bool final_range = range == options.search_px.back() && (rotate || rotation_max_search_px <= 0);
+    round_starts.push_back(round_start);
+    improvements.push_back(cost_at_start > 0 ? (cost_at_start - robust_cost(r)) / cost_at_start : 0.0);
+    final_rounds = final_range ? final_rounds + 1 : 0;
+    const int window = std::min<int>(options.converged_rounds, static_cast<int>(round_starts.size()));
+    const Rigid3& window_start = round_starts[round_starts.size() - static_cast<size_t>(window)];
+    double motion_sq = 0;
+    for (const Match& m : matches) {
+      const SnapView& view = views[m.view];
+      const Eigen::Vector2d a = view.camera.Project(view.view_from_ref * (window_start * m.p_in_twin));
+      const Eigen::Vector2d b = view.camera.Project(view.view_from_ref * (pose * m.p_in_twin));
+      if (a.allFinite() && b.allFinite()) motion_sq += std::pow(m.normal.dot(b - a), 2);
     }
+    result.last_step_px = std::sqrt(motion_sq / static_cast<double>(matches.size()));
+    result.last_step_mm = TranslationDistance(pose, window_start);
+    result.last_step_deg = RotationDistance(pose, window_start) * 180 / M_PI;
+    double improvement = 0;
+    for (int k = 0; k < window; ++k) improvement += improvements[improvements.size() - 1 - static_cast<size_t>(k)];
+    result.last_relative_improvement = improvement / window;
+    result.window_rounds = std::min(final_rounds, options.converged_rounds);
+    result.converged = final_rounds >= options.converged_rounds && result.last_step_px < options.min_step_px &&
+                       result.last_relative_improvement < options.min_relative_improvement;
+    // The schedule's rounds all run (coarse to fine); extra rounds at the last range run only until converged.
+    if (result.converged && round + 1 >= static_cast<int>(options.search_px.size())) break;
   }
   result.cam_from_twin = pose;
   return result;

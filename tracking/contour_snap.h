@@ -27,9 +27,19 @@ struct ContourSnapOptions {
   double huber_px = 2.0;             // robust loss scale
   int gauss_newton_iterations = 8;   // per round, with the matches of that round
   double damping = 1e-3;             // Levenberg-Marquardt lambda relative to the diagonal
-  // Stop when a round moves the pose less than both (mm, rad).
-  double min_translation_step = 0.01;
-  double min_rotation_step = 1e-4;
+  // Convergence: the fit has stopped improving when, over the last converged_rounds rounds (all at the last
+  // search range, fresh matches each), the pose moved the matched contour points along their normals by less than
+  // min_step_px net (RMS; a slide along the contour or a step the edges cannot see is no improvement, and the
+  // matches' own jitter moves the pose a few tenths of a pixel back and forth) and each round lowered the robust edge cost by less
+  // than min_relative_improvement of its start on average. The snap then stops; otherwise it repeats the last
+  // range up to extra_rounds more times and reports not converged when it was still improving at that cap.
+  // Measured on synthetic 640x512 scenes from 3-5 mm / 3-5 deg off: at the snap's floor the net normal motion over
+  // two rounds is 0.1-0.65 px and the improvement 0-7 % a round; a snap still descending moves 4.5-7 px and gains
+  // 28-59 %.
+  double min_step_px = 1.0;
+  double min_relative_improvement = 0.1;
+  int converged_rounds = 2;
+  int extra_rounds = 4;
   std::vector<int> structures;       // structures whose silhouette is used; empty = all visible
   // For each value, also snap with the rotation held in the rounds searching wider than it (px; 0 = in every round,
   // a translation-only snap): wide searches take wrong edges, and a rotation fitted to them can end in another basin
@@ -44,7 +54,8 @@ struct ContourSnapOptions {
   bool Check() const {
     return samples >= 12 && contrast_window_px >= 1 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
            min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && gauss_newton_iterations >= 1 &&
-           damping >= 0 && misfit_tolerance >= 0 && rotation_prior_deg >= 0;
+           damping >= 0 && misfit_tolerance >= 0 && rotation_prior_deg >= 0 && min_step_px >= 0 &&
+           min_relative_improvement >= 0 && converged_rounds >= 1 && extra_rounds >= 0;
   }
 };
 
@@ -55,7 +66,14 @@ struct ContourSnapResult {
   int sampled = 0;         // contour samples in the last round (all views)
   double rms_before_px = 0;  // RMS distance along the normals to the matched edges, first round, before moving
   double rms_px = 0;       // the same after the last round
+  // True when the fit stopped improving (see ContourSnapOptions). The figures below are those it was judged by,
+  // over the last min(converged_rounds, rounds) rounds.
   bool converged = false;
+  double last_step_px = 0;               // net RMS motion of the matched contour points along their normals (px)
+  double last_step_mm = 0;               // net pose step (translation, mm)
+  double last_step_deg = 0;              // and its rotation (deg)
+  double last_relative_improvement = 0;  // mean per round of (cost before - after) / cost before, robust edge cost
+  int window_rounds = 0;                 // how many of those rounds searched the final range
   // Mean robust edge cost per contour sample at the last search range (px-like units; unmatched samples count as
   // at the range's end), by which candidate snaps were compared; 0 when only one snap ran.
   double edge_misfit = 0;
