@@ -1,0 +1,131 @@
+// Keyframe proposals on held-out synthetic scenes (seeds the tests do not use), scored against the exact ground
+// truth: the share of proposals within 1 mm / 2 mm mean vertex error, the grades of those worse than 3 mm (goal:
+// none graded high), the share graded high, and the CPU time per proposal at the scene's size (640x512 by
+// default). No trained model is involved: the starts are the ground truth perturbed by a learned model's typical
+// error (4-7 mm, 3-5 deg, random directions, seeded), and one start in `--far-every` is perturbed 10-16 mm / 8-12
+// deg (a network's bad day), so the not-trusted grade is exercised. The reference in the same run is the start
+// itself (its error before the chain).
+// Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
+//                        [--far-every M (4)] [--verbose]
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "assets/synth_render.h"
+#include "assets/synth_scene.h"
+#include "tracking/keyframe_proposal.h"
+#include "tracking/registration_metrics.h"
+
+namespace tl = twinlabel;
+
+namespace {
+
+tl::Rigid3 Perturb(const tl::Rigid3& truth, double mm, double deg, std::mt19937& rng) {
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Vector3d axis(n(rng), n(rng), n(rng)), shift(n(rng), n(rng), n(rng));
+  const tl::Rigid3 delta(Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180, axis.normalized())),
+                         shift.normalized() * mm);
+  return truth * delta;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(std::min<double>(v.size() - 1, p * (v.size() - 1) + 0.5))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int scenes = 4, per_scene = 6, far_every = 4, width = 640, height = 512;
+  uint32_t first_seed = 101;
+  bool verbose = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : ""; };
+    if (a == "--scenes") scenes = std::atoi(next());
+    else if (a == "--frames-per-scene") per_scene = std::atoi(next());
+    else if (a == "--first-seed") first_seed = static_cast<uint32_t>(std::atoi(next()));
+    else if (a == "--far-every") far_every = std::atoi(next());
+    else if (a == "--size") std::sscanf(next(), "%dx%d", &width, &height);
+    else if (a == "--verbose") verbose = true;
+    else {
+      std::fprintf(stderr, "unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+  std::mt19937 rng(first_seed);
+  std::uniform_real_distribution<double> near_mm(4, 7), near_deg(3, 5), far_mm(10, 16), far_deg(8, 12);
+  std::vector<double> before, after, cpu;
+  int within_1 = 0, within_2 = 0, worse_3 = 0, worse_3_high = 0, worse_3_untrusted = 0, high = 0, high_within_1 = 0,
+      failed = 0, n = 0;
+  int grades[3] = {0, 0, 0};
+  for (int s = 0; s < scenes; ++s) {
+    tl::SynthSceneOptions so;
+    so.num_frames = 60;
+    so.seed = first_seed + static_cast<uint32_t>(s);
+    so.width = width;
+    so.height = height;
+    const tl::SynthScene scene = tl::MakeSynthScene(so);
+    tl::SynthRenderer renderer(scene);
+    const tl::PatientTwin& twin = scene.kidney.twin;
+    const tl::TriangleMesh& kidney =
+        twin.structures[static_cast<size_t>(twin.FindRole(tl::StructureRole::kParenchyma))].mesh;
+    for (int k = 0; k < per_scene; ++k) {
+      const int frame = 5 + k * (so.num_frames - 10) / std::max(1, per_scene - 1);
+      const tl::Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+      const bool far = far_every > 0 && (n % far_every) == far_every - 1;
+      const tl::Rigid3 start = far ? Perturb(truth, far_mm(rng), far_deg(rng), rng)
+                                   : Perturb(truth, near_mm(rng), near_deg(rng), rng);
+      ++n;
+      const tl::SynthFrame image = renderer.Render(frame);
+      auto p = tl::ProposeKeyframe(image.bgr, scene.camera, twin, {{tl::ProposalStartKind::kLearned, start}});
+      const double e0 = tl::MeanVertexError(kidney, start, truth);
+      if (!p.ok()) {
+        ++failed;
+        if (verbose) std::printf("seed %u frame %d: start %.2f mm, no proposal (%s)\n", so.seed, frame, e0,
+                                 p.status().message().c_str());
+        continue;
+      }
+      const double e = tl::MeanVertexError(kidney, p->cam_from_twin, truth);
+      before.push_back(e0);
+      after.push_back(e);
+      cpu.push_back(p->cpu_ms);
+      within_1 += e <= 1.0;
+      within_2 += e <= 2.0;
+      ++grades[static_cast<int>(p->grade)];
+      if (p->grade == tl::ProposalGrade::kHigh) ++high, high_within_1 += e <= 1.0;
+      if (e > 3.0) {
+        ++worse_3;
+        worse_3_high += p->grade == tl::ProposalGrade::kHigh;
+        worse_3_untrusted += p->grade == tl::ProposalGrade::kNotTrusted;
+      }
+      if (verbose) {
+        const tl::ProposalFigures& f = p->figures;
+        std::printf("seed %u frame %2d %s: %.2f -> %.2f mm  %-11s conv %d share %.2f rms %.2f misfit %.2f sigma %.2f "
+                    "spread %.2f snaps %d  %.0f ms\n",
+                    so.seed, frame, far ? "far " : "near", e0, e, tl::ProposalGradeName(p->grade), f.converged,
+                    f.matched_share, f.edge_rms_px, f.edge_misfit, f.weakest_rotation_sigma_deg, f.start_spread_mm,
+                    f.snaps, p->cpu_ms);
+      }
+    }
+  }
+  const int m = static_cast<int>(after.size());
+  std::printf("bench_proposals: %d scenes (seeds %u..%u), %dx%d, %d starts (%d far), %d without a proposal\n", scenes,
+              first_seed, first_seed + static_cast<uint32_t>(scenes) - 1, width, height, n,
+              far_every > 0 ? n / far_every : 0, failed);
+  if (m == 0) return 1;
+  std::printf("  start error (reference): median %.2f mm, p90 %.2f mm\n", Percentile(before, 0.5), Percentile(before, 0.9));
+  std::printf("  proposal error: median %.2f mm, p90 %.2f mm; within 1 mm %.0f %%, within 2 mm %.0f %%\n",
+              Percentile(after, 0.5), Percentile(after, 0.9), 100.0 * within_1 / m, 100.0 * within_2 / m);
+  std::printf("  grades: high %d, review %d, not_trusted %d; high within 1 mm %d of %d\n", grades[0], grades[1],
+              grades[2], high_within_1, high);
+  std::printf("  worse than 3 mm: %d, of them graded high %d (goal 0), not_trusted %d\n", worse_3, worse_3_high,
+              worse_3_untrusted);
+  std::printf("  CPU per proposal: median %.0f ms, p90 %.0f ms (one thread)\n", Percentile(cpu, 0.5), Percentile(cpu, 0.9));
+  return worse_3_high == 0 ? 0 : 1;
+}

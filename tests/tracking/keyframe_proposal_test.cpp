@@ -1,0 +1,105 @@
+#include "tracking/keyframe_proposal.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <random>
+
+#include "assets/synth_render.h"
+#include "assets/synth_scene.h"
+#include "tracking/registration_metrics.h"
+
+namespace twinlabel {
+namespace {
+
+Rigid3 Perturb(const Rigid3& truth, double mm, double deg, std::mt19937& rng) {
+  std::normal_distribution<double> n(0, 1);
+  const Eigen::Vector3d axis(n(rng), n(rng), n(rng)), shift(n(rng), n(rng), n(rng));
+  return truth * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180, axis.normalized())),
+                        shift.normalized() * mm);
+}
+
+// Starts at a learned model's typical error (4-7 mm, 3-5 deg) and two far ones (12-15 mm): no proposal worse than
+// 3 mm mean vertex error (exact ground truth) is graded high, and the far starts' proposals are not trusted.
+TEST(KeyframeProposal, NoProposalWorseThan3mmIsGradedHigh) {
+  SynthSceneOptions so;
+  so.num_frames = 40;
+  so.seed = 11;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const PatientTwin& twin = scene.kidney.twin;
+  const TriangleMesh& kidney = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> mm(4, 7), deg(3, 5);
+  int worse = 0, not_high = 0;
+  const int frames[] = {4, 12, 20, 28, 36, 8, 24, 32};
+  for (size_t i = 0; i < std::size(frames); ++i) {
+    const int frame = frames[i];
+    const bool far = i >= 6;
+    const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+    const Rigid3 start = far ? Perturb(truth, 12 + i, 10, rng) : Perturb(truth, mm(rng), deg(rng), rng);
+    const SynthFrame image = renderer.Render(frame);
+    auto p = ProposeKeyframe(image.bgr, scene.camera, twin, {{ProposalStartKind::kLearned, start}});
+    ASSERT_TRUE(p.ok()) << p.status().message();
+    const double e0 = MeanVertexError(kidney, start, truth), e = MeanVertexError(kidney, p->cam_from_twin, truth);
+    std::printf("[ proposal ] frame %2d: %.2f -> %.2f mm, %s (share %.2f, RMS %.2f px, spread %.2f mm), %.0f ms\n",
+                frame, e0, e, ProposalGradeName(p->grade), p->figures.matched_share, p->figures.edge_rms_px,
+                p->figures.start_spread_mm, p->cpu_ms);
+    EXPECT_EQ(p->start_kind, ProposalStartKind::kLearned);
+    EXPECT_EQ(p->grade == ProposalGrade::kHigh, p->reasons.empty());
+    if (e > 3.0) {
+      ++worse;
+      EXPECT_NE(p->grade, ProposalGrade::kHigh) << "frame " << frame << ": " << e << " mm graded high";
+    }
+    if (far && e > 3.0) EXPECT_EQ(p->grade, ProposalGrade::kNotTrusted) << "frame " << frame;
+    not_high += p->grade != ProposalGrade::kHigh;
+  }
+  EXPECT_GE(worse, 1);  // the test saw bad proposals to grade
+  EXPECT_GE(not_high, worse);
+}
+
+TEST(KeyframeProposal, GradesFromFiguresAndRefusesBadInput) {
+  ProposalFigures good;
+  good.converged = true;
+  good.matched_share = 0.9;
+  good.edge_rms_px = 1.2;
+  good.edge_misfit = 1.2;
+  good.weakest_rotation_sigma_deg = 0.4;
+  good.start_spread_mm = 0.3;
+  good.snaps = 4;
+  std::vector<std::string> reasons;
+  EXPECT_EQ(GradeProposal(good, {}, &reasons), ProposalGrade::kHigh);
+  EXPECT_TRUE(reasons.empty());
+  ProposalFigures moving = good;
+  moving.converged = false;
+  EXPECT_EQ(GradeProposal(moving, {}, &reasons), ProposalGrade::kReview);
+  ASSERT_EQ(reasons.size(), 1u);
+  EXPECT_NE(reasons[0].find("still moving"), std::string::npos);
+  ProposalFigures apart = good;
+  apart.start_spread_mm = 5;
+  EXPECT_EQ(GradeProposal(apart, {}, &reasons), ProposalGrade::kNotTrusted);
+  ProposalGrade g;
+  EXPECT_TRUE(ProposalGradeFromName("not_trusted", &g));
+  EXPECT_EQ(g, ProposalGrade::kNotTrusted);
+  EXPECT_FALSE(ProposalGradeFromName("great", &g));
+
+  SynthSceneOptions so;
+  so.num_frames = 2;
+  so.width = 320;
+  so.height = 256;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const SynthFrame image = renderer.Render(0);
+  EXPECT_FALSE(ProposeKeyframe(image.bgr, scene.camera, scene.kidney.twin, {}).ok());
+  EXPECT_FALSE(ProposeKeyframe(cv::Mat(), scene.camera, scene.kidney.twin,
+                               {{ProposalStartKind::kTracked, scene.frames[0].cam_from_twin}})
+                   .ok());
+  const Rigid3 away(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -300));
+  auto r = ProposeKeyframe(image.bgr, scene.camera, scene.kidney.twin, {{ProposalStartKind::kTracked, away}});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("no start could be snapped"), std::string::npos) << r.status().message();
+}
+
+}  // namespace
+}  // namespace twinlabel

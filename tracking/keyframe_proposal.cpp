@@ -1,0 +1,103 @@
+#include "tracking/keyframe_proposal.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "tracking/registration_metrics.h"
+
+namespace twinlabel {
+namespace {
+
+// The structure whose vertices measure how far two poses are apart: the parenchyma, else the first structure.
+const TriangleMesh& DistanceMesh(const PatientTwin& twin) {
+  const int parenchyma = twin.FindRole(StructureRole::kParenchyma);
+  return twin.structures[static_cast<size_t>(parenchyma >= 0 ? parenchyma : 0)].mesh;
+}
+
+// The k-th probe around a pose: a turn about twin axis k % 3 and a shift along axis (k + 1) % 3, signs alternating.
+Rigid3 Probe(const Rigid3& cam_from_twin, int k, double mm, double deg) {
+  const double sign = (k / 3) % 2 == 0 ? 1.0 : -1.0;
+  const Eigen::Vector3d turn_axis = Eigen::Vector3d::Unit(k % 3), shift_axis = Eigen::Vector3d::Unit((k + 1) % 3);
+  const Rigid3 delta(Eigen::Quaterniond(Eigen::AngleAxisd(sign * deg * M_PI / 180, turn_axis)), sign * mm * shift_axis);
+  return cam_from_twin * delta;
+}
+
+struct Snapped {
+  ProposalStart start;
+  ContourSnapResult snap;
+};
+
+}  // namespace
+
+const char* ProposalStartKindName(ProposalStartKind kind) {
+  switch (kind) {
+    case ProposalStartKind::kLearned: return "learned";
+    case ProposalStartKind::kTracked: return "tracked";
+    case ProposalStartKind::kGiven: return "given";
+    case ProposalStartKind::kProbe: return "probe";
+  }
+  return "given";
+}
+
+StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
+                                           const std::vector<ProposalStart>& starts,
+                                           const KeyframeProposalOptions& options) {
+  if (!options.Check()) return Status::Error("invalid keyframe proposal options");
+  if (starts.empty()) return Status::Error("no start pose for the proposal (give a model or track the sequence)");
+  if (twin.structures.empty()) return Status::Error("the twin has no structures");
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<ProposalStart>& all = starts;
+  std::vector<Snapped> snapped;
+  std::string errors;
+  for (const ProposalStart& start : all) {
+    auto r = SnapContour(image, camera, twin, start.cam_from_twin, options.snap);
+    if (r.ok()) {
+      snapped.push_back({start, *r});
+    } else {
+      if (r.status().message().find("needs an 8-bit") != std::string::npos ||
+          r.status().message().find("the image is") != std::string::npos)
+        return r.status();  // bad input: the same for every start
+      errors += std::string(errors.empty() ? "" : "; ") + ProposalStartKindName(start.kind) + ": " + r.status().message();
+    }
+  }
+  if (snapped.empty()) return Status::Error("no start could be snapped (" + errors + ")");
+  // The snap that fits the edges best (its misfit over every contour sample, unmatched counted).
+  auto misfit = [](const Snapped& s) { return s.snap.edge_misfit > 0 ? s.snap.edge_misfit : s.snap.rms_px; };
+  size_t best = 0;
+  for (size_t i = 1; i < snapped.size(); ++i)
+    if (misfit(snapped[i]) < misfit(snapped[best])) best = i;
+  const Snapped& chosen = snapped[best];
+  KeyframeProposal out;
+  out.cam_from_twin = chosen.snap.cam_from_twin;
+  out.start_kind = chosen.start.kind;
+  out.start_cam_from_twin = chosen.start.cam_from_twin;
+  out.snap = chosen.snap;
+  ProposalFigures& f = out.figures;
+  f.converged = chosen.snap.converged;
+  f.matched_share = chosen.snap.sampled > 0 ? static_cast<double>(chosen.snap.matched) / chosen.snap.sampled : 0.0;
+  f.edge_rms_px = chosen.snap.rms_px;
+  f.edge_misfit = misfit(chosen);
+  f.weakest_rotation_sigma_deg = chosen.snap.weakest_rotation_sigma_deg;
+  f.snaps = static_cast<int>(snapped.size());
+  const TriangleMesh& mesh = DistanceMesh(twin);
+  for (const Snapped& s : snapped)
+    f.start_spread_mm = std::max(f.start_spread_mm, MeanVertexError(mesh, s.snap.cam_from_twin, out.cam_from_twin));
+  ContourSnapOptions probe_options = options.snap;
+  probe_options.translation_first_px.clear();
+  for (int k = 0; k < options.probes; ++k) {
+    auto r = SnapContour(image, camera, twin, Probe(out.cam_from_twin, k, options.probe_mm, options.probe_deg),
+                         probe_options);
+    ++f.snaps;
+    // A probe that cannot snap at all did not come back either.
+    f.start_spread_mm = std::max(f.start_spread_mm, r.ok() ? MeanVertexError(mesh, r->cam_from_twin, out.cam_from_twin)
+                                                           : options.grade.untrusted_min_start_spread_mm);
+  }
+  // A start that failed to snap at all is a disagreement too.
+  if (snapped.size() < all.size()) f.start_spread_mm = std::max(f.start_spread_mm, options.grade.untrusted_min_start_spread_mm);
+  out.grade = GradeProposal(f, options.grade, &out.reasons);
+  if (snapped.size() < all.size()) out.reasons.push_back("a start failed to snap: " + errors);
+  out.cpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace twinlabel

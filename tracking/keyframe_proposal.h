@@ -1,0 +1,64 @@
+#pragma once
+// The proposal chain for one frame: every start the caller has (the learned network's pose, the tracked pose) is
+// contour-snapped to the image edges; the snaps are verified against each other and against the edges (matched
+// share, edge RMS and misfit, rotation conditioning, the spread between snaps) and the best becomes a proposed
+// keyframe pose with its figures and a trust grade. The chosen snap is also probed: disturbed by a few mm / deg
+// and snapped again, it must come back, so "the snaps agree" is tested even with a single start. Poses are cam_from_twin (OpenCV camera, mm); the image is the raw (distorted) frame.
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera_model.h"
+#include "core/rigid3.h"
+#include "core/status.h"
+#include "core/twin.h"
+#include "tracking/contour_snap.h"
+#include "tracking/proposal_grade.h"
+
+namespace twinlabel {
+
+// Where a start pose came from (decides the provenance of an accepted proposal).
+enum class ProposalStartKind {
+  kLearned = 0,  // the pose network's prediction
+  kTracked = 1,  // the frame's tracked (stored) pose
+  kGiven = 2,    // any other pose the caller gives
+  kProbe = 3,    // the chain's own shifted start
+};
+// "learned", "tracked", "given", "probe".
+const char* ProposalStartKindName(ProposalStartKind kind);
+
+struct ProposalStart {
+  ProposalStartKind kind = ProposalStartKind::kGiven;
+  Rigid3 cam_from_twin;
+};
+
+struct KeyframeProposalOptions {
+  ContourSnapOptions snap;
+  ProposalGradeOptions grade;
+  // Basin probes: the chosen snap is disturbed by each of these (twin frame: a turn of probe_deg about one axis
+  // through the twin's origin, then a shift of probe_mm along another) and snapped again (a single snap, without
+  // the translation-first candidates: cheaper); a pose that the snap does not find again from nearby is not
+  // trusted. The spread between the snaps is ProposalFigures::start_spread_mm. 0 probes = none.
+  int probes = 3;
+  double probe_mm = 3.0;
+  double probe_deg = 3.0;
+  bool Check() const { return snap.Check() && grade.Check() && probes >= 0 && probe_mm >= 0 && probe_deg >= 0; }
+};
+
+struct KeyframeProposal {
+  Rigid3 cam_from_twin;
+  ProposalStartKind start_kind = ProposalStartKind::kGiven;  // the start whose snap was chosen
+  Rigid3 start_cam_from_twin;
+  ContourSnapResult snap;  // the chosen snap
+  ProposalFigures figures;
+  ProposalGrade grade = ProposalGrade::kNotTrusted;
+  std::vector<std::string> reasons;  // why it is not high ("" list when high)
+  double cpu_ms = 0;                 // wall time of the chain on this frame (one thread)
+};
+
+// Runs the chain on one frame. Fails on bad input or when no start could be snapped (every snap's error joined).
+StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
+                                           const std::vector<ProposalStart>& starts,
+                                           const KeyframeProposalOptions& options = {});
+
+}  // namespace twinlabel

@@ -1,0 +1,56 @@
+#pragma once
+// The trust grade of a proposed keyframe pose, from the figures the proposal chain verified it by: how well the
+// twin's silhouette lies on the image edges, whether the snap settled, how well the edges fix the rotation, and
+// whether snaps from different starts agree. Thresholds are calibrated on synthetic scenes with exact ground
+// truth (tests/tracking/keyframe_proposal_test.cpp, bench/bench_proposals.cpp): no proposal worse than 3 mm mean
+// vertex error is graded high there.
+#include <string>
+#include <vector>
+
+namespace twinlabel {
+
+enum class ProposalGrade {
+  kHigh = 0,        // may be accepted in a batch (`twinlabel proposals --accept-grade high`)
+  kReview = 1,      // plausible; an expert should look before accepting
+  kNotTrusted = 2,  // the figures contradict the pose; shown last, never accepted in a batch
+};
+// "high", "review", "not_trusted".
+const char* ProposalGradeName(ProposalGrade grade);
+bool ProposalGradeFromName(const std::string& name, ProposalGrade* grade);
+
+// The verification figures of one proposal.
+struct ProposalFigures {
+  bool converged = false;            // the snap stopped improving (ContourSnapResult::converged)
+  double matched_share = 0;          // contour samples matched to an edge / sampled, last round (0..1)
+  double edge_rms_px = 0;            // RMS distance of the matched contour to its edges after the snap (px)
+  double edge_misfit = 0;            // mean robust edge cost over all contour samples, unmatched counted (px-like)
+  double weakest_rotation_sigma_deg = 0;  // rotation uncertainty about its least constrained axis (deg)
+  // Largest mean vertex distance (mm) between the snapped pose and the snap from each other start (the chain's own
+  // shifted start included); 0 when only one snap ran.
+  double start_spread_mm = 0;
+  int snaps = 0;                     // snaps that ran and succeeded
+};
+
+struct ProposalGradeOptions {
+  // High needs all of these (and convergence); not-trusted follows from any of the next group.
+  double high_min_matched_share = 0.8;
+  double high_max_edge_rms_px = 1.6;
+  double high_max_edge_misfit = 1.6;
+  double high_max_rotation_sigma_deg = 1.0;
+  double high_max_start_spread_mm = 1.5;
+  int high_min_snaps = 2;
+  double untrusted_max_matched_share = 0.5;  // at or below: not trusted
+  double untrusted_min_edge_rms_px = 3.0;    // at or above: not trusted
+  double untrusted_min_start_spread_mm = 4.0;
+  bool Check() const {
+    return high_min_matched_share >= 0 && high_min_matched_share <= 1 && high_max_edge_rms_px > 0 &&
+           high_max_edge_misfit > 0 && high_max_rotation_sigma_deg > 0 && high_max_start_spread_mm >= 0 &&
+           high_min_snaps >= 1 && untrusted_min_edge_rms_px > 0 && untrusted_min_start_spread_mm >= 0;
+  }
+};
+
+// The grade and, for anything below high, the reasons in words (e.g. "starts disagree by 3.2 mm").
+ProposalGrade GradeProposal(const ProposalFigures& figures, const ProposalGradeOptions& options,
+                            std::vector<std::string>* reasons);
+
+}  // namespace twinlabel
