@@ -34,6 +34,8 @@ void SetupKeyframes(CLI::App& command, Runner& run);
 void SetupTrack(CLI::App& command, Runner& run);
 void SetupCheck(CLI::App& command, Runner& run);
 void SetupReview(CLI::App& command, Runner& run);
+void SetupPropose(CLI::App& command, Runner& run);
+void SetupProposals(CLI::App& command, Runner& run);
 void SetupPoses(CLI::App& command, Runner& run);
 void SetupExport(CLI::App& command, Runner& run);
 void SetupRender(CLI::App& command, Runner& run);

@@ -253,12 +253,39 @@ CREATE INDEX observed_contours_by_frame ON observed_contours (sequence_id, frame
 
 void MigrateV4ToV5(sqlite3* db) { sqlite::Exec(db, kSchemaV5Delta); }
 
+// Version 6: keyframe poses proposed by the tool (labelling/keyframe_proposals.h), pending until an expert accepts
+// (then a keyframe is written) or rejects them; never exported. Pose cam_from_twin (quaternion, mm); start: where
+// the chain started ("learned", "tracked", ...); grade "high" | "review" | "not_trusted"; figures: JSON object of
+// the verification figures; reasons: JSON array of strings.
+constexpr const char* kSchemaV6Delta = R"sql(
+CREATE TABLE keyframe_proposals (
+  id INTEGER PRIMARY KEY,
+  sequence_id INTEGER NOT NULL REFERENCES sequences(id) ON DELETE CASCADE,
+  frame INTEGER NOT NULL CHECK (frame >= 0),
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
+  start TEXT NOT NULL,
+  grade TEXT NOT NULL CHECK (grade IN ('high', 'review', 'not_trusted')),
+  figures TEXT NOT NULL DEFAULT '{}',
+  reasons TEXT NOT NULL DEFAULT '[]',
+  state TEXT NOT NULL DEFAULT 'pending' CHECK (state IN ('pending', 'accepted', 'rejected')),
+  note TEXT NOT NULL DEFAULT '',
+  author TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL,
+  modified_at TEXT NOT NULL
+);
+CREATE INDEX keyframe_proposals_by_frame ON keyframe_proposals (sequence_id, frame);
+)sql";
+
+void MigrateV5ToV6(sqlite3* db) { sqlite::Exec(db, kSchemaV6Delta); }
+
 const Migration kMigrations[] = {
     {0, "v0 -> v1: quaternion pose columns, twins, per-frame poses, anomalies, audit log", MigrateV0ToV1},
     {1, "v1 -> v2: forward/backward disagreement per frame, track arrivals at keyframes", MigrateV1ToV2},
     {2, "v2 -> v3: right view and stereo calibration of stereo sequences", MigrateV2ToV3},
     {3, "v3 -> v4: re-acquired poses, tracking gaps, review digests of anomaly flags", MigrateV3ToV4},
     {4, "v4 -> v5: observed contours per frame", MigrateV4ToV5},
+    {5, "v5 -> v6: keyframe proposals pending an expert's confirmation", MigrateV5ToV6},
 };
 
 }  // namespace
@@ -269,6 +296,7 @@ void CreateCurrent(sqlite3* db) {
   sqlite::Exec(db, kSchemaV3Delta);
   sqlite::Exec(db, kSchemaV4Delta);
   sqlite::Exec(db, kSchemaV5Delta);
+  sqlite::Exec(db, kSchemaV6Delta);
   FillPoseSources(db);
 }
 

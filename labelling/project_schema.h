@@ -11,7 +11,7 @@ namespace twinlabel::schema {
 // "TWNL": marks an SQLite file as a twinlabel project.
 inline constexpr int32_t kApplicationId = 0x54574E4C;
 // The version this build writes. Files with a lower version are migrated on open; higher ones are refused.
-inline constexpr int kCurrentVersion = 5;
+inline constexpr int kCurrentVersion = 6;
 
 // Creates every table of the current version in an empty database (inside the caller's transaction).
 void CreateCurrent(sqlite3* db);

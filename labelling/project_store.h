@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "labelling/keyframe_proposals.h"
 #include "labelling/observed_contour.h"
 #include "labelling/project_types.h"
 
@@ -159,6 +160,20 @@ class ProjectStore {
   // Contours of frames first..last (inclusive), ordered by frame then id.
   StatusOr<std::vector<ObservedContour>> ListObservedContours(
       int64_t sequence_id, int64_t first = 0, int64_t last = std::numeric_limits<int64_t>::max()) const;
+
+  // Keyframe proposals (schema v6, labelling/keyframe_proposals.h). AddKeyframeProposals inserts them (new ids,
+  // state pending, author the store's) in one transaction with one audit row; a pending proposal of the same frame
+  // is replaced (it is rejected with the note "superseded"). Returns the new ids. Frames must lie in the sequence
+  // and poses be finite.
+  StatusOr<std::vector<int64_t>> AddKeyframeProposals(const std::vector<KeyframeProposalRecord>& proposals);
+  StatusOr<std::optional<KeyframeProposalRecord>> GetKeyframeProposal(int64_t proposal_id) const;
+  // Proposals of a sequence (0: of every sequence), ordered by sequence then frame; only those in `state` if given.
+  StatusOr<std::vector<KeyframeProposalRecord>> ListKeyframeProposals(
+      int64_t sequence_id = 0, std::optional<ProposalState> state = std::nullopt) const;
+  // Sets a proposal's state and note (author: the store's); audited with the previous and new record. Error when
+  // there is no such proposal.
+  Status SetKeyframeProposalState(int64_t proposal_id, ProposalState state, const std::string& note,
+                                  const std::string& action = "review_proposal");
 
   // Anomaly flags. ReplaceAnomalies drops the sequence's OPEN flags and adds `anomalies` (reviewed flags stay),
   // in one transaction; returns the new ids.

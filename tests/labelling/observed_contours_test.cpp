@@ -232,9 +232,10 @@ TEST(ObservedContoursSchema, Version4ProjectsMigrate) {
     ASSERT_TRUE(id.ok()) << id.status().message();
     seq = *id;
   }
-  EXPECT_EQ(ProjectStore::SchemaVersion(), 5);
-  // Back to the v4 layout: no observed_contours table.
-  testing_util::RawExec(path, "PRAGMA journal_mode = DELETE; DROP INDEX observed_contours_by_frame; "
+  EXPECT_EQ(ProjectStore::SchemaVersion(), 6);
+  // Back to the v4 layout: no observed_contours table (nor v6's keyframe_proposals).
+  testing_util::RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE keyframe_proposals; "
+                              "DROP INDEX observed_contours_by_frame; "
                               "DROP TABLE observed_contours; PRAGMA user_version = 4;");
   auto store = ProjectStore::Open(path);
   ASSERT_TRUE(store.ok()) << store.status().message();

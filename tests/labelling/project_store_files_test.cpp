@@ -101,8 +101,8 @@ TEST(ProjectFile, MigratesVersion1ForwardKeepingPoses) {
     ASSERT_TRUE((*store)->WriteFramePoses(seq, {p}).ok());
   }
   // Back to the v1 layout: no disagreement column, no arrivals table (and no v3 stereo table, no v4 gaps table,
-  // re-acquired column or review digest, no v5 observed contours).
-  RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE observed_contours;"
+  // re-acquired column or review digest, no v5 observed contours, no v6 keyframe proposals).
+  RawExec(path, "PRAGMA journal_mode = DELETE; DROP TABLE keyframe_proposals; DROP TABLE observed_contours;"
                 "DROP TABLE track_arrivals; DROP TABLE sequence_stereo;"
                 "DROP TABLE track_gaps; ALTER TABLE frame_poses DROP COLUMN reacquired;"
                 "ALTER TABLE anomalies DROP COLUMN reviewed_digest;"

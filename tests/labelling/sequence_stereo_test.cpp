@@ -140,9 +140,9 @@ TEST(SequenceStereo, RefusesWhatDoesNotFitTheSequence) {
 TEST(SequenceStereo, Version2ProjectsMigrateAndNewerSchemasAreRefused) {
   TempDir dir;
   Fixture f = MakeFixture(dir.File("a"));
-  EXPECT_EQ(ProjectStore::SchemaVersion(), 5);
-  // Back to the v2 layout: no sequence_stereo table (and none of v4's or v5's additions).
-  RawExec(f.project, "PRAGMA journal_mode = DELETE; DROP TABLE observed_contours;"
+  EXPECT_EQ(ProjectStore::SchemaVersion(), 6);
+  // Back to the v2 layout: no sequence_stereo table (and none of v4's, v5's or v6's additions).
+  RawExec(f.project, "PRAGMA journal_mode = DELETE; DROP TABLE keyframe_proposals; DROP TABLE observed_contours;"
                      "DROP TABLE sequence_stereo; DROP TABLE track_gaps;"
                      "ALTER TABLE frame_poses DROP COLUMN reacquired; ALTER TABLE anomalies DROP COLUMN reviewed_digest;"
                      "PRAGMA user_version = 2;");
@@ -157,8 +157,8 @@ TEST(SequenceStereo, Version2ProjectsMigrateAndNewerSchemasAreRefused) {
     o.right_video_path = f.files.right_video_path;
     EXPECT_TRUE(AttachStereoFromFiles(**store, f.sequence_id, o).ok());
   }
-  // This build refuses a v6 file and leaves it alone (as a v2 build refuses a v3 one).
-  RawExec(f.project, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 6;");
+  // This build refuses a v7 file and leaves it alone (as a v2 build refuses a v3 one).
+  RawExec(f.project, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 7;");
   auto newer = ProjectStore::Open(f.project);
   ASSERT_FALSE(newer.ok());
   EXPECT_NE(newer.status().message().find("newer"), std::string::npos) << newer.status().message();
