@@ -336,8 +336,6 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SnapView>& views, const Rigid3
     result.rms_px = rms(r);
     result.rounds = round + 1;
     SetRotationConditioning(last_H, last_weighted_sq, last_weights, &result);
-    // The fit has stopped improving when fresh matches at the final search range neither move the pose nor lower
-    // the cost by more than the thresholds, for converged_rounds rounds in a row.
     // The fit has stopped improving when, over the last converged_rounds rounds, all at the final search range
     // with fresh matches each, the pose moved the matched contour points along their normals by less than
     // min_step_px net (sliding along the contour is invisible to the edges; the matches' own jitter moves the pose

@@ -30,8 +30,8 @@ struct ContourSnapOptions {
   // Convergence: the fit has stopped improving when, over the last converged_rounds rounds (all at the last
   // search range, fresh matches each), the pose moved the matched contour points along their normals by less than
   // min_step_px net (RMS; a slide along the contour or a step the edges cannot see is no improvement, and the
-  // matches' own jitter moves the pose a few tenths of a pixel back and forth) and each round lowered the robust edge cost by less
-  // than min_relative_improvement of its start on average. The snap then stops; otherwise it repeats the last
+  // matches' own jitter moves the pose a few tenths of a pixel back and forth) and each round lowered the robust
+  // edge cost by less than min_relative_improvement of its start on average. The snap then stops; otherwise it repeats the last
   // range up to extra_rounds more times and reports not converged when it was still improving at that cap.
   // Measured on synthetic 640x512 scenes from 3-5 mm / 3-5 deg off: at the snap's floor the net normal motion over
   // two rounds is 0.1-0.65 px and the improvement 0-7 % a round; a snap still descending moves 4.5-7 px and gains

@@ -34,7 +34,6 @@ const char* ProposalStartKindName(ProposalStartKind kind) {
     case ProposalStartKind::kLearned: return "learned";
     case ProposalStartKind::kTracked: return "tracked";
     case ProposalStartKind::kGiven: return "given";
-    case ProposalStartKind::kProbe: return "probe";
   }
   return "given";
 }
@@ -45,6 +44,11 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   if (!options.Check()) return Status::Error("invalid keyframe proposal options");
   if (starts.empty()) return Status::Error("no start pose for the proposal (give a model or track the sequence)");
   if (twin.structures.empty()) return Status::Error("the twin has no structures");
+  if (image.empty() || image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+    return Status::Error("the proposal chain needs an 8-bit grey or BGR image");
+  if (image.cols != camera.width || image.rows != camera.height)
+    return Status::Error("the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                         " but the camera is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<ProposalStart>& all = starts;
   std::vector<Snapped> snapped;
@@ -54,9 +58,6 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
     if (r.ok()) {
       snapped.push_back({start, *r});
     } else {
-      if (r.status().message().find("needs an 8-bit") != std::string::npos ||
-          r.status().message().find("the image is") != std::string::npos)
-        return r.status();  // bad input: the same for every start
       errors += std::string(errors.empty() ? "" : "; ") + ProposalStartKindName(start.kind) + ": " + r.status().message();
     }
   }
@@ -93,7 +94,8 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
                                                            : options.grade.untrusted_min_start_spread_mm);
   }
   // A start that failed to snap at all is a disagreement too.
-  if (snapped.size() < all.size()) f.start_spread_mm = std::max(f.start_spread_mm, options.grade.untrusted_min_start_spread_mm);
+  if (snapped.size() < all.size())
+    f.start_spread_mm = std::max(f.start_spread_mm, options.grade.untrusted_min_start_spread_mm);
   out.grade = GradeProposal(f, options.grade, &out.reasons);
   if (snapped.size() < all.size()) out.reasons.push_back("a start failed to snap: " + errors);
   out.cpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -22,9 +22,8 @@ enum class ProposalStartKind {
   kLearned = 0,  // the pose network's prediction
   kTracked = 1,  // the frame's tracked (stored) pose
   kGiven = 2,    // any other pose the caller gives
-  kProbe = 3,    // the chain's own shifted start
 };
-// "learned", "tracked", "given", "probe".
+// "learned", "tracked", "given".
 const char* ProposalStartKindName(ProposalStartKind kind);
 
 struct ProposalStart {

@@ -25,8 +25,8 @@ struct ProposalFigures {
   double edge_rms_px = 0;            // RMS distance of the matched contour to its edges after the snap (px)
   double edge_misfit = 0;            // mean robust edge cost over all contour samples, unmatched counted (px-like)
   double weakest_rotation_sigma_deg = 0;  // rotation uncertainty about its least constrained axis (deg)
-  // Largest mean vertex distance (mm) between the snapped pose and the snap from each other start (the chain's own
-  // shifted start included); 0 when only one snap ran.
+  // Largest mean vertex distance (mm) between the chosen pose and the snaps from the other starts and from the
+  // basin probes (a snap that failed counts as untrusted_min_start_spread_mm); 0 when only one snap ran.
   double start_spread_mm = 0;
   int snaps = 0;                     // snaps that ran and succeeded
 };
