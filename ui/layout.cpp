@@ -42,6 +42,14 @@ const char* AlignTabLabel(AlignTab tab) {
   return "?";
 }
 
+const char* ReviewTabLabel(ReviewTab tab) {
+  switch (tab) {
+    case ReviewTab::kFlags: return "Flags";
+    case ReviewTab::kProposals: return "Proposals";
+  }
+  return "?";
+}
+
 const char* ProjectTabLabel(ProjectTab tab) {
   switch (tab) {
     case ProjectTab::kSequences: return "Sequences";
@@ -75,7 +83,8 @@ float MinSidePanelWidth() {
   const ImGuiStyle& style = ImGui::GetStyle();
   const float row = std::max({TabRowWidth(kNumPanelGroups, &PanelGroupLabel),
                               TabRowWidth(kNumAlignTabs, &AlignTabLabel),
-                              TabRowWidth(kNumProjectTabs, &ProjectTabLabel)});
+                              TabRowWidth(kNumProjectTabs, &ProjectTabLabel),
+                              TabRowWidth(kNumReviewTabs, &ReviewTabLabel)});
   // The child's padding and border on both sides, and room for its vertical scrollbar.
   return row + 2 * (style.WindowPadding.x + style.ChildBorderSize) + style.ScrollbarSize + 4;
 }

@@ -1,5 +1,5 @@
 #pragma once
-// The workstation's layout: the side panel's sections (Align, Twin, Review, Project, two of them with their own
+// The workstation's layout: the side panel's sections (Align, Twin, Review, Project, three of them with their own
 // tabs), the bottom pane's tabs (film strip, pose plots), the splitter positions, and what the last drawn frame
 // measured (tab widths against their labels, the status bar's rectangle), so that tests and the app can check that
 // nothing is clipped. No ImGui types here: the measuring lives in layout.cpp, the settings file in
@@ -17,6 +17,9 @@ enum class AlignTab { kPose = 0, kLandmarks = 1, kRegister = 2, kLearned = 3, kC
 inline constexpr int kNumAlignTabs = 5;
 enum class ProjectTab { kSequences = 0, kJobs = 1, kHistory = 2 };
 inline constexpr int kNumProjectTabs = 3;
+// The Review section's tabs: anomaly flags, keyframe proposals.
+enum class ReviewTab { kFlags = 0, kProposals = 1 };
+inline constexpr int kNumReviewTabs = 2;
 // The bottom pane's tabs under the timeline.
 enum class BottomTab { kFilmStrip = 0, kPlots = 1 };
 
@@ -24,6 +27,7 @@ enum class BottomTab { kFilmStrip = 0, kPlots = 1 };
 const char* PanelGroupLabel(PanelGroup group);
 const char* AlignTabLabel(AlignTab tab);
 const char* ProjectTabLabel(ProjectTab tab);
+const char* ReviewTabLabel(ReviewTab tab);
 
 // What the user arranged; kept between runs (layout_settings.h). Sizes in screen pixels.
 struct LayoutState {
@@ -32,6 +36,7 @@ struct LayoutState {
   PanelGroup group = PanelGroup::kAlign;
   AlignTab align_tab = AlignTab::kPose;
   ProjectTab project_tab = ProjectTab::kSequences;
+  ReviewTab review_tab = ReviewTab::kFlags;
   BottomTab bottom_tab = BottomTab::kFilmStrip;
   bool show_film_strip = true;
   bool show_plots = true;

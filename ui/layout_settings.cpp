@@ -41,6 +41,7 @@ std::string FormatLayoutSettings(const LayoutState& l) {
       << "group = " << static_cast<int>(l.group) << "\n"
       << "align_tab = " << static_cast<int>(l.align_tab) << "\n"
       << "project_tab = " << static_cast<int>(l.project_tab) << "\n"
+      << "review_tab = " << static_cast<int>(l.review_tab) << "\n"
       << "bottom_tab = " << static_cast<int>(l.bottom_tab) << "\n"
       << "film_strip = " << (l.show_film_strip ? 1 : 0) << "\n"
       << "plots = " << (l.show_plots ? 1 : 0) << "\n";
@@ -61,6 +62,8 @@ void ParseLayoutSettings(const std::string& text, LayoutState& l) {
     else if (key == "align_tab" && ParseIndex(value, kNumAlignTabs, index)) l.align_tab = static_cast<AlignTab>(index);
     else if (key == "project_tab" && ParseIndex(value, kNumProjectTabs, index))
       l.project_tab = static_cast<ProjectTab>(index);
+    else if (key == "review_tab" && ParseIndex(value, kNumReviewTabs, index))
+      l.review_tab = static_cast<ReviewTab>(index);
     else if (key == "bottom_tab" && ParseIndex(value, 2, index)) l.bottom_tab = static_cast<BottomTab>(index);
     else if (key == "film_strip" && ParseIndex(value, 2, index)) l.show_film_strip = index == 1;
     else if (key == "plots" && ParseIndex(value, 2, index)) l.show_plots = index == 1;

@@ -37,6 +37,16 @@ void DrawReviewPanel(AppState& app);
 // The open flags of the session's sequence in review order (review_panel.cpp; used by the N shortcut and the
 // timeline's flag marks).
 std::vector<AnomalyRecord> OpenReviewQueue(const AppState& app);
+// Pending keyframe proposals of the sequence as a queue (proposals_panel.cpp): the current one is shown as the pose
+// preview's cyan ghost over its frame; accept (Enter), reject (X), next / previous (P / Shift+P); adjust the pose
+// with the usual editing first and Accept stores the adjusted pose (provenance manual). The edits are those of
+// `twinlabel proposals` (labelling/proposal_commands.h), one undo step each.
+void DrawProposalsPanel(AppState& app);
+// The shortcuts' side of it: step to the next (previous) pending proposal and show it (opens the tab); accept or
+// reject the one shown. Each reports failures through app and returns whether it acted.
+bool StepProposal(AppState& app, bool forward);
+bool AcceptShownProposal(AppState& app);
+bool RejectShownProposal(AppState& app);
 // The undo history as a list; clicking a step undoes or redoes up to it (history_panel.cpp).
 void DrawHistoryPanel(AppState& app);
 // Background jobs with progress and cancel (jobs_panel.cpp).

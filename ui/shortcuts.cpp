@@ -103,6 +103,11 @@ void HandleShortcuts(AppState& app) {
     if (st.ok()) app.Flash(had ? "keyframe removed" : "keyframe set at frame " + std::to_string(s.frame()));
   }
   if (Pressed(GLFW_KEY_N)) Navigate(app, NavTarget::kFlag, !shift);
+  // Keyframe proposals (Review > Proposals): P / Shift+P step, Enter accepts, X rejects the one shown.
+  if (Pressed(GLFW_KEY_P)) StepProposal(app, !shift);
+  if (!app.contour_draw.drawing && (Pressed(GLFW_KEY_ENTER, false) || Pressed(GLFW_KEY_KP_ENTER, false)))
+    AcceptShownProposal(app);
+  if (Pressed(GLFW_KEY_X, false)) RejectShownProposal(app);
   if (Pressed(GLFW_KEY_G)) Navigate(app, NavTarget::kGap, !shift);
   if (!shift && Pressed(GLFW_KEY_F, false)) app.view.fit_pending = true;
   if (Pressed(GLFW_KEY_L, false)) app.landmarks.active = !app.landmarks.active;

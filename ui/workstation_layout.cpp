@@ -128,7 +128,21 @@ void DrawSidePanel(AppState& app, bool select) {
         }
         break;
       case PanelGroup::kTwin: DrawStructuresPanel(app); break;
-      case PanelGroup::kReview: DrawReviewPanel(app); break;
+      case PanelGroup::kReview:
+        if (ImGui::BeginTabBar("##review")) {
+          for (int t = 0; t < kNumReviewTabs; ++t) {
+            const ReviewTab tab = static_cast<ReviewTab>(t);
+            if (!LayoutTabItem(app, ReviewTabLabel(tab), select && tab == l.review_tab)) continue;
+            if (!select) l.review_tab = tab;
+            switch (tab) {
+              case ReviewTab::kFlags: DrawReviewPanel(app); break;
+              case ReviewTab::kProposals: DrawProposalsPanel(app); break;
+            }
+            ImGui::EndTabItem();
+          }
+          ImGui::EndTabBar();
+        }
+        break;
       case PanelGroup::kProject:
         if (ImGui::BeginTabBar("##project")) {
           for (int t = 0; t < kNumProjectTabs; ++t) {

@@ -79,7 +79,7 @@ class WorkstationLayout : public ::testing::Test {
       const LayoutReport& r = app.layout_report;
       EXPECT_EQ(app.layout.group, static_cast<PanelGroup>(g));  // the chosen section is the one shown
       // Sections, the bottom pane's two tabs, and the section's own tabs.
-      const size_t own = g == 0 ? kNumAlignTabs : (g == 3 ? kNumProjectTabs : 0);
+      const size_t own = g == 0 ? kNumAlignTabs : (g == 2 ? kNumReviewTabs : (g == 3 ? kNumProjectTabs : 0));
       EXPECT_EQ(r.tabs.size(), kNumPanelGroups + 2 + own);
       for (const LayoutReport::Tab& tab : r.tabs)
         EXPECT_FALSE(tab.Clipped()) << tab.label << ": " << tab.tab_width << " px for " << tab.label_width;
