@@ -45,4 +45,10 @@ if(TWINLABEL_BUILD_GUI AND TWINLABEL_GUI_SMOKE AND TARGET twinlabel)
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_contours_test.sh $<TARGET_FILE:twinlabel>
                    ${PROJECT_BINARY_DIR}/gui_contours)
   set_tests_properties(twinlabel_gui_contours PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # Keyframe proposals confirmed in the workstation: P, Enter, Enter, X, Enter, Ctrl+Z over five pending proposals,
+  # the states, keyframes (provenance) and audit rows read back (scripts/gui_proposals_test.sh).
+  add_test(NAME twinlabel_gui_proposals
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/gui_proposals_test.sh $<TARGET_FILE:twinlabel>
+                   ${PROJECT_BINARY_DIR}/gui_proposals)
+  set_tests_properties(twinlabel_gui_proposals PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
