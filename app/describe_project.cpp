@@ -1,6 +1,7 @@
 #include <filesystem>
 
 #include "app/describe.h"
+#include "labelling/keyframe_timing.h"
 #include "labelling/project_setup.h"
 #include "labelling/project_summary.h"
 #include "labelling/sequence_stereo.h"
@@ -53,6 +54,11 @@ StatusOr<nlohmann::json> DescribeProject(const std::string& path) {
       j["intrinsics_source"] = mark->empty() ? std::string("calibration") : *mark;
     }
   }
+  // Expert seconds per keyframe (median, p90) per author, manual and proposed, when the audit log can tell.
+  StatusOr<std::vector<AuditEntry>> audit = (*store)->ReadAudit();
+  if (!audit.ok()) return audit.status();
+  const KeyframeTiming timing = ComputeKeyframeTiming(*audit);
+  if (!timing.empty()) (*doc)["keyframe_seconds"] = KeyframeTimingJson(timing);
   (*doc)["path"] = path;
   return doc;
 }

@@ -190,6 +190,10 @@ class ProjectStore {
   // The digest of the poses stored now under frames first..last (see labelling/review_digest.h).
   StatusOr<std::string> PoseDigestOf(int64_t sequence_id, int64_t first, int64_t last) const;
 
+  // Appends an audit row that changes nothing in the document: an event of the workstation, e.g. when an expert
+  // opened a frame or a proposal (labelling/keyframe_timing.h). detail_json: a JSON value ("null" for none).
+  Status RecordEvent(const std::string& action, const std::string& target, const std::string& detail_json = "null");
+
   // Audit rows with id > after_id, oldest first (limit 0 = all).
   StatusOr<std::vector<AuditEntry>> ReadAudit(int64_t after_id = 0, int64_t limit = 0) const;
   // The id of the newest audit row (0 when none). Every change of the document adds one, so an unchanged id means

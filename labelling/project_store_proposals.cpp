@@ -1,4 +1,5 @@
-// ProjectStore: keyframe proposals pending an expert's confirmation (schema v6).
+// ProjectStore: keyframe proposals pending an expert's confirmation (schema v6), and the workstation's events in
+// the audit log (when a frame or proposal was opened).
 #include <nlohmann/json.hpp>
 
 #include "labelling/project_store.h"
@@ -130,6 +131,18 @@ Status ProjectStore::SetKeyframeProposalState(int64_t proposal_id, ProposalState
     put.BindInt(5, proposal_id);
     put.Run();
     Audit(action, Target(proposal_id), KeyframeProposalToJson(*before).dump(), KeyframeProposalToJson(after).dump());
+    transaction.Commit();
+    return Status::Ok();
+  });
+}
+
+Status ProjectStore::RecordEvent(const std::string& action, const std::string& target, const std::string& detail_json) {
+  std::lock_guard lock(mutex_);
+  const std::string what = "record " + action;
+  if (Status s = CheckWritable(what); !s.ok()) return s;
+  return Guarded(what, [&]() -> Status {
+    sqlite::Transaction transaction(db_, &depth_);
+    Audit(action, target, "null", detail_json);
     transaction.Commit();
     return Status::Ok();
   });

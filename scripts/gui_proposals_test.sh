@@ -4,7 +4,8 @@
 #   `synth` (keyframes 0, 6) -> `track` -> `propose --frames 2,3,4,8,9` (5 pending, the tracked poses as starts);
 #   in the GUI: P (shows the first proposal as the ghost), Enter, Enter, X, Enter, Ctrl+Z
 #   -> frames 2, 3 accepted (keyframes, provenance registered_icp), 4 rejected, 8 accepted then undone (pending
-#      again), 9 pending; the audit log holds the accepts, the reject and the undo.
+#      again), 9 pending; the audit log holds the accepts, the reject and the undo; `info` times the two accepted
+#      proposals (seconds per keyframe, from the openings the workstation recorded).
 # Usage: gui_proposals_test.sh TWINLABEL_EXE [WORK_DIR]. Exit 77 = a tool is missing.
 set -euo pipefail
 EXE=$(realpath "$1")
@@ -59,4 +60,12 @@ audit=$(sqlite3 "$P" "SELECT action FROM audit_log WHERE author='script' AND (ac
 echo "audit: $audit"
 [[ "$audit" == "accept_proposal review_proposal accept_proposal review_proposal review_proposal accept_proposal review_proposal undo_review_proposal undo:accept_proposal " ]] ||
   fail "audit: $audit"
+# Time per keyframe from the audit log: two proposals accepted by the script (the undone one is no keyframe).
+"$EXE" info "$P" --json > info.json
+python3 - <<'PY' || fail "info does not time the accepted proposals"
+import json
+t = json.load(open("info.json"))["keyframe_seconds"]["proposed"]["script"]
+print("seconds per proposed keyframe (script):", t)
+assert t["count"] == 2 and 0 <= t["median_s"] < 10 and t["p90_s"] >= t["median_s"], t
+PY
 echo "PASS"

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "labelling/keyframe_timing.h"
 #include "labelling/proposal_commands.h"
 #include "ui/panels.h"
 
@@ -59,6 +60,11 @@ std::string DoubtText(const KeyframeProposalRecord& p) {
 
 void Show(AppState& app, const KeyframeProposalRecord& p) {
   GoToFrame(app, p.frame);
+  // When the expert opened it, for the time per keyframe (a read-only project just does not time it).
+  ProjectStore& store = app.session->store();
+  if (!store.read_only() && State().shown_id != p.id)
+    app.Report(store.RecordEvent(kOpenProposalAction, FrameTarget(p.sequence_id, p.frame),
+                                 "{\"proposal\": " + std::to_string(p.id) + "}"));
   ShowPosePreviewAt(app.preview, p.sequence_id, p.frame, p.cam_from_twin, kOwner, AcceptedProvenance(p, false),
                     FiguresText(p), DoubtText(p));
   State().shown_id = p.id;

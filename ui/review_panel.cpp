@@ -9,6 +9,7 @@
 
 #include "labelling/anomaly_detection.h"
 #include "labelling/check_summary.h"
+#include "labelling/keyframe_timing.h"
 #include "labelling/review_queue.h"
 #include "ui/panels.h"
 
@@ -84,6 +85,19 @@ void DrawReviewPanel(AppState& app) {
       ImGui::TextWrapped("%s", AnomalyTypeDescription(name));
       ImGui::PopStyleColor();
       ImGui::Unindent();
+    }
+  }
+
+  // Expert time per keyframe from the audit log (read only while the section is open).
+  if (ImGui::CollapsingHeader("Time per keyframe")) {
+    StatusOr<std::vector<AuditEntry>> audit = s.store().ReadAudit();
+    if (app.Report(audit.status())) {
+      const KeyframeTiming timing = ComputeKeyframeTiming(*audit);
+      if (timing.empty()) ImGui::TextDisabled("no timed keyframe yet (opened and set in the workstation)");
+      for (const auto* group : {&timing.manual, &timing.proposed})
+        for (const auto& [author, t] : *group)
+          ImGui::Text("%s, %s: %.1f s median, %.1f s p90 (%d keyframes)", author.c_str(),
+                      group == &timing.manual ? "manual" : "proposed", t.median_s, t.p90_s, t.count);
     }
   }
 

@@ -8,6 +8,7 @@
 #include "labelling/anomaly_check.h"
 #include "labelling/contour_commands.h"
 #include "labelling/keyframe_suggestions.h"
+#include "labelling/keyframe_timing.h"
 #include "labelling/project_setup.h"
 #include "labelling/relink.h"
 #include "labelling/review_commands.h"
@@ -378,6 +379,9 @@ void Session::BeginPoseEdit() {
   if (editing_) return;
   editing_ = true;
   edit_before_ = pose_;
+  // The first pose edit on a frame that is not a keyframe opens the work on it (labelling/keyframe_timing.h).
+  if (!keyframes_.count(frame_) && opened_frames_.insert({sequence_.id, frame_}).second && !store_->read_only())
+    (void)store_->RecordEvent(kOpenFrameAction, FrameTarget(sequence_.id, frame_));
 }
 
 void Session::UpdatePoseEdit(const Rigid3& cam_from_twin) {

@@ -4,6 +4,7 @@
 // No ImGui and no GL here, so that it is tested like any library code. Poses are cam_from_twin (mm).
 #include <cstdint>
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 #include <string>
@@ -182,6 +183,7 @@ class Session {
   bool editing_ = false;
   Rigid3 edit_before_;
   std::unique_ptr<UndoStack> history_;
+  std::set<std::pair<int64_t, int64_t>> opened_frames_;  // (sequence, frame) whose opening was recorded
 };
 
 }  // namespace twinlabel::ui
