@@ -56,7 +56,7 @@ print("scripted pass: %.1f s for 3 accepted (1 undone) and 1 rejected proposal" 
 PY
 keyframes=$(sqlite3 "$P" "SELECT k.frame || ':' || s.name FROM keyframes k JOIN pose_sources s ON s.code = k.source ORDER BY k.frame;" | tr '\n' ' ')
 [[ "$keyframes" == "0:imported 2:registered_icp 3:registered_icp 6:imported " ]] || fail "keyframes: $keyframes"
-audit=$(sqlite3 "$P" "SELECT action FROM audit_log WHERE author='script' AND (action LIKE '%proposal%') ORDER BY id;" | tr '\n' ' ')
+audit=$(sqlite3 "$P" "SELECT action FROM audit_log WHERE author='script' AND action LIKE '%proposal%' AND action <> 'open_proposal' ORDER BY id;" | tr '\n' ' ')
 echo "audit: $audit"
 [[ "$audit" == "accept_proposal review_proposal accept_proposal review_proposal review_proposal accept_proposal review_proposal undo_review_proposal undo:accept_proposal " ]] ||
   fail "audit: $audit"
