@@ -142,7 +142,8 @@ Status ProjectStore::RecordEvent(const std::string& action, const std::string& t
   if (Status s = CheckWritable(what); !s.ok()) return s;
   return Guarded(what, [&]() -> Status {
     sqlite::Transaction transaction(db_, &depth_);
-    Audit(action, target, "null", detail_json);
+    // An event changes no document state: before "{}", unlike the "null" of an insert or a removal.
+    Audit(action, target, "{}", detail_json);
     transaction.Commit();
     return Status::Ok();
   });

@@ -381,7 +381,7 @@ void Session::BeginPoseEdit() {
   edit_before_ = pose_;
   // The first pose edit on a frame that is not a keyframe opens the work on it (labelling/keyframe_timing.h).
   if (!keyframes_.count(frame_) && opened_frames_.insert({sequence_.id, frame_}).second && !store_->read_only())
-    (void)store_->RecordEvent(kOpenFrameAction, FrameTarget(sequence_.id, frame_));
+    (void)store_->RecordEvent(kOpenFrameAction, FrameTarget(sequence_.id, frame_), "{}");
 }
 
 void Session::UpdatePoseEdit(const Rigid3& cam_from_twin) {
