@@ -17,7 +17,8 @@ bool FeatureTrackerOptions::Check() const {
          min_intensity < 255 && replenish_fraction >= 0 && replenish_fraction <= 1 && min_distance_px > 0 &&
          quality_level > 0 && block_size >= 3 && klt_window_px >= 5 && klt_levels >= 0 && fb_threshold_px > 0 &&
          klt_iterations >= 1 && klt_epsilon_px > 0 && klt_fast_levels >= -1 && klt_fast_min_fraction >= 0 &&
-         klt_fast_min_fraction <= 1 && template_rescue_below >= 0 && template_rescue_below <= 1 && min_contrast >= 0 && good_contrast > 0 && refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 &&
+         klt_fast_min_fraction <= 1 && template_rescue_below >= 0 && template_rescue_below <= 1 && min_contrast >= 0 &&
+         good_contrast > 0 && refresh_every >= 1 && max_jump_mm > 0 && orb_features > 0 &&
          match_ratio > 0 && match_ratio <= 1 && relocalise_radius_px > 0 && promote_age >= 0 &&
          anchor_refresh_every >= 0 && good_inliers > 0 && good_reprojection_px > 0 && good_visible_fraction > 0 &&
          pnp.Check() && refine.Check() && view.Check();

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
-#include <deque>
 #include <cstdio>
+#include <deque>
 #include <map>
 #include <set>
 #include <memory>
@@ -108,7 +108,8 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 && track_across_gap_frames >= 0 && loop_closure_every >= 0 &&
+         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 &&
+         track_across_gap_frames >= 0 && loop_closure_every >= 0 &&
          loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 &&
          content.Check() && database.Check() && overlay.Check();
 }
@@ -322,8 +323,8 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
     if (Log().should_log(spdlog::level::trace)) {
       // One line per frame and direction (TWINLABEL_LOG=trace): what a loss on a real recording was made of.
       if (pose.ok())
-        Log().trace("track {} frame {}: {} conf {:.3f} inliers {}/{} median {:.2f} px pose {}", step > 0 ? "fwd" : "bwd",
-                    i, accepted ? (pose->quality.relocalised ? "reacquired" : "tracked") : "rejected",
+        Log().trace("track {} frame {}: {} conf {:.3f} inliers {}/{} median {:.2f} px pose {}",
+                    step > 0 ? "fwd" : "bwd", i, accepted ? (pose->quality.relocalised ? "reacquired" : "tracked") : "rejected",
                     pose->quality.confidence, pose->quality.inliers, pose->quality.features,
                     pose->quality.median_reprojection_px, PoseText(pose->cam_from_twin));
       else

@@ -154,7 +154,8 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
     // pass evict exactly the forward pass's views ahead of it.)
     auto farthest = views_.end();
     for (auto it = views_.begin(); it != views_.end(); ++it)
-      if (!it->keyframe && (farthest == views_.end() || std::llabs(it->frame - frame) > std::llabs(farthest->frame - frame)))
+      if (!it->keyframe &&
+          (farthest == views_.end() || std::llabs(it->frame - frame) > std::llabs(farthest->frame - frame)))
         farthest = it;
     if (farthest == views_.end()) return false;  // only keyframe views: keep them
     views_.erase(farthest);

@@ -1,8 +1,8 @@
 // Tracking through changes of the whole image that KLT (no gain model) cannot follow: features KLT drops are found
-// again by their gain/bias-compensated templates, an exposure step leaves the measured contrast alone, a haze lowers the measured texture contrast until
-// the tracker declares the frame too hazy (a gap, not a drifting pose), a loss followed by a re-acquisition is
-// tracked back from the re-acquired frame, a short black insert is crossed by the tracker itself, and fusion spreads
-// an arrival residual only since the last restart.
+// again by their gain/bias-compensated templates, an exposure step leaves the measured texture contrast alone, a
+// thickening haze lowers it until the tracker declares the frame too hazy (a gap, not a drifting pose), a loss
+// followed by a re-acquisition is tracked back from the re-acquired frame, a short black insert is crossed by the
+// tracker itself, and fusion spreads an arrival residual only since the last restart.
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
