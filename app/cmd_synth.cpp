@@ -39,6 +39,7 @@ struct SynthArgs {
   std::string degrade;
   bool observed_contours = false;
   double contour_noise = 0.0;
+  double contour_hidden = 0.0;
   bool json = false;
 };
 
@@ -159,6 +160,9 @@ void SetupSynth(CLI::App& command, Runner& run) {
   command.add_option("--contour-noise", args->contour_noise,
                      "Gaussian noise (px, per point) added to the observed contours")
       ->check(CLI::Range(0.0, 100.0));
+  command.add_option("--contour-hidden", args->contour_hidden,
+                     "share of each observed contour left out: the rest is stored as one open polyline (0-0.9)")
+      ->check(CLI::Range(0.0, 0.9));
   command.add_flag("--json", args->json, "print a JSON summary on stdout");
   run = [args]() {
     if (args->observed_contours && args->keyframe_every <= 0) {
@@ -227,6 +231,7 @@ void SetupSynth(CLI::App& command, Runner& run) {
       int64_t keyframes = 0;
       SyntheticContourOptions contour_options;
       contour_options.noise_px = args->contour_noise;
+      contour_options.hidden_fraction = args->contour_hidden;
       contour_options.seed = args->seed;
       SyntheticContourResult contours;
       StatusOr<std::string> project = WriteProject(*result, scene, args->keyframe_every,
@@ -238,6 +243,7 @@ void SetupSynth(CLI::App& command, Runner& run) {
       if (args->observed_contours) {
         doc["observed_contours"] = contours.stored;
         doc["contour_noise_px"] = args->contour_noise;
+        doc["contour_hidden_fraction"] = args->contour_hidden;
       }
     }
     if (args->json) PrintJson(doc); else PrintHuman(doc);

@@ -1,6 +1,7 @@
 #include "labelling/synthetic_contours.h"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "labelling/sequence_context.h"
@@ -48,6 +49,16 @@ StatusOr<SyntheticContourResult> StoreSyntheticContours(ProjectStore& store, con
           for (const Eigen::Vector2d& p : line.points)
             if (c.points_px.empty() || (p - c.points_px.back()).norm() >= options.spacing_px) c.points_px.push_back(p);
           if (c.points_px.size() < 3) continue;
+          if (options.hidden_fraction > 0) {
+            // One visible arc of the outline, from a random start: an open polyline.
+            const size_t n = c.points_px.size();
+            const size_t keep = std::max<size_t>(2, static_cast<size_t>(std::lround((1.0 - options.hidden_fraction) * n)));
+            const size_t start = std::uniform_int_distribution<size_t>(0, n - 1)(rng);
+            std::vector<Eigen::Vector2d> arc;
+            for (size_t k = 0; k < keep; ++k) arc.push_back(c.points_px[(start + k) % n]);
+            c.points_px = std::move(arc);
+            c.closed = false;
+          }
           if (options.noise_px > 0)
             for (Eigen::Vector2d& p : c.points_px) {
               p += options.noise_px * Eigen::Vector2d(noise(rng), noise(rng));

@@ -1,7 +1,8 @@
 #pragma once
 // Observed contours for synthetic scenes with exact ground truth (`twinlabel synth --observed-contours`): the
 // outline of chosen structures projected at the true pose of chosen frames (tracking/contour_metrics.h, rendered
-// finer than the metric renders it), optionally perturbed by pixel noise, stored as an expert's contours would be.
+// finer than the metric renders it), optionally perturbed by pixel noise or partly hidden, stored as an expert's
+// contours would be.
 #include <cstdint>
 #include <map>
 #include <string>
@@ -22,7 +23,13 @@ struct SyntheticContourOptions {
   int supersample = 8;
   // Points are kept about this far apart along the outline (px), as a person clicking a polygon would.
   double spacing_px = 3.0;
-  bool Check() const { return noise_px >= 0 && supersample >= 1 && supersample <= 16 && spacing_px > 0; }
+  // Share of each outline left out (0 = whole, closed contours): the rest is stored as one open polyline from a
+  // random start, as an expert marks only the part of a margin that is visible (the rest behind fat, an instrument).
+  double hidden_fraction = 0.0;
+  bool Check() const {
+    return noise_px >= 0 && supersample >= 1 && supersample <= 16 && spacing_px > 0 && hidden_fraction >= 0 &&
+           hidden_fraction <= 0.9;
+  }
 };
 
 struct SyntheticContourResult {

@@ -166,5 +166,40 @@ TEST_F(EvaluationTest, NoisyContoursCostAboutTheNoise) {
   EXPECT_FALSE(EvaluateProject(*project_->store, bad).ok());
 }
 
+TEST_F(EvaluationTest, PartlyHiddenContoursAreOpenArcsOnTheTrueOutline) {
+  std::map<int64_t, Rigid3> truth = {{0, project_->gt.frames[0].cam_from_twin}};
+  SyntheticContourOptions whole, hidden;
+  whole.structures = hidden.structures = {"parenchyma"};
+  hidden.hidden_fraction = 0.4;
+  hidden.seed = 9;
+  auto before = project_->store->ListObservedContours(project_->sequence.id);
+  ASSERT_TRUE(before.ok());
+  std::set<int64_t> old_ids;
+  for (const ObservedContour& c : *before) old_ids.insert(c.id);
+  ASSERT_TRUE(StoreSyntheticContours(*project_->store, project_->sequence, truth, whole).ok());
+  ASSERT_TRUE(StoreSyntheticContours(*project_->store, project_->sequence, truth, hidden).ok());
+  auto after = project_->store->ListObservedContours(project_->sequence.id);
+  ASSERT_TRUE(after.ok());
+  std::vector<ObservedContour> added;
+  for (const ObservedContour& c : *after)
+    if (!old_ids.count(c.id)) added.push_back(c);
+  ASSERT_EQ(added.size(), 2u);
+  const ObservedContour& full = added[0].closed ? added[0] : added[1];
+  const ObservedContour& arc = added[0].closed ? added[1] : added[0];
+  EXPECT_TRUE(full.closed);
+  EXPECT_FALSE(arc.closed);
+  EXPECT_NEAR(static_cast<double>(arc.points_px.size()), 0.6 * full.points_px.size(), 2.0);
+  // The visible arc lies on the true outline: at the truth its (one-sided) error is that of the whole contour.
+  auto ctx = LoadSequenceContext(*project_->store, project_->sequence, false);
+  ASSERT_TRUE(ctx.ok());
+  auto e = ContourAlignmentError(ctx->camera, ctx->twin, "parenchyma", truth[0], arc.points_px, false);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  EXPECT_LT(e->mean_px, 0.5);
+  for (const ObservedContour& c : added) ASSERT_TRUE(project_->store->DeleteObservedContour(c.id).ok());
+  SyntheticContourOptions too_much;
+  too_much.hidden_fraction = 0.95;
+  EXPECT_FALSE(StoreSyntheticContours(*project_->store, project_->sequence, truth, too_much).ok());
+}
+
 }  // namespace
 }  // namespace twinlabel
