@@ -52,7 +52,8 @@ StatusOr<SyntheticContourResult> StoreSyntheticContours(ProjectStore& store, con
           if (options.hidden_fraction > 0) {
             // One visible arc of the outline, from a random start: an open polyline.
             const size_t n = c.points_px.size();
-            const size_t keep = std::max<size_t>(2, static_cast<size_t>(std::lround((1.0 - options.hidden_fraction) * n)));
+            const size_t keep =
+                std::max<size_t>(2, static_cast<size_t>(std::lround((1.0 - options.hidden_fraction) * n)));
             const size_t start = std::uniform_int_distribution<size_t>(0, n - 1)(rng);
             std::vector<Eigen::Vector2d> arc;
             for (size_t k = 0; k < keep; ++k) arc.push_back(c.points_px[(start + k) % n]);
