@@ -91,7 +91,9 @@ TEST(ProposeCli, ProposesPendingKeyframesThatBecomeKeyframesOnlyWhenAccepted) {
     EXPECT_EQ((*rejected)->state, twinlabel::ProposalState::kRejected);
     EXPECT_EQ((*rejected)->note, "wrong");
     bool audited = false;
-    for (const auto& e : *(*store)->ReadAudit()) audited |= e.action == "accept_proposal";
+    const auto audit = (*store)->ReadAudit();  // kept alive: the loop must not run over a destroyed temporary
+    ASSERT_TRUE(audit.ok());
+    for (const auto& e : *audit) audited |= e.action == "accept_proposal";
     EXPECT_TRUE(audited);
   }
   // The batch acceptance takes only pending proposals of the grade asked for.
