@@ -10,6 +10,7 @@
 // Usage: bench_reacquisition [--frames N (3000)] [--size WxH (640x512)] [--seed S (1)] [--out DIR] [--threads T (2)]
 //        [--reference 0|1 (1: also run the earlier behaviour)] [--per-frame FILE (CSV: each frame's truth, source
 //        and vertex error with re-acquisition)] [--min-contrast C (the tracker's, default 0.12)]
+//        [--backfill-min-contrast C (the back-fill's, default 0.07)] [--max-backfill N (frames, default 120)]
 //        bench_reacquisition --scene DIR   (a folder written by `twinlabel synth --preset degraded`: no rendering)
 #include <algorithm>
 #include <chrono>
@@ -104,7 +105,8 @@ int main(int argc, char** argv) {
   std::string out = (fs::temp_directory_path() / "twinlabel_bench_reacquisition").string();
   std::string scene_dir, per_frame_path;
   bool reference = true;
-  double min_contrast = -1;
+  double min_contrast = -1, backfill_min_contrast = -1;
+  int max_backfill = -1;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) std::sscanf(argv[i + 1], "%dx%d", &width, &height);
@@ -115,6 +117,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--per-frame")) per_frame_path = argv[i + 1];
     else if (!std::strcmp(argv[i], "--reference")) reference = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--min-contrast")) min_contrast = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--backfill-min-contrast")) backfill_min_contrast = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--max-backfill")) max_backfill = std::atoi(argv[i + 1]);
   }
   tl::SynthWriteResult written;
   const tl::SynthWriteResult* files = &written;
@@ -183,6 +187,8 @@ int main(int argc, char** argv) {
     track.threads = threads;
     track.propagation.reacquire = run == 1;
     if (min_contrast >= 0) track.propagation.tracker.min_contrast = min_contrast;
+    if (backfill_min_contrast >= 0) track.propagation.backfill_min_contrast = backfill_min_contrast;
+    if (max_backfill >= 0) track.propagation.max_backfill_frames = max_backfill;
     if (run == 0) track.max_interpolation_s = -1, track.propagation.fusion.max_interpolated_frames = -1;
     const auto t1 = std::chrono::steady_clock::now();
     auto result = tl::RunTrackJob(**store, track);

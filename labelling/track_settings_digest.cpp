@@ -8,7 +8,7 @@ namespace {
 // Adding a field to one of these structs changes its size on the project's platform (x86-64 Linux, GCC): the
 // static_asserts stop the build here until the field is written below (or listed in kExcluded), and the size
 // is updated. The digest test checks each listed field by changing it.
-static_assert(sizeof(PropagationOptions) == 832, "PropagationOptions changed: update TrackSettingsFields");
+static_assert(sizeof(PropagationOptions) == 840, "PropagationOptions changed: update TrackSettingsFields");
 static_assert(sizeof(FeatureTrackerOptions) == 328, "FeatureTrackerOptions changed: update TrackSettingsFields");
 static_assert(sizeof(FusionOptions) == 88, "FusionOptions changed: update TrackSettingsFields");
 static_assert(sizeof(PnpOptions) == 40, "PnpOptions changed: update TrackSettingsFields");
@@ -178,6 +178,7 @@ std::vector<std::pair<std::string, std::string>> TrackSettingsFields(const Propa
   f.Add("reacquire", o.reacquire);
   f.Add("max_reacquire_stride", o.max_reacquire_stride);
   f.Add("max_backfill_frames", o.max_backfill_frames);
+  f.Add("backfill_min_contrast", o.backfill_min_contrast);
   f.Add("track_across_gap_frames", o.track_across_gap_frames);
   f.Add("loop_closure_every", o.loop_closure_every);
   f.Add("loop_closure_min_mm", o.loop_closure_min_mm);

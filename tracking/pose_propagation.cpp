@@ -108,7 +108,7 @@ PropagationOptions WithTwinPivot(PropagationOptions options, const PatientTwin& 
 
 bool PropagationOptions::Check() const {
   return tracker.Check() && fusion.Check() && min_confidence >= 0 && min_confidence <= 1 && max_lost_frames >= 0 &&
-         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 &&
+         max_cached_frames >= 1 && max_tracking_width >= 0 && max_reacquire_stride >= 1 && max_backfill_frames >= 0 && backfill_min_contrast >= 0 &&
          track_across_gap_frames >= 0 && loop_closure_every >= 0 &&
          loop_closure_min_mm >= 0 && loop_closure_max_mm > loop_closure_min_mm && loop_closure_sigmas >= 0 &&
          content.Check() && database.Check() && overlay.Check();
@@ -207,19 +207,39 @@ bool CloseLoop(FeatureTracker& tracker, const cv::Mat& image, TrackedPose& pose,
 }
 
 // Back-fill after a re-acquisition at `image` / `pose` (with its contrast as measured against the view): a fresh
-// tracker started there steps back through the lost frames (`lost`: index and tracking image, in stepping order,
-// all with content) from the nearest one, while each step reaches min_confidence. Returns the poses, nearest to the
-// re-acquisition first.
+// tracker started there steps back through the lost frames (`lost`: index and tracking image, in stepping order;
+// an empty image marks a frame without content) from the nearest one, while each step reaches min_confidence. A
+// run of frames without content (at most track_across_gap_frames: longer ones are never kept) is crossed as the
+// main tracker crosses it, by spanning the motion model over it. Returns the poses, nearest to the re-acquisition
+// first.
 std::vector<TrackedPose> BackFill(const cv::Mat& image, const TrackedPose& pose,
                                   const std::deque<std::pair<int64_t, cv::Mat>>& lost, const CameraModel& camera,
                                   const PatientTwin& twin, const cv::Mat& excluded, const PropagationOptions& options) {
   std::vector<TrackedPose> filled;
-  FeatureTracker back(camera, twin, options.tracker);
+  FeatureTrackerOptions back_options = options.tracker;
+  back_options.min_contrast = options.backfill_min_contrast;
+  FeatureTracker back(camera, twin, back_options);
   if (!excluded.empty()) back.SetExcluded(excluded);
   if (!back.Start(image, pose.cam_from_twin, pose.quality.contrast).ok()) return filled;
+  int gap = 0;  // frames without content stepped over since the last image
   for (auto it = lost.rbegin(); it != lost.rend(); ++it) {
+    if (it->second.empty()) {
+      ++gap;
+      continue;
+    }
+    if (gap > 0) back.SkipFrames(gap);
+    gap = 0;
     StatusOr<TrackedPose> step = back.Step(it->second, it->first);
-    if (!step.ok() || step->quality.confidence < options.min_confidence) break;
+    // The confidence falls with the contrast below good_contrast; a back-fill step is judged by the track's own
+    // health (the confidence before that scaling) down to backfill_min_contrast, and keeps its lower confidence.
+    const double contrast_scale =
+        step.ok() ? std::clamp(step->quality.contrast / options.tracker.good_contrast, 0.0, 1.0) : 0.0;
+    if (!step.ok() || contrast_scale <= 0 || step->quality.confidence / contrast_scale < options.min_confidence) {
+      if (Log().should_log(spdlog::level::trace))
+        Log().trace("back-fill ends at frame {}: {}", it->first,
+                    step.ok() ? "confidence " + std::to_string(step->quality.confidence) : step.status().message());
+      break;
+    }
     filled.push_back(*step);
   }
   return filled;
@@ -270,7 +290,8 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
   int content_run = 0;  // of which with content
   int since_closure = 0;  // tracked frames since the last loop-closure attempt
   int64_t last_restart = start;  // the start, or the last frame the tracker restarted at (re-acquisition, closure)
-  std::deque<std::pair<int64_t, cv::Mat>> lost_images;  // the current loss's frames with content, for back-fill
+  std::deque<std::pair<int64_t, cv::Mat>> lost_images;  // the current loss's frames (empty: no content), for back-fill
+  int no_content_run = 0;  // consecutive frames without content in the current loss
   int64_t done = 0;
   for (int64_t i = start + step;; i += step) {
     if (hooks.cancel && hooks.cancel->load()) {
@@ -363,6 +384,7 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
       tracking = true;
       lost_run = 0;
       content_run = 0;
+      no_content_run = 0;
       lost_images.clear();
       if (memory && !pose->quality.relocalised && memory->database().WantsView(i, pose->quality.confidence))
         memory->database().AddView(tracked_image, pose->cam_from_twin, i, /*keyframe=*/false, excluded,
@@ -371,11 +393,19 @@ PropagationResult Propagate(const FrameSource& frames, int64_t start, int64_t en
       ++result.lost_frames;
       ++lost_run;
       if (has_content) ++content_run;
-      // Back-fill cannot cross a frame without content: only the frames after the last one are kept.
-      if (!has_content) lost_images.clear();
-      else if (memory && options.max_backfill_frames > 0) {
-        lost_images.emplace_back(i, tracked_image.clone());  // the source may reuse its buffer
+      // Back-fill crosses a short insert without content (kept as empty images) as the tracker does, never a
+      // longer one: only the frames after it are kept.
+      if (memory && options.max_backfill_frames > 0) {
+        if (has_content) {
+          no_content_run = 0;
+          lost_images.emplace_back(i, tracked_image.clone());  // the source may reuse its buffer
+        } else if (++no_content_run > options.track_across_gap_frames) {
+          lost_images.clear();
+        } else {
+          lost_images.emplace_back(i, cv::Mat());
+        }
         if (static_cast<int>(lost_images.size()) > options.max_backfill_frames) lost_images.pop_front();
+        while (!lost_images.empty() && lost_images.front().second.empty()) lost_images.pop_front();
       }
       tracking = false;
       result.lost.push_back({i, has_content ? GapReason::kNotFound : GapReason::kNoContent});

@@ -42,9 +42,14 @@ struct PropagationOptions {
   // stays lost; the other direction of an interval usually covers it.
   int max_reacquire_stride = 4;
   // Back-fill: after a re-acquisition, a second tracker starts at the re-acquired frame and tracks back over the
-  // frames with content lost just before it (at most this many, never across a frame without content), so the
-  // frames after an interruption are tracked from the side where the twin was found again. 0: off.
+  // frames lost just before it (at most this many; a short insert without content, up to track_across_gap_frames,
+  // is crossed as the tracker crosses it, a longer one ends it), so the frames after an interruption are tracked
+  // from the side where the twin was found again. 0: off.
   int max_backfill_frames = 120;
+  // The texture contrast below which a back-fill step is a loss (FeatureTrackerOptions::min_contrast for the
+  // tracking passes). A back-filled pose ends the chain: it seeds no view and no later step, so a drift in haze
+  // stays on the frames it is measured on instead of spreading downstream.
+  double backfill_min_contrast = 0.07;
   // After at most this many frames without content (a black or blank insert) that interrupted a good track, the
   // tracker first follows its features across the gap from the last image (the motion model spanning the gap)
   // before searching: the camera seldom moves far in a fraction of a second. 0: always search.

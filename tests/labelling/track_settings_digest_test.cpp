@@ -84,6 +84,7 @@ const std::map<std::string, Mutator>& Mutators() {
       {"reacquire", [](PropagationOptions& o) { o.reacquire = !o.reacquire; }},
       {"max_reacquire_stride", [](PropagationOptions& o) { o.max_reacquire_stride += 1; }},
       {"max_backfill_frames", [](PropagationOptions& o) { o.max_backfill_frames += 1; }},
+      {"backfill_min_contrast", [](PropagationOptions& o) { o.backfill_min_contrast += 0.01; }},
       {"track_across_gap_frames", [](PropagationOptions& o) { o.track_across_gap_frames += 1; }},
       {"mask_static_overlay", [](PropagationOptions& o) { o.mask_static_overlay = !o.mask_static_overlay; }},
       {"loop_closure_every", [](PropagationOptions& o) { o.loop_closure_every += 1; }},

@@ -208,6 +208,60 @@ TEST(DegradedTracking, AShortBlackInsertIsCrossedByTheTrackerNotBySearching) {
   for (int64_t i = 42; i < 70; ++i) EXPECT_EQ(posed.count(i), 1u) << "frame " << i << " not posed";
 }
 
+TEST(DegradedTracking, BackFillCrossesAShortBlackInsertIntoHazeTheTrackerGaveUpOn) {
+  // Frames 20-39 seen through a thick haze (the forward track stops there: too hazy), 40-51 black (scope out),
+  // clear from 52: the twin is found again at 52, and the back-fill tracks back across the black insert into the
+  // haze, down to its own lower contrast limit, with a confidence that says it was hazy.
+  const TrackingScene scene = Scene(80);
+  std::vector<cv::Mat> frames = scene.frames;
+  for (size_t i = 20; i < 40; ++i) {
+    // Smoke is not a uniform grey: a veil brighter on one side keeps the frame from looking blank.
+    cv::Mat veil(frames[i].size(), CV_8U);
+    for (int x = 0; x < veil.cols; ++x) veil.col(x).setTo(150 + 90 * x / veil.cols);
+    cv::addWeighted(scene.frames[i], 0.14, veil, 0.86, 0.0, frames[i]);
+    frames[i] = Hazed(frames[i], 0.0, i);  // sensor noise
+  }
+  for (size_t i = 40; i < 52; ++i) frames[i] = cv::Mat::zeros(frames[i].size(), CV_8U);
+  const FrameSource source = [&frames](int64_t index) -> StatusOr<cv::Mat> {
+    if (index < 0 || index >= static_cast<int64_t>(frames.size())) return Status::Error("frame out of range");
+    return frames[static_cast<size_t>(index)];
+  };
+  PropagationOptions o;
+  o.loop_closure_every = 0;
+  auto run = [&](double backfill_min_contrast, int across) {
+    PropagationOptions with = o;
+    with.backfill_min_contrast = backfill_min_contrast;
+    with.track_across_gap_frames = across;
+    return Propagate(source, 0, 79, scene.gt[0], scene.camera, scene.twin, with);
+  };
+  auto hazy_posed = [](const PropagationResult& r) {
+    int n = 0;
+    for (const TrackedPose& p : r.poses) n += p.index >= 20 && p.index < 40;
+    return n;
+  };
+  const PropagationResult filled = run(o.backfill_min_contrast, o.track_across_gap_frames);
+  const PropagationResult strict = run(o.tracker.min_contrast, o.track_across_gap_frames);
+  const PropagationResult no_crossing = run(o.backfill_min_contrast, 0);
+  ASSERT_TRUE(filled.completed && strict.completed && no_crossing.completed);
+  ASSERT_GE(filled.reacquisitions, 1);
+  std::printf("[ figures  ] hazy frames posed: %d of 20 (back-fill to contrast %.2f), %d (to %.2f), %d (no crossing); "
+              "back-filled %d\n", hazy_posed(filled), o.backfill_min_contrast, hazy_posed(strict),
+              o.tracker.min_contrast, hazy_posed(no_crossing), filled.backfilled);
+  EXPECT_GE(hazy_posed(filled), 15);
+  EXPECT_EQ(hazy_posed(strict), 0);
+  EXPECT_EQ(hazy_posed(no_crossing), 0);
+  double clear_confidence = 1, hazy_confidence = 0;
+  for (const TrackedPose& p : filled.poses) {
+    EXPECT_FALSE(p.index >= 40 && p.index < 52) << "black frame " << p.index << " posed";
+    EXPECT_LT(VertexError(scene.twin, p.cam_from_twin, scene.gt[static_cast<size_t>(p.index)])[0], 1.5)
+        << "frame " << p.index;
+    if (p.index >= 20 && p.index < 40) hazy_confidence = std::max(hazy_confidence, p.quality.confidence);
+    if (p.index < 20) clear_confidence = std::min(clear_confidence, p.quality.confidence);
+  }
+  EXPECT_LT(hazy_confidence, 0.5) << "a pose through thick haze must not look as sure as a clear one";
+  EXPECT_GT(clear_confidence, hazy_confidence);
+}
+
 TEST(TrackFusion, AnArrivalResidualIsSpreadOnlySinceTheTracksLastRestart) {
   // A forward track exact up to frame 59, re-acquired at 60 with a 3 mm error it keeps to the far keyframe.
   const Rigid3 truth(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 200));
