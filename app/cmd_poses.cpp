@@ -2,7 +2,8 @@
 
 #include "app/command.h"
 #include "labelling/pose_exchange.h"
-#include "labelling/track_merge.h"
+#include "app/learned_model_identity.h"
+#include "labelling/shard_merge.h"
 
 namespace twinlabel::app {
 namespace {
@@ -45,23 +46,38 @@ int RunExport(const ExportOptions& o) {
 struct MergeOptions {
   std::string project;
   std::vector<std::string> files;
+  std::string model;  // learned shards must come from this model (and card) when given
+  std::string card;
   bool json = false;
 };
 
 int RunMerge(const MergeOptions& o) {
+  ShardMergeOptions options;
+  if (!o.model.empty()) {
+    StatusOr<LearnedModelIdentity> model = IdentifyLearnedModel(o.model, o.card);
+    if (!model.ok()) return Fail(model.status());
+    options.learned_model_digest = model->digest;
+  }
   StatusOr<std::unique_ptr<ProjectStore>> store = ProjectStore::Open(o.project, OpenMode::kReadWrite);
   if (!store.ok()) return Fail(store.status());
-  StatusOr<TrackMergeResult> result = MergeTrackShards(**store, o.files);
+  StatusOr<ShardMergeResult> result = MergeShardFiles(**store, o.files, options);
   if (!result.ok()) return Fail(result.status());
   nlohmann::json files = nlohmann::json::array();
-  for (const TrackMergeFileReport& f : result->files) {
-    files.push_back({{"file", f.path},
-                     {"sequence", f.sequence},
-                     {"shard", std::to_string(f.shard_index + 1) + "/" + std::to_string(f.shard_count)},
-                     {"tasks", f.tasks},
-                     {"tasks_written", f.tasks_written},
-                     {"tasks_up_to_date", f.tasks_up_to_date},
-                     {"frames", f.frames}});
+  for (const ShardMergeFileReport& f : result->files) {
+    nlohmann::json j = {{"file", f.path},
+                        {"kind", f.kind},
+                        {"sequence", f.sequence},
+                        {"shard", std::to_string(f.shard_index + 1) + "/" + std::to_string(f.shard_count)},
+                        {"frames", f.frames},
+                        {"frames_written", f.frames_written}};
+    if (f.kind == "track") {
+      j["tasks"] = f.tasks;
+      j["tasks_written"] = f.tasks_written;
+      j["tasks_up_to_date"] = f.tasks_up_to_date;
+    } else {
+      j["model_digest"] = f.model_digest;
+    }
+    files.push_back(std::move(j));
   }
   const double seconds = result->read_seconds + result->write_seconds;
   nlohmann::json doc = {{"project", o.project},
@@ -69,6 +85,7 @@ int RunMerge(const MergeOptions& o) {
                         {"tasks_written", result->tasks_written},
                         {"tasks_up_to_date", result->tasks_up_to_date},
                         {"tasks_missing", result->tasks_missing},
+                        {"learned_shards_missing", result->learned_shards_missing},
                         {"frames_read", result->frames_read},
                         {"frames_written", result->frames_written},
                         {"read_seconds", result->read_seconds},
@@ -77,6 +94,9 @@ int RunMerge(const MergeOptions& o) {
   if (result->tasks_missing > 0)
     std::cerr << "twinlabel: " << result->tasks_missing
               << " task(s) of the plan are still not tracked (shards not given, or failed)" << std::endl;
+  if (result->learned_shards_missing > 0)
+    std::cerr << "twinlabel: " << result->learned_shards_missing
+              << " shard(s) of a register learned run were not given" << std::endl;
   if (o.json) {
     doc["file_list"] = files;
     PrintJson(doc);
@@ -100,9 +120,17 @@ void SetupPoses(CLI::App& command, Runner& run) {
   out->add_flag("--json", o->json, "print one JSON document on stdout");
   auto m = std::make_shared<MergeOptions>();
   CLI::App* merge = command.add_subcommand(
-      "merge", "Import the shard files of `track --out-poses` into the project, in one transaction");
+      "merge",
+      "Import the shard files of `track --out-poses` and `register learned --out-poses` into the project, in one "
+      "transaction");
   merge->add_option("PROJECT", m->project, "project file (*.twinlabel)")->required();
-  merge->add_option("FILES", m->files, "shard files (pose-track JSON written by track --out-poses)")->required();
+  merge->add_option("FILES", m->files,
+                    "shard files (pose-track JSON written by track or register learned --out-poses), written in "
+                    "this order")
+      ->required();
+  merge->add_option("--model", m->model,
+                    "learned shards must have been made with this ONNX model (and its card) or are refused");
+  merge->add_option("--card", m->card, "with --model: its card (default <model>.card.json)");
   merge->add_flag("--json", m->json, "print one JSON document on stdout");
   run = [o, m, merge] { return merge->parsed() ? RunMerge(*m) : RunExport(*o); };
 }

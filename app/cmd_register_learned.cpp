@@ -1,21 +1,26 @@
+#include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "app/command.h"
+#include "app/learned_model_identity.h"
 #include "app/register_io.h"
 #include "app/register_learned.h"
 #include "assets/bop_format.h"
+#include "labelling/learned_shard.h"
 #include "labelling/project_store.h"
 #include "labelling/sequence_context.h"
 #include "tracking/contour_metrics.h"
 #include "tracking/pose_network_batch.h"
+#include "tracking/track_plan.h"
 
 namespace twinlabel::app {
 namespace {
 
 struct LearnedArgs {
-  std::string project, model, card, sequence, frames, bop_csv;
+  std::string project, model, card, sequence, frames, bop_csv, shard, out_poses;
   int64_t stride = 1;
   bool write = false, json = false, assume_prototype_frame = false;
 };
@@ -55,8 +60,65 @@ StatusOr<std::map<int64_t, PoseLabel>> ReadLabels(ProjectStore& store, int64_t s
   return labels;
 }
 
+// The pose a prediction is stored as, by --write and in a shard file alike (so a merge stores the same row).
+FramePose StoredPose(const LearnedFrameResult& r) {
+  FramePose fp;
+  fp.frame = r.frame;
+  fp.cam_from_twin = r.cam_from_twin;
+  fp.source = PoseSource::kRegisteredLearned;
+  return fp;
+}
+
+// Writes this run's predictions as a shard file (labelling/learned_shard.h) for `poses merge`.
+Status WriteShardFile(const ProjectStore& store, const SequenceRecord& sequence, const LearnedModelIdentity& model,
+                      int shard_index, int shard_count, int64_t run_frames, const LearnedBatchResult& batch,
+                      const std::string& path) {
+  StatusOr<TrackShardIdentity> identity = ShardIdentityOf(store, sequence);
+  if (!identity.ok()) return identity.status();
+  StatusOr<std::string> inputs = LearnedInputsDigest(store, sequence);
+  if (!inputs.ok()) return inputs.status();
+  LearnedShard shard;
+  shard.identity = *identity;
+  shard.project_path = store.path();
+  shard.camera = SequenceCamera(sequence);
+  shard.fps = sequence.fps;
+  shard.frame_count = sequence.frame_count;
+  shard.model = model;
+  shard.inputs_digest = *inputs;
+  shard.shard_index = shard_index;
+  shard.shard_count = shard_count;
+  shard.run_frames = run_frames;
+  for (const LearnedFrameResult& r : batch.frames)
+    shard.poses.push_back({StoredPose(r), r.orthonormality_error, r.range.outside ? r.range.reasons
+                                                                                  : std::vector<std::string>()});
+  return WriteLearnedShard(path, shard);
+}
+
 int RunLearned(const LearnedArgs& a) {
   if (a.stride < 1) return Fail("--stride must be >= 1");
+  int shard_index = 0, shard_count = 1;
+  if (!a.shard.empty()) {
+    StatusOr<std::pair<int, int>> shard = ParseShard(a.shard);
+    if (!shard.ok()) {
+      std::cerr << "twinlabel: " << shard.status().message() << std::endl;
+      return kExitUsage;
+    }
+    shard_index = shard->first;
+    shard_count = shard->second;
+  }
+  const bool to_file = !a.out_poses.empty();
+  if (to_file && a.write) {
+    std::cerr << "twinlabel: --out-poses writes the predictions to its own file (merge it with `twinlabel poses "
+                 "merge`); it does not take --write"
+              << std::endl;
+    return kExitUsage;
+  }
+  std::optional<LearnedModelIdentity> model_identity;
+  if (to_file) {
+    StatusOr<LearnedModelIdentity> id = IdentifyLearnedModel(a.model, a.card);
+    if (!id.ok()) return Fail(id.status());
+    model_identity = *id;
+  }
   auto network = PoseNetwork::Load(a.model, a.card);
   if (!network.ok()) return Fail(network.status());
   auto store = ProjectStore::Open(a.project, a.write ? OpenMode::kReadWrite : OpenMode::kReadOnly);
@@ -65,8 +127,10 @@ int RunLearned(const LearnedArgs& a) {
   if (!sequence.ok()) return Fail(sequence.status());
   auto ctx = LoadSequenceContext(**store, *sequence, true);
   if (!ctx.ok()) return Fail(ctx.status());
-  auto frames = ParseFrames(a.frames, sequence->frame_count, a.stride);
-  if (!frames.ok()) return Fail(frames.status());
+  auto run_frames = ParseFrames(a.frames, sequence->frame_count, a.stride);
+  if (!run_frames.ok()) return Fail(run_frames.status());
+  // A shard predicts its contiguous part of the run's frames; the parts in order are the whole run.
+  const std::vector<int64_t> frames = LearnedShardFrames(*run_frames, shard_index, shard_count);
   auto labels = ReadLabels(**store, sequence->id);
   if (!labels.ok()) return Fail(labels.status());
   // A prototype-frame network gives cam_from_prototype; without the twin's prototype_from_twin the poses would be
@@ -80,7 +144,7 @@ int RunLearned(const LearnedArgs& a) {
       return Fail(registered.message() +
                   "; or pass --assume-prototype-frame if the twin's meshes already are in the prototype's frame");
   }
-  auto batch = RunPoseNetworkBatch(*network, *ctx->video, ctx->camera, ctx->twin, *frames, *labels);
+  auto batch = RunPoseNetworkBatch(*network, *ctx->video, ctx->camera, ctx->twin, frames, *labels);
   if (!batch.ok()) return Fail(batch.status().WithContext("sequence " + sequence->name));
 
   // The contour alignment error of each predicted pose against the frame's observed contours.
@@ -124,11 +188,7 @@ int RunLearned(const LearnedArgs& a) {
       j["contour_error"] = list;
     }
     out_frames.push_back(j);
-    FramePose fp;
-    fp.frame = r.frame;
-    fp.cam_from_twin = r.cam_from_twin;
-    fp.source = PoseSource::kRegisteredLearned;
-    poses.push_back(fp);
+    poses.push_back(StoredPose(r));
     // As `twinlabel export --format bop` names them: scene = sequence id, image = frame, object 1 = the twin.
     Bop19Result row;
     row.scene_id = static_cast<int>(sequence->id);
@@ -142,8 +202,14 @@ int RunLearned(const LearnedArgs& a) {
   if (!a.bop_csv.empty()) {
     if (Status s = WriteBop19Csv(a.bop_csv, bop_rows); !s.ok()) return Fail(s);
   }
-  if (a.write) {
+  if (a.write && !poses.empty()) {
     if (Status s = (*store)->WriteFramePoses(sequence->id, poses, "register_learned"); !s.ok()) return Fail(s);
+  }
+  if (to_file) {
+    if (Status s = WriteShardFile(**store, *sequence, *model_identity, shard_index, shard_count,
+                                  static_cast<int64_t>(run_frames->size()), *batch, a.out_poses);
+        !s.ok())
+      return Fail(s);
   }
   int64_t labelled = 0;
   const PoseError mean_error = batch->MeanError(&labelled);
@@ -156,6 +222,12 @@ int RunLearned(const LearnedArgs& a) {
                         {"mean_ms", batch->MeanMs()},
                         {"fps", batch->FramesPerSecond()}};
   if (!a.bop_csv.empty()) doc["bop_csv"] = a.bop_csv;
+  if (shard_count > 1 || !a.shard.empty())
+    doc["shard"] = std::to_string(shard_index + 1) + "/" + std::to_string(shard_count);
+  if (to_file) {
+    doc["out_poses"] = a.out_poses;
+    doc["model_digest"] = model_identity->digest;
+  }
   // Predictions beyond what the model was trained on: said on stderr too, so a wrong model is not trusted silently.
   const int64_t outside = batch->FramesOutsideTrainingRange();
   doc["training_range_known"] = network->card().distribution.has_value();
@@ -214,6 +286,11 @@ CLI::App* SetupRegisterLearned(CLI::App& register_command, std::function<int()>*
   sub->add_option("--frames", a->frames, "comma-separated frame numbers (default: every --stride-th frame)");
   sub->add_option("--stride", a->stride, "with no --frames: every N-th frame")->capture_default_str();
   sub->add_flag("--write", a->write, "store the poses as registered_learned frame poses");
+  sub->add_option("--shard", a->shard,
+                  "K/N: predict the K-th (1-based) of N contiguous parts of the frames (--frames or --stride)");
+  sub->add_option("--out-poses", a->out_poses,
+                  "write the predictions to this shard file (pose-track JSON) instead of the project, which is only "
+                  "read; merge the shards with `twinlabel poses merge`");
   sub->add_option("--bop-csv", a->bop_csv,
                   "also write the predictions as a BOP19 results CSV (scene_id = sequence id, im_id = frame, "
                   "obj_id 1, score 1, R row-major, t mm, time s)");

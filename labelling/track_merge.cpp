@@ -1,32 +1,9 @@
 #include "labelling/track_merge.h"
 
-#include <chrono>
 #include <map>
-#include <set>
-#include <sstream>
-
-#include "labelling/track_shard.h"
 
 namespace twinlabel {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-// The first "name=value" item where two settings digests differ, for the message.
-std::string FirstDifference(const std::string& a, const std::string& b) {
-  std::istringstream sa(a), sb(b);
-  std::string ia, ib;
-  while (true) {
-    const bool more_a = static_cast<bool>(std::getline(sa, ia, ';'));
-    const bool more_b = static_cast<bool>(std::getline(sb, ib, ';'));
-    if (!more_a && !more_b) return "";
-    if (!more_a) ia = "(absent)";
-    if (!more_b) ib = "(absent)";
-    if (ia != ib) return "file " + ia + ", now " + ib;
-  }
-}
 
 bool SamePose(const Rigid3& a, const Rigid3& b) {
   return a.rotation.coeffs() == b.rotation.coeffs() && a.translation == b.translation;
@@ -47,49 +24,79 @@ std::string KeyframeDifference(const std::vector<PlanKeyframe>& shard, const std
   return "";
 }
 
-struct CheckedShard {
-  std::string path;
-  TrackShard shard;
-  SequenceRecord sequence;
-};
+bool IsTrackedSource(PoseSource s) {
+  return s == PoseSource::kTrackedForward || s == PoseSource::kTrackedBackward || s == PoseSource::kFused ||
+         s == PoseSource::kInterpolated;
+}
 
-Status CheckShard(const ProjectStore& store, const TrackJobOptions& settings, CheckedShard& c) {
-  const TrackShard& s = c.shard;
-  const std::string file = "shard file " + c.path;
-  StatusOr<SequenceRecord> sequence = store.GetSequence(s.identity.sequence_id);
-  StatusOr<TrackShardIdentity> here =
-      sequence.ok() ? ShardIdentityOf(store, *sequence) : StatusOr<TrackShardIdentity>(sequence.status());
-  if (!here.ok() || *here != s.identity) {
-    return Status::Error(file + " was made from another project (" +
-                         (s.project_path.empty() ? std::string("") : s.project_path + ", ") + "sequence '" +
-                         s.identity.sequence_name + "' created " + s.identity.sequence_created_at + ") than " +
-                         store.path() + "; nothing was merged");
+// The project already holds what a part of a task would write: the same computed poses (bit for bit), gaps and
+// arrivals on [clear_first, clear_last].
+StatusOr<bool> StoredPartMatches(const ProjectStore& store, int64_t sequence_id, const TrackTaskOutput& o) {
+  StatusOr<std::vector<FramePose>> poses = store.ReadFramePoses(sequence_id, o.clear_first, o.clear_last);
+  if (!poses.ok()) return poses.status();
+  std::vector<FramePose> tracked;
+  for (const FramePose& p : *poses)
+    if (IsTrackedSource(p.source)) tracked.push_back(p);
+  if (tracked.size() != o.poses.size()) return false;
+  for (size_t i = 0; i < tracked.size(); ++i)
+    if (!SameStoredPose(tracked[i], o.poses[i])) return false;
+  StatusOr<std::vector<TrackGap>> gaps = store.ReadTrackGaps(sequence_id, o.clear_first, o.clear_last);
+  if (!gaps.ok()) return gaps.status();
+  if (gaps->size() != o.gaps.size()) return false;
+  for (size_t i = 0; i < gaps->size(); ++i) {
+    const TrackGap& g = (*gaps)[i];
+    const TrackGap& h = o.gaps[i];
+    // Unclipped: a stored gap reaching beyond the part would be cut by a write.
+    if (g.first != h.first || g.last != h.last || g.reason != h.reason) return false;
   }
-  c.sequence = *sequence;
-  if (s.frame_count != c.sequence.frame_count) {
+  if (o.arrivals.empty()) return true;
+  StatusOr<std::vector<TrackArrival>> arrivals = store.ReadTrackArrivals(sequence_id);
+  if (!arrivals.ok()) return arrivals.status();
+  for (const TrackArrival& a : o.arrivals) {
+    bool found = false;
+    for (const TrackArrival& b : *arrivals)
+      found = found || (a.keyframe == b.keyframe && a.from_keyframe == b.from_keyframe &&
+                        SamePose(a.cam_from_twin, b.cam_from_twin) && a.residual_mm == b.residual_mm);
+    if (!found) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Status CheckTrackShard(const ProjectStore& store, const TrackJobOptions& settings, const std::string& path,
+                       const TrackShard& s, SequenceRecord* sequence) {
+  const std::string file = "shard file " + path;
+  if (std::string foreign = ForeignShardMessage(store, path, s.identity, s.project_path); !foreign.empty())
+    return Status::Error(foreign);
+  StatusOr<SequenceRecord> found = store.GetSequence(s.identity.sequence_id);
+  if (!found.ok()) return found.status();
+  *sequence = *found;
+  if (s.frame_count != sequence->frame_count) {
     return Status::Error(file + " was tracked on a video of " + std::to_string(s.frame_count) +
-                         " frames but sequence '" + c.sequence.name + "' has " +
-                         std::to_string(c.sequence.frame_count) + "; nothing was merged");
+                         " frames but sequence '" + sequence->name + "' has " +
+                         std::to_string(sequence->frame_count) + "; nothing was merged");
   }
-  const std::string digest = TrackJobSettingsDigest(settings, c.sequence);
+  const std::string digest = TrackJobSettingsDigest(settings, *sequence);
   if (s.settings_digest != digest) {
     return Status::Error(file + " was made with other tracking settings than this build uses (" +
-                         FirstDifference(s.settings_digest, digest) + "); track the shard again; nothing was merged");
+                         FirstDigestDifference(s.settings_digest, digest) +
+                         "); track the shard again; nothing was merged");
   }
-  StatusOr<std::vector<KeyframeRecord>> keys = store.ListKeyframes(c.sequence.id);
+  StatusOr<std::vector<KeyframeRecord>> keys = store.ListKeyframes(sequence->id);
   if (!keys.ok()) return keys.status();
   if (const std::string why = KeyframeDifference(s.keyframes, *keys); !why.empty()) {
     return Status::Error(file + " was made from other keyframes than the project holds now (" + why +
                          "); track the shard again; nothing was merged");
   }
-  StatusOr<std::vector<TrackTask>> plan = PlanTrackTasks(s.keyframes, c.sequence.frame_count);
+  StatusOr<std::vector<TrackTask>> plan = PlanTrackTasks(s.keyframes, sequence->frame_count);
   if (!plan.ok()) return plan.status().WithContext(file);
   for (const TrackTaskOutput& o : s.tasks) {
     bool planned = false;
     for (const TrackTask& t : *plan) {
       if (t.kind == o.task.kind && t.first == o.task.first && t.last == o.task.last && t.key0 == o.task.key0 &&
           t.key1 == o.task.key1) {
-        planned = TaskSignature(t, s.keyframes, c.sequence.frame_count, digest) == o.signature;
+        planned = TaskSignature(t, s.keyframes, sequence->frame_count, digest) == o.signature;
       }
     }
     if (!planned) {
@@ -101,72 +108,44 @@ Status CheckShard(const ProjectStore& store, const TrackJobOptions& settings, Ch
   return Status::Ok();
 }
 
-}  // namespace
-
-StatusOr<TrackMergeResult> MergeTrackShards(ProjectStore& store, const std::vector<std::string>& paths,
-                                            const TrackJobOptions& settings) {
-  if (paths.empty()) return Status::Error("no shard files to merge");
-  if (store.read_only()) return Status::Error("cannot merge: project " + store.path() + " is read-only (" +
-                                              store.read_only_reason() + ")");
-  TrackMergeResult result;
-  const auto t_read = Clock::now();
-  std::vector<CheckedShard> shards;
-  for (const std::string& path : paths) {
-    StatusOr<TrackShard> shard = ReadTrackShard(path);
-    if (!shard.ok()) return Status::Error(shard.status().message() + "; nothing was merged");
-    shards.push_back({path, std::move(*shard), {}});
-    if (Status s = CheckShard(store, settings, shards.back()); !s.ok()) return s;
-  }
-  result.read_seconds = SecondsSince(t_read);
-
-  const auto t_write = Clock::now();
-  std::set<std::pair<int64_t, int64_t>> written;  // (sequence, first frame) merged by this call
-  Status merged = store.RunInTransaction([&]() -> Status {
-    for (CheckedShard& c : shards) {
-      TrackMergeFileReport report;
-      report.path = c.path;
-      report.sequence = c.sequence.name;
-      report.shard_index = c.shard.shard_index;
-      report.shard_count = c.shard.shard_count;
-      for (const TrackTaskOutput& o : c.shard.tasks) {
-        ++report.tasks;
-        report.frames += static_cast<int64_t>(o.poses.size());
-        StatusOr<std::optional<std::string>> stored = store.GetSetting(TrackSignatureKey(c.sequence.id, o.task));
-        if (!stored.ok()) return stored.status();
-        const bool same = o.whole && stored->has_value() && **stored == o.signature;
-        if (same || !written.insert({c.sequence.id, o.clear_first}).second) {
-          ++report.tasks_up_to_date;
-          continue;
-        }
-        if (Status s = WriteTrackTaskOutput(store, c.sequence.id, o); !s.ok()) return s.WithContext(c.path);
-        ++report.tasks_written;
-        result.frames_written += static_cast<int64_t>(o.poses.size());
-      }
-      result.tasks_written += report.tasks_written;
-      result.tasks_up_to_date += report.tasks_up_to_date;
-      result.frames_read += report.frames;
-      result.files.push_back(std::move(report));
-    }
-    return Status::Ok();
-  });
-  if (!merged.ok()) return merged;
-  result.write_seconds = SecondsSince(t_write);
-
-  // What the merged sequences still lack: tasks of their plans whose stored signature is not current.
-  std::set<int64_t> seen;
-  for (const CheckedShard& c : shards) {
-    if (!seen.insert(c.sequence.id).second) continue;
-    const std::string digest = TrackJobSettingsDigest(settings, c.sequence);
-    StatusOr<std::vector<TrackTask>> plan = PlanTrackTasks(c.shard.keyframes, c.sequence.frame_count);
-    if (!plan.ok()) return plan.status();
-    for (const TrackTask& t : *plan) {
-      StatusOr<std::optional<std::string>> stored = store.GetSetting(TrackSignatureKey(c.sequence.id, t));
+StatusOr<TrackShardWrite> WriteTrackShardTasks(ProjectStore& store, int64_t sequence_id, const TrackShard& shard,
+                                               std::set<std::pair<int64_t, int64_t>>* written) {
+  TrackShardWrite w;
+  for (const TrackTaskOutput& o : shard.tasks) {
+    bool same = false;
+    if (o.whole) {
+      StatusOr<std::optional<std::string>> stored = store.GetSetting(TrackSignatureKey(sequence_id, o.task));
       if (!stored.ok()) return stored.status();
-      if (!stored->has_value() || **stored != TaskSignature(t, c.shard.keyframes, c.sequence.frame_count, digest))
-        ++result.tasks_missing;
+      same = stored->has_value() && **stored == o.signature;
+    } else {
+      StatusOr<bool> matches = StoredPartMatches(store, sequence_id, o);
+      if (!matches.ok()) return matches.status();
+      same = *matches;
     }
+    if (same || !written->insert({sequence_id, o.clear_first}).second) {
+      ++w.tasks_up_to_date;
+      continue;
+    }
+    if (Status s = WriteTrackTaskOutput(store, sequence_id, o); !s.ok()) return s;
+    ++w.tasks_written;
+    w.frames_written += static_cast<int64_t>(o.poses.size());
   }
-  return result;
+  return w;
+}
+
+StatusOr<int> TrackTasksMissing(const ProjectStore& store, const TrackJobOptions& settings,
+                                const SequenceRecord& sequence, const TrackShard& shard) {
+  const std::string digest = TrackJobSettingsDigest(settings, sequence);
+  StatusOr<std::vector<TrackTask>> plan = PlanTrackTasks(shard.keyframes, sequence.frame_count);
+  if (!plan.ok()) return plan.status();
+  int missing = 0;
+  for (const TrackTask& t : *plan) {
+    StatusOr<std::optional<std::string>> stored = store.GetSetting(TrackSignatureKey(sequence.id, t));
+    if (!stored.ok()) return stored.status();
+    if (!stored->has_value() || **stored != TaskSignature(t, shard.keyframes, sequence.frame_count, digest))
+      ++missing;
+  }
+  return missing;
 }
 
 }  // namespace twinlabel

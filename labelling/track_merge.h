@@ -1,46 +1,40 @@
 #pragma once
-// `twinlabel poses merge`: writes the shard files of `track --shard K/N --out-poses FILE` (labelling/track_shard.h)
-// into the project, all in one transaction, so that shards tracked on other machines never share the SQLite file.
-// The merged project holds the same rows as a single-process run. A file that is truncated, from another project,
-// or made from other keyframes, video length or tracking settings than the project and this build hold now is
-// refused with a message naming it, and nothing is written. Tasks already stored with the same signature are left
-// as they are, so merging the same files twice changes nothing.
+// The tracking half of `twinlabel poses merge` (labelling/shard_merge.h): checks a shard file of `track --shard K/N
+// --out-poses FILE` (labelling/track_shard.h) against the project, and writes its tasks with the function the
+// tracking job stores a task with. A file from another project, or made from other keyframes, video length or
+// tracking settings than the project and this build hold now is refused with a message naming it. A task already
+// stored with the same signature, or a part of a task (`--from/--to`) whose stored poses, gaps and arrivals are
+// already the file's, is left as it is, so merging the same files twice changes nothing.
 #include <cstdint>
+#include <set>
 #include <string>
-#include <vector>
+#include <utility>
 
 #include "core/status.h"
 #include "labelling/project_store.h"
 #include "labelling/track_job.h"
+#include "labelling/track_shard.h"
 
 namespace twinlabel {
 
-struct TrackMergeFileReport {
-  std::string path;
-  std::string sequence;
-  int shard_index = 0;  // 0-based
-  int shard_count = 1;
-  int tasks = 0;
-  int tasks_written = 0;
-  int tasks_up_to_date = 0;  // already stored with the same signature (or given twice)
-  int64_t frames = 0;        // poses in the file
-};
+// Checks `shard` (read from `path`) against `store` and the tracking `settings` (those a `twinlabel track` run would
+// use now); sets `sequence` to its sequence.
+Status CheckTrackShard(const ProjectStore& store, const TrackJobOptions& settings, const std::string& path,
+                       const TrackShard& shard, SequenceRecord* sequence);
 
-struct TrackMergeResult {
-  std::vector<TrackMergeFileReport> files;
+struct TrackShardWrite {
   int tasks_written = 0;
   int tasks_up_to_date = 0;
-  int64_t frames_read = 0;
   int64_t frames_written = 0;
-  // Tasks of the merged sequences' plans that are still not up to date after the merge (their shards were not given).
-  int tasks_missing = 0;
-  double read_seconds = 0.0;   // reading and checking the files
-  double write_seconds = 0.0;  // the transaction
 };
 
-// Merges `paths` into `store`. `settings` gives the tracking settings the files must have been made with (those a
-// `twinlabel track` run would use now: the default options unless the caller changed them).
-StatusOr<TrackMergeResult> MergeTrackShards(ProjectStore& store, const std::vector<std::string>& paths,
-                                            const TrackJobOptions& settings = TrackJobOptions());
+// Writes the checked shard's tasks into `sequence_id` (within the caller's transaction). `written` holds the
+// (sequence, first frame) of the tasks this merge wrote already: a task given twice is written once.
+StatusOr<TrackShardWrite> WriteTrackShardTasks(ProjectStore& store, int64_t sequence_id, const TrackShard& shard,
+                                               std::set<std::pair<int64_t, int64_t>>* written);
+
+// Tasks of the sequence's plan (with `shard`'s keyframes) whose stored signature is not current after a merge.
+StatusOr<int> TrackTasksMissing(const ProjectStore& store, const TrackJobOptions& settings,
+                                const SequenceRecord& sequence, const TrackShard& shard);
 
 }  // namespace twinlabel

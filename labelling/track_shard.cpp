@@ -1,6 +1,5 @@
 #include "labelling/track_shard.h"
 
-#include <cmath>
 #include <map>
 
 #include "assets/pose_track.h"
@@ -11,47 +10,6 @@ namespace twinlabel {
 namespace {
 
 constexpr const char* kFormat = "twinlabel-track-shard-v1";
-
-nlohmann::json QuaternionJson(const Rigid3& p) {
-  return {p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z()};
-}
-
-// The stored bits of a pose: the quaternion as given (not re-normalised) and the translation.
-Rigid3 ExactPose(const nlohmann::json& q, const nlohmann::json& t) {
-  Rigid3 p;
-  p.rotation = Eigen::Quaterniond(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(),
-                                  q.at(3).get<double>());
-  p.translation = Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>());
-  if (!p.IsValid()) throw std::invalid_argument("a pose is not finite or not a unit quaternion");
-  return p;
-}
-
-nlohmann::json ExactPoseJson(const Rigid3& p) {
-  return {{"q", QuaternionJson(p)}, {"t", {p.translation.x(), p.translation.y(), p.translation.z()}}};
-}
-
-// Every figure of PoseQuality (QualityToJson leaves out the disagreement and the re-acquired mark).
-nlohmann::json FullQualityJson(const PoseQuality& q) {
-  nlohmann::json j = QualityToJson(q);
-  if (std::isfinite(q.disagreement_mm)) j["disagreement_mm"] = q.disagreement_mm;
-  if (q.reacquired) j["reacquired"] = true;
-  return j;
-}
-
-PoseQuality QualityFromJson(const nlohmann::json& j) {
-  PoseQuality q;
-  auto real = [&](const char* key, double* out) {
-    if (j.contains(key)) *out = j.at(key).get<double>();
-  };
-  if (j.contains("inliers")) q.inliers = j.at("inliers").get<int64_t>();
-  real("inlier_ratio", &q.inlier_ratio);
-  real("reprojection_px", &q.reprojection_px);
-  real("visible_fraction", &q.visible_fraction);
-  real("confidence", &q.confidence);
-  real("disagreement_mm", &q.disagreement_mm);
-  if (j.contains("reacquired")) q.reacquired = j.at("reacquired").get<bool>();
-  return q;
-}
 
 const char* KindName(TrackTaskKind kind) {
   switch (kind) {
@@ -108,17 +66,6 @@ TrackTaskOutput TaskFromJson(const nlohmann::json& j) {
 
 }  // namespace
 
-StatusOr<TrackShardIdentity> ShardIdentityOf(const ProjectStore& store, const SequenceRecord& sequence) {
-  StatusOr<std::optional<std::string>> created = store.GetSetting("created_at");
-  if (!created.ok()) return created.status();
-  TrackShardIdentity id;
-  id.project_created_at = created->value_or("");
-  id.sequence_id = sequence.id;
-  id.sequence_name = sequence.name;
-  id.sequence_created_at = sequence.created_at;
-  return id;
-}
-
 Status WriteTrackShard(const std::string& path, const TrackShard& shard) {
   PoseTrack track;
   track.camera = shard.camera;
@@ -148,32 +95,43 @@ Status WriteTrackShard(const std::string& path, const TrackShard& shard) {
     keyframes.push_back(std::move(j));
   }
   track.extra["gaps"] = std::move(gaps);
-  track.extra["track_shard"] = {
+  nlohmann::json header = ShardIdentityJson(shard.identity, shard.project_path);
+  header.update({
       {"format", kFormat},
-      {"project", {{"created_at", shard.identity.project_created_at}, {"path", shard.project_path}}},
-      {"sequence",
-       {{"id", shard.identity.sequence_id},
-        {"name", shard.identity.sequence_name},
-        {"created_at", shard.identity.sequence_created_at}}},
       {"frame_count", shard.frame_count},
       {"settings_digest", shard.settings_digest},
       {"keyframes", std::move(keyframes)},
       {"shard", {{"index", shard.shard_index + 1}, {"count", shard.shard_count}}},
       {"tasks_in_plan", shard.tasks_in_plan},
       {"tasks", std::move(tasks)},
-      {"frames_total", frames_total}};
+      {"frames_total", frames_total}});
+  if (shard.from != 0 || shard.to != std::numeric_limits<int64_t>::max())
+    header["range"] = {{"from", shard.from}, {"to", shard.to}};
+  track.extra["track_shard"] = std::move(header);
   return WritePoseTrack(path, track);
 }
 
 StatusOr<TrackShard> ReadTrackShard(const std::string& path) {
+  StatusOr<PoseTrack> track = ReadShardPoseTrack(path);
+  if (!track.ok()) return track.status();
+  return ParseTrackShard(path, *track);
+}
+
+StatusOr<PoseTrack> ReadShardPoseTrack(const std::string& path) {
   StatusOr<PoseTrack> track = ReadPoseTrack(path);
   if (!track.ok()) {
     return Status::Error("shard file " + path + " is truncated or not a pose-track JSON: " +
                          track.status().message());
   }
+  return track;
+}
+
+StatusOr<TrackShard> ParseTrackShard(const std::string& path, const PoseTrack& pose_track) {
+  const PoseTrack* track = &pose_track;
   if (!track->extra.contains("track_shard")) {
     return Status::Error("shard file " + path +
-                         " is a pose track but not the output of `twinlabel track --out-poses` (no \"track_shard\")");
+                         " is a pose track but not the output of `twinlabel track --out-poses` or `twinlabel "
+                         "register learned --out-poses` (no \"track_shard\" or \"learned_shard\")");
   }
   const nlohmann::json& doc = track->extra.at("track_shard");
   TrackShard shard;
@@ -184,11 +142,7 @@ StatusOr<TrackShard> ReadTrackShard(const std::string& path) {
     if (format != kFormat) {
       return Status::Error("shard file " + path + " has format '" + format + "'; this build reads " + kFormat);
     }
-    shard.identity.project_created_at = doc.at("project").at("created_at").get<std::string>();
-    shard.project_path = doc.at("project").value("path", "");
-    shard.identity.sequence_id = doc.at("sequence").at("id").get<int64_t>();
-    shard.identity.sequence_name = doc.at("sequence").at("name").get<std::string>();
-    shard.identity.sequence_created_at = doc.at("sequence").at("created_at").get<std::string>();
+    shard.identity = ShardIdentityFromJson(doc, &shard.project_path);
     shard.frame_count = doc.at("frame_count").get<int64_t>();
     shard.settings_digest = doc.at("settings_digest").get<std::string>();
     for (const nlohmann::json& k : doc.at("keyframes")) {
@@ -196,13 +150,18 @@ StatusOr<TrackShard> ReadTrackShard(const std::string& path) {
     }
     shard.shard_index = doc.at("shard").at("index").get<int>() - 1;
     shard.shard_count = doc.at("shard").at("count").get<int>();
+    if (doc.contains("range")) {
+      shard.from = doc.at("range").at("from").get<int64_t>();
+      shard.to = doc.at("range").at("to").get<int64_t>();
+    }
     shard.tasks_in_plan = doc.at("tasks_in_plan").get<int>();
     std::map<int64_t, size_t> task_at;  // clear_first -> task
     std::vector<std::pair<size_t, size_t>> expected;  // frames, gaps per task
     for (const nlohmann::json& t : doc.at("tasks")) {
       shard.tasks.push_back(TaskFromJson(t));
       const TrackTaskOutput& o = shard.tasks.back();
-      if (o.clear_first > o.clear_last || o.clear_first < o.task.first || o.clear_last > o.task.last)
+      if (o.clear_first > o.clear_last || o.clear_first < o.task.first || o.clear_last > o.task.last ||
+          o.clear_first < shard.from || o.clear_last > shard.to)
         throw std::invalid_argument("task " + std::to_string(o.task.first) + "-" + std::to_string(o.task.last) +
                                     " has a bad frame range");
       if (!task_at.emplace(o.clear_first, shard.tasks.size() - 1).second)

@@ -6,30 +6,19 @@
 // sequence's identity, the settings digest, the keyframes with their exact poses) and its tasks with their
 // signatures and arrivals. `poses merge` (labelling/track_merge.h) reads it back into the project.
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "assets/pose_track.h"
 #include "core/camera_model.h"
 #include "core/status.h"
 #include "labelling/project_store.h"
+#include "labelling/shard_common.h"
 #include "labelling/track_output.h"
 #include "tracking/track_plan.h"
 
 namespace twinlabel {
-
-// Which project and sequence a shard belongs to. A copy of the project file (on another machine) has the same
-// identity; another project, even one made from the same files, does not (creation times in milliseconds).
-struct TrackShardIdentity {
-  std::string project_created_at;  // project setting "created_at"
-  int64_t sequence_id = 0;
-  std::string sequence_name;
-  std::string sequence_created_at;
-  bool operator==(const TrackShardIdentity& o) const {
-    return project_created_at == o.project_created_at && sequence_id == o.sequence_id &&
-           sequence_name == o.sequence_name && sequence_created_at == o.sequence_created_at;
-  }
-  bool operator!=(const TrackShardIdentity& o) const { return !(*this == o); }
-};
 
 struct TrackShard {
   TrackShardIdentity identity;
@@ -41,12 +30,13 @@ struct TrackShard {
   std::vector<PlanKeyframe> keyframes;  // every keyframe of the sequence, in frame order
   int shard_index = 0;                  // 0-based
   int shard_count = 1;
+  // The frames the run could write (`track --from/--to`, inclusive); tasks overlapping it were tracked in full and
+  // store their frames within it.
+  int64_t from = 0;
+  int64_t to = std::numeric_limits<int64_t>::max();
   int tasks_in_plan = 0;
   std::vector<TrackTaskOutput> tasks;  // in frame order, not overlapping
 };
-
-// The identity of `sequence` in the open project.
-StatusOr<TrackShardIdentity> ShardIdentityOf(const ProjectStore& store, const SequenceRecord& sequence);
 
 // Writes the shard file (atomically: a temporary file renamed).
 [[nodiscard]] Status WriteTrackShard(const std::string& path, const TrackShard& shard);
@@ -54,5 +44,10 @@ StatusOr<TrackShardIdentity> ShardIdentityOf(const ProjectStore& store, const Se
 // Reads a shard file back. A file that is not complete JSON (truncated), not a shard file, of an unknown version, or
 // whose frames, gaps and tasks do not add up is refused with a message naming the file.
 StatusOr<TrackShard> ReadTrackShard(const std::string& path);
+
+// The pose track of any shard file (track or learned); a file that is not complete JSON is refused as truncated.
+StatusOr<PoseTrack> ReadShardPoseTrack(const std::string& path);
+// ReadTrackShard on a pose track already read from `path`.
+StatusOr<TrackShard> ParseTrackShard(const std::string& path, const PoseTrack& track);
 
 }  // namespace twinlabel
