@@ -45,6 +45,8 @@ Status WriteShardFile(const ProjectStore& store, const TrackJobOptions& options,
   shard.keyframes = result.keyframes;
   shard.shard_index = options.shard_index;
   shard.shard_count = options.shard_count;
+  shard.from = options.from;
+  shard.to = options.to;
   shard.tasks_in_plan = result.tasks_in_plan;
   shard.tasks = result.outputs;
   return WriteTrackShard(path, shard);
@@ -107,10 +109,6 @@ int RunTrack(const TrackCliOptions& o) {
   options.threads = o.threads;
   options.force = o.force;
   const bool to_file = !o.out_poses.empty();
-  if (to_file && (o.from != 0 || o.to >= 0)) {
-    std::cerr << "twinlabel: --out-poses writes whole tasks; it does not take --from/--to" << std::endl;
-    return kExitUsage;
-  }
   options.collect_outputs = to_file;
   // A shard that writes its own file only reads the project (which may be a read-only copy on a cluster node).
   StatusOr<std::unique_ptr<ProjectStore>> store =

@@ -173,9 +173,45 @@ TEST_F(ShardMerge, BadShardFilesAreRefusedByNameAndNothingIsWritten) {
   EXPECT_EQ(stale.code, 1);
   EXPECT_NE(stale.err.find(Shard(2, 2)), std::string::npos) << stale.err;
   EXPECT_NE(stale.err.find("keyframe 12 was edited"), std::string::npos) << stale.err;
+}
 
-  // Usage: --out-poses takes whole tasks only.
-  EXPECT_EQ(Run("track '" + merged_ + "' --from 3 --to 9 --out-poses '" + scratch_.File("x.json") + "'").code, 2);
+TEST_F(ShardMerge, ShardsOfAFrameRangeMergeIntoWhatASingleRangedRunWrites) {
+  // Frames 10-30 cut the tasks 0-12 and 24-36 (keyframes every 12 frames): those are tracked in full but store only
+  // their frames in the range, and keep no signature.
+  const CliResult single = Run("track '" + single_ + "' --from 10 --to 30 --json");
+  ASSERT_EQ(single.code, 0) << single.err;
+  for (int k = 1; k <= 2; ++k) {
+    const CliResult r = Run("track '" + merged_ + "' --from 10 --to 30 --shard " + std::to_string(k) +
+                            "/2 --out-poses '" + Shard(k, 2) + "' --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  const nlohmann::json file = nlohmann::json::parse(testing::SlurpFile(Shard(1, 2)));
+  EXPECT_EQ(file["track_shard"]["range"]["from"], 10);
+  EXPECT_EQ(file["track_shard"]["range"]["to"], 30);
+  for (const auto& f : file["frames"]) {
+    EXPECT_GE(f["index"].get<int>(), 10);
+    EXPECT_LE(f["index"].get<int>(), 30);
+  }
+  const std::string files = "'" + Shard(1, 2) + "' '" + Shard(2, 2) + "'";
+  const CliResult merge = Run("poses merge '" + merged_ + "' " + files + " --json");
+  ASSERT_EQ(merge.code, 0) << merge.err;
+  EXPECT_EQ(nlohmann::json::parse(merge.out)["frames_written"],
+            nlohmann::json::parse(single.out)["frames_written"]);
+  const std::string tracked = scratch_.File("tracked.json");
+  ASSERT_EQ(Run("poses export '" + merged_ + "' --which tracked --out '" + tracked + "'").code, 0);
+  for (const auto& f : nlohmann::json::parse(testing::SlurpFile(tracked))["frames"]) {
+    EXPECT_GE(f["index"].get<int>(), 10);
+    EXPECT_LE(f["index"].get<int>(), 30);
+  }
+  const std::string exported = Export(merged_);
+  EXPECT_EQ(exported, Export(single_));
+  // Parts of tasks keep no signature, but what they would write is there already: a second merge writes nothing.
+  const int64_t audit = LastAudit(merged_);
+  const CliResult again = Run("poses merge '" + merged_ + "' " + files + " --json");
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(nlohmann::json::parse(again.out)["tasks_written"], 0);
+  EXPECT_EQ(LastAudit(merged_), audit);
+  EXPECT_EQ(Export(merged_), exported);
 }
 
 }  // namespace
