@@ -1,5 +1,5 @@
 // twinlabel batch MANIFEST --step track|check|export|render [--jobs N]: one step over many projects, each run as a
-// child `twinlabel` process (app/batch_runner.h), resumable through a state journal (app/batch_manifest.h).
+// child `twinlabel` process (app/batch_units.h), resumable through a state journal (app/batch_manifest.h).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -9,7 +9,7 @@
 #include <optional>
 
 #include "app/batch_manifest.h"
-#include "app/batch_runner.h"
+#include "app/batch_units.h"
 #include "app/command.h"
 #include "app/progress.h"
 #include "core/job.h"

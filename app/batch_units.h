@@ -1,8 +1,8 @@
 #pragma once
-// Runs the work units of `twinlabel batch` as child processes of this same executable, at most `jobs` at a time.
-// A unit is a list of commands run one after another (it stops at the first that fails); each command's stdout and
-// stderr go to files. Children are killed when the batch process dies (even by kill -9), so a rerun never races a
-// leftover child on the same project.
+// Schedules the work units of `twinlabel batch`: child processes of this same executable, at most `jobs` units at a
+// time. A unit is a list of commands run one after another (it stops at the first that fails); each command's
+// stdout and stderr go to files. The processes are run by core/child_process.h, so they die with the batch process
+// (even by kill -9) and a rerun never races a leftover child on the same project.
 #include <functional>
 #include <string>
 #include <vector>
