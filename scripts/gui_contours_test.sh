@@ -11,18 +11,9 @@
 # Window pixels assume the 1280x1000 window on the 640x512 scene (the image at (378, 44), zoom 1.3613, which the
 # first run checks in the log). Usage: gui_contours_test.sh TWINLABEL_EXE [WORK_DIR]. Exit 77 = a tool is missing.
 set -euo pipefail
-EXE=$(realpath "$1")
-WORK=${2:-$(mktemp -d /tmp/twinlabel_gui_contours.XXXXXX)}
-if [[ -z "${DISPLAY:-}" && "${TWINLABEL_SCRIPT_INNER:-}" != 1 ]]; then
-  command -v xvfb-run >/dev/null || { echo "SKIP: xvfb-run not installed"; exit 77; }
-  TWINLABEL_SCRIPT_INNER=1 exec xvfb-run -a -s "-screen 0 1280x1024x24" "$0" "$EXE" "$WORK"
-fi
-for tool in sqlite3 python3; do command -v $tool >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }; done
-fail() { echo "FAIL: $*"; exit 1; }
-mkdir -p "$WORK"
-cd "$WORK"
+source "$(dirname "$0")/gui_test_lib.sh"
+gui_test_init gui_contours "$@"
 rm -rf scene config ./*.script ./*.log ./*.json shot*.png
-export XDG_CONFIG_HOME="$WORK/config"
 "$EXE" synth --out scene --frames 12 --size 640x512 --fps 30 --keyframe-every 5 --observed-contours >/dev/null 2>&1
 P=scene/project.twinlabel
 

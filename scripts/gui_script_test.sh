@@ -6,18 +6,9 @@
 # `twinlabel export --format csv` must write the labelled frames. Nothing here waits on wall-clock time.
 # Usage: gui_script_test.sh TWINLABEL_EXE [WORK_DIR]. Exit 77 = a tool is missing (ctest SKIP).
 set -euo pipefail
-EXE=$(realpath "$1")
-WORK=${2:-$(mktemp -d /tmp/twinlabel_gui_script.XXXXXX)}
-if [[ -z "${DISPLAY:-}" && "${TWINLABEL_SCRIPT_INNER:-}" != 1 ]]; then
-  command -v xvfb-run >/dev/null || { echo "SKIP: xvfb-run not installed"; exit 77; }
-  TWINLABEL_SCRIPT_INNER=1 exec xvfb-run -a -s "-screen 0 1280x1024x24" "$0" "$EXE" "$WORK"
-fi
-for tool in sqlite3 python3; do command -v $tool >/dev/null || { echo "SKIP: $tool not installed"; exit 77; }; done
-fail() { echo "FAIL: $*"; exit 1; }
-mkdir -p "$WORK"
-cd "$WORK"
+source "$(dirname "$0")/gui_test_lib.sh"
+gui_test_init gui_script "$@"
 rm -rf scene project.twinlabel* config export poses.json shot.png*
-export XDG_CONFIG_HOME="$WORK/config"
 "$EXE" synth --out scene --frames 24 --size 640x512 --fps 30 >/dev/null
 "$EXE" new project.twinlabel --video scene/video.mp4 --calib scene/calib.yaml --twin scene/twin/twin.json >/dev/null
 cat > pass.script <<'SCRIPT'
