@@ -27,6 +27,20 @@ grep -q "tasks_missing: 0" merge.txt || fail "the merge left tasks out: $(cat me
 "$EXE" poses export scene/sharded.twinlabel --out sharded.json >/dev/null
 cmp -s single.json sharded.json || fail "the merged shards differ from the single-process run"
 
+# Learned shards (register learned --shard) through the same script, against one process.
+MODEL="$SCRIPTS/../tools/train/model/pose_net.onnx"
+cp scene/project.twinlabel scene/learned_single.twinlabel
+cp scene/project.twinlabel scene/learned_sharded.twinlabel
+"$EXE" register learned scene/learned_single.twinlabel --model "$MODEL" --stride 4 --write >/dev/null 2>&1 ||
+  fail "register learned --write failed"
+"$SCRIPTS/parallel_track.sh" scene/learned_sharded.twinlabel 2 --sshlogin 2/: --shard-dir learned_shards \
+  --learned "$MODEL" --stride 4 >learned_merge.txt || fail "parallel_track.sh --learned failed: $(cat learned_merge.txt learned_shards/*.log)"
+[[ $(ls learned_shards/shard_*_of_2.json | wc -l) -eq 2 ]] || fail "expected 2 learned shard files"
+"$EXE" poses export scene/learned_single.twinlabel --out learned_single.json >/dev/null
+"$EXE" poses export scene/learned_sharded.twinlabel --out learned_sharded.json >/dev/null
+cmp -s learned_single.json learned_sharded.json || fail "the merged learned shards differ from the single-process run"
+cmp -s single.json learned_sharded.json && fail "the learned merge changed nothing"
+
 # A manifest of projects, one GNU parallel job each, resumable through the job log.
 for i in 1 2; do "$EXE" synth --out "archive/p$i" --frames 30 --size 256x192 --keyframe-every 15 --seed $i >/dev/null 2>&1; done
 printf '# two projects\narchive/p1/project.twinlabel\n\narchive/p2/project.twinlabel\n' > manifest.txt
