@@ -1,6 +1,6 @@
 // Project store throughput: write then read all poses of a 300,000-frame sequence, against two references run
 // in the same process: a bare SELECT loop over the same table (no records built) and a flat binary file. Also
-// the GUI's open (store, keyframes, every pose into ui::Session's maps), the timeline's per-draw reads
+// the GUI's open (store, keyframes, every pose into Session's maps), the timeline's per-draw reads
 // (ui/timeline_panel.cpp), whether reads stay linear (a tenth of the frames), and the peak memory.
 // Usage: bench_store [FRAMES] [REPEATS]
 #include <sqlite3.h>
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
   }
 
   // Keyframes every 1000 frames, then the GUI's open: a new connection, the sequences, keyframes and every pose
-  // into the std::maps ui::Session keeps.
+  // into the std::maps Session keeps.
   for (int64_t f = 0; f < frames; f += 1000) {
     KeyframeRecord k;
     k.sequence_id = seq_id;

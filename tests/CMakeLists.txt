@@ -3,6 +3,7 @@ twinlabel_test(twinlabel_core_test core twinlabel_core opencv_core opencv_calib3
 twinlabel_test(twinlabel_assets_test assets twinlabel_assets)
 twinlabel_test(twinlabel_tracking_test tracking twinlabel_tracking)
 twinlabel_test(twinlabel_labelling_test labelling twinlabel_labelling)
+twinlabel_test(twinlabel_session_test session twinlabel_session)
 if(TWINLABEL_BUILD_GUI)
   twinlabel_test(twinlabel_ui_test ui twinlabel_ui)
 endif()

@@ -1,2 +1,2 @@
 twinlabel_library(twinlabel_ui
-  PUBLIC twinlabel_labelling PkgConfig::IMGUI glfw OpenGL::OpenGL OpenGL::EGL ${CMAKE_DL_LIBS})
+  PUBLIC twinlabel_session PkgConfig::IMGUI glfw OpenGL::OpenGL OpenGL::EGL ${CMAKE_DL_LIBS})

@@ -12,23 +12,9 @@ namespace {
 constexpr const char* kTrackJob = "track";
 constexpr const char* kProxyJob = "scrub proxy";
 
-void Launch(AppState& app, std::shared_ptr<Job> job, std::function<Status(Job&)> work,
-            std::function<void(AppState&)> on_finished) {
-  BackgroundJob entry;
-  entry.job = job;
-  entry.on_finished = std::move(on_finished);
-  // The outcome is kept in the job (state and error()), which the panel shows when the thread is done.
-  entry.thread = std::make_shared<std::thread>([job, work = std::move(work)] { (void)job->Run(work); });
-  app.jobs.push_back(std::move(entry));
-}
-
 }  // namespace
 
-bool JobRunning(const AppState& app, const std::string& name) {
-  for (const BackgroundJob& j : app.jobs)
-    if (j.job->name() == name && !j.job->IsFinished()) return true;
-  return false;
-}
+bool JobRunning(const AppState& app, const std::string& name) { return app.tasks.Running(name); }
 
 void StartTrackJob(AppState& app, bool force) {
   if (!app.session) return;
@@ -43,9 +29,8 @@ void StartTrackJob(AppState& app, bool force) {
   options.sequence = seq.name.empty() ? std::to_string(seq.id) : seq.name;
   options.threads = std::max(1u, std::thread::hardware_concurrency());
   options.force = force;
-  auto job = std::make_shared<Job>(kTrackJob);
-  Launch(
-      app, job,
+  app.tasks.Launch(
+      kTrackJob,
       [project, options](Job& j) -> Status {
         // Its own connection: the UI keeps working on the project (SQLite serialises the writes).
         auto store = ProjectStore::Open(project);
@@ -57,11 +42,11 @@ void StartTrackJob(AppState& app, bool force) {
                         std::to_string(result->tasks_skipped) + " up to date");
         return Status::Ok();
       },
-      [](AppState& a) {
-        if (!a.session) return;
-        a.Report(a.session->Reload());
-        a.overlay_dirty = true;
-        a.Flash("tracking finished: poses re-read");
+      [&app] {
+        if (!app.session) return;
+        app.Report(app.session->Reload());
+        app.overlay_dirty = true;
+        app.Flash("tracking finished: poses re-read");
       });
   app.Flash("tracking started (Jobs tab)");
 }
@@ -74,9 +59,8 @@ void StartScrubProxyJob(AppState& app) {
   if (JobRunning(app, kProxyJob)) return;
   const std::string video = app.session->video_path();
   const std::string proxy = ScrubProxyPath(video);
-  auto job = std::make_shared<Job>(kProxyJob);
-  Launch(
-      app, job,
+  app.tasks.Launch(
+      kProxyJob,
       [video, proxy](Job& j) -> Status {
         ScrubProxyOptions options;
         options.job = &j;
@@ -88,7 +72,7 @@ void StartScrubProxyJob(AppState& app) {
                         "x" + std::to_string(result->height));
         return Status::Ok();
       },
-      [](AppState& a) { OpenScrubProxy(a); });
+      [&app] { OpenScrubProxy(app); });
 }
 
 void OpenScrubProxy(AppState& app) {
@@ -117,14 +101,6 @@ void OpenScrubProxy(AppState& app) {
   });
 }
 
-void HandleFinishedJobs(AppState& app) {
-  for (BackgroundJob& j : app.jobs) {
-    if (j.finish_handled || !j.job->IsFinished()) continue;
-    j.finish_handled = true;
-    if (j.thread && j.thread->joinable()) j.thread->join();
-    if (j.job->state() == JobState::kDone && j.on_finished) j.on_finished(app);
-    if (j.job->state() == JobState::kFailed) app.Report(Status::Error(j.job->name() + ": " + j.job->error()));
-  }
-}
+
 
 }  // namespace twinlabel::ui

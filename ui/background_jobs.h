@@ -1,7 +1,8 @@
 #pragma once
-// Work the workstation runs in the background, listed in the Jobs tab with progress and cancel: tracking the
-// sequence (labelling/track_job.h, through its own connection to the project file) and building the scrub proxy.
-// When a job finishes, its follow-up (re-reading poses, opening the proxy) runs on the UI thread.
+// Work the workstation starts in the background through its task manager (session/task_manager.h), listed in the
+// Jobs tab with progress and cancel: tracking the sequence (labelling/track_job.h, through its own connection to
+// the project file) and building the scrub proxy. When a task is done, its follow-up (re-reading poses, opening
+// the proxy) runs on the UI thread.
 #include "ui/app_state.h"
 
 namespace twinlabel::ui {
@@ -13,8 +14,6 @@ void StartTrackJob(AppState& app, bool force);
 void StartScrubProxyJob(AppState& app);
 // Opens the session video's proxy when one exists and matches it (called when the session or video changed).
 void OpenScrubProxy(AppState& app);
-// Runs the follow-up of jobs that finished since the last call (once per frame).
-void HandleFinishedJobs(AppState& app);
 // True while a job of this name is queued or running.
 bool JobRunning(const AppState& app, const std::string& name);
 

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "ui/pose_preview.h"
+#include "session/pose_preview.h"
 #include "ui/view_pixels.h"
 
 namespace twinlabel::ui {

@@ -3,7 +3,7 @@
 // contour drawing (click-to-add points, freehand drag, Enter or a click on the first point finishes, Backspace drops
 // the last point, Esc cancels) and editing while Align > Contours shows (click selects, drag a vertex, Delete removes
 // the vertex under the cursor, else the selected contour). Every change goes through Session's contour edits (one
-// undoable, audited step each); the gesture state is ui/contour_drawing.h.
+// undoable, audited step each); the gesture state is session/contour_drawing.h.
 #include <string>
 
 #include "ui/app_state.h"

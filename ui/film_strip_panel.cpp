@@ -6,10 +6,10 @@
 #include <cmath>
 #include <map>
 
+#include "session/thumbnail_fetcher.h"
 #include "ui/gl.h"
 #include "ui/gl_program.h"
 #include "ui/panels.h"
-#include "ui/thumbnail_fetcher.h"
 #include "ui/workstation_layout.h"
 
 namespace twinlabel::ui {

@@ -36,30 +36,21 @@ void StartButtons(AppState& app) {
 
 void DrawJobsPanel(AppState& app) {
   StartButtons(app);
-  if (app.jobs.empty()) ImGui::TextDisabled("no background jobs");
-  for (size_t i = 0; i < app.jobs.size(); ++i) {
-    Job& job = *app.jobs[i].job;
-    ImGui::PushID(static_cast<int>(i));
-    ImGui::Text("%s [%s] %.1f s", job.name().c_str(), JobStateName(job.state()), job.WallSeconds());
-    ImGui::ProgressBar(static_cast<float>(job.progress()), ImVec2(-70, 0));
+  const std::vector<TaskInfo> tasks = app.tasks.List();
+  if (tasks.empty()) ImGui::TextDisabled("no background jobs");
+  for (const TaskInfo& t : tasks) {
+    ImGui::PushID(static_cast<int>(t.id));
+    ImGui::Text("%s [%s] %.1f s", t.name.c_str(), JobStateName(t.state), t.wall_s);
+    ImGui::ProgressBar(static_cast<float>(t.progress), ImVec2(-70, 0));
     ImGui::SameLine();
-    ImGui::BeginDisabled(job.IsFinished() || job.IsCancelRequested());
-    if (ImGui::Button("Cancel")) job.RequestCancel();
+    ImGui::BeginDisabled(t.finished() || t.cancel_requested);
+    if (ImGui::Button("Cancel")) app.tasks.Cancel(t.id);
     ImGui::EndDisabled();
-    if (const std::string text = job.status_text(); !text.empty()) ImGui::TextWrapped("%s", text.c_str());
-    if (job.state() == JobState::kFailed) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", job.error().c_str());
+    if (t.state == JobState::kFailed) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", t.message.c_str());
+    else if (!t.message.empty()) ImGui::TextWrapped("%s", t.message.c_str());
     ImGui::PopID();
   }
-  if (!app.jobs.empty() && ImGui::Button("Clear finished")) {
-    for (auto it = app.jobs.begin(); it != app.jobs.end();) {
-      if (it->job->IsFinished() && it->finish_handled) {
-        if (it->thread && it->thread->joinable()) it->thread->join();
-        it = app.jobs.erase(it);
-      } else {
-        ++it;
-      }
-    }
-  }
+  if (!tasks.empty() && ImGui::Button("Clear finished")) app.tasks.ClearFinished();
   ImGui::Separator();
   ImGui::TextDisabled("messages");
   for (auto it = app.log.rbegin(); it != app.log.rend(); ++it) ImGui::TextWrapped("%s", it->c_str());

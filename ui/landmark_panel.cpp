@@ -1,15 +1,15 @@
 // The Landmarks tab: pairs of a twin point and its image side picked in the viewport (landmark mode, L), solved as
 // soon as there are enough into the pose preview's cyan ghost (accept it as a keyframe or use it as a start from
 // the bar under the image). 2D-3D pairs (image pixels) go through PnP; on a stereo sequence 3D-3D pairs (points of
-// the Register tab's stereo cloud) through Kabsch. The work and the figures are in ui/landmark_registration_view.h;
+// the Register tab's stereo cloud) through Kabsch. The work and the figures are in session/landmark_registration_view.h;
 // this file draws.
 #include <imgui.h>
 
 #include <cmath>
 
+#include "session/registration_preview.h"
+#include "session/residual_colors.h"
 #include "ui/panels.h"
-#include "ui/registration_preview.h"
-#include "ui/residual_colors.h"
 
 namespace twinlabel::ui {
 namespace {

@@ -1,16 +1,16 @@
 // The Learned tab: load an image -> pose network (ONNX + model card), preview its pose of the current frame live
-// while scrubbing (ghost overlay, ui/pose_preview.h), and run it over the sequence as a background job whose
+// while scrubbing (ghost overlay, session/pose_preview.h), and run it over the sequence as a background job whose
 // errors against the labels appear on the pose plots; the poses are stored (registered_learned) only on request.
-// The logic is in ui/learned_preview.h.
+// The logic is in session/learned_preview.h.
 #include <imgui.h>
 
 #include <cstring>
 #include <filesystem>
 #include <unistd.h>
 
+#include "session/learned_preview.h"
 #include "ui/background_jobs.h"
 #include "ui/file_browser.h"
-#include "ui/learned_preview.h"
 #include "ui/panels.h"
 
 namespace twinlabel::ui {
@@ -128,13 +128,15 @@ void BatchSection(AppState& app, LearnedState& st) {
   ImGui::BeginDisabled(running || !st.network);
   if (ImGui::Button("Run over the sequence")) StartLearnedBatchJob(app, {st.batch_stride, st.batch_write});
   ImGui::EndDisabled();
-  for (BackgroundJob& j : app.jobs) {
-    if (j.job->name() != kLearnedBatchJob || j.job->IsFinished()) continue;
-    ImGui::ProgressBar(static_cast<float>(j.job->progress()), ImVec2(-70, 0));
+  for (const TaskInfo& t : app.tasks.List()) {
+    if (t.name != kLearnedBatchJob || t.finished()) continue;
+    ImGui::PushID(static_cast<int>(t.id));
+    ImGui::ProgressBar(static_cast<float>(t.progress), ImVec2(-70, 0));
     ImGui::SameLine();
-    ImGui::BeginDisabled(j.job->IsCancelRequested());
-    if (ImGui::Button("Cancel")) j.job->RequestCancel();
+    ImGui::BeginDisabled(t.cancel_requested);
+    if (ImGui::Button("Cancel")) app.tasks.Cancel(t.id);
     ImGui::EndDisabled();
+    ImGui::PopID();
   }
   if (!st.batch || !app.session || st.batch_sequence_id != app.session->sequence().id) return;
   const LearnedBatchResult& b = *st.batch;

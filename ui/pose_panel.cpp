@@ -4,8 +4,8 @@
 
 #include <cstring>
 
+#include "session/manipulation.h"
 #include "ui/contour_view.h"
-#include "ui/manipulation.h"
 #include "ui/panels.h"
 #include "ui/twin_view_actions.h"
 

@@ -1,8 +1,8 @@
 // The Register tab: registrations of the twin at the current frame, each run off the UI thread and shown as the
-// pose preview's cyan ghost (ui/pose_preview.h: Accept as keyframe / Use as start / Discard under the image).
+// pose preview's cyan ghost (session/pose_preview.h: Accept as keyframe / Use as start / Discard under the image).
 // Contour snap works on any sequence; on a stereo sequence (a right view in the project) the stereo cloud inside
 // the twin's projected region is reconstructed (drawn as points over the image), then registered from the working
-// pose (ICP) or without any pose (global: FPFH + RANSAC + ICP). The work is in ui/registration_preview.h.
+// pose (ICP) or without any pose (global: FPFH + RANSAC + ICP). The work is in session/registration_preview.h.
 #include <imgui.h>
 
 #include <algorithm>
@@ -10,10 +10,10 @@
 #include <cmath>
 #include <filesystem>
 
-#include "ui/cloud_residuals.h"
+#include "session/cloud_residuals.h"
+#include "session/registration_preview.h"
+#include "session/residual_colors.h"
 #include "ui/panels.h"
-#include "ui/registration_preview.h"
-#include "ui/residual_colors.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -22,7 +22,7 @@ namespace {
 constexpr double kDisparityNoisePx = 0.25;
 
 struct PanelState {
-  std::future<RegistrationOutcome> running;
+  RegistrationTask running;
   bool busy = false;
   RegistrationKind busy_kind = RegistrationKind::kContourSnap;
   std::optional<RegistrationOutcome> last;   // the last finished run (figures, message)
@@ -63,10 +63,14 @@ void LoadStereo(Session& s, PanelState& st) {
 
 void Drain(AppState& app, PanelState& st) {
   app.registration_running = st.busy;
-  if (!st.busy || st.running.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  if (!st.busy || !st.running.finished()) return;
   st.busy = false;
   app.registration_running = false;
-  RegistrationOutcome r = st.running.get();
+  if (!st.running.outcome->has_value() || st.running.handle.job->state() == JobState::kCancelled) {
+    app.Flash(std::string(RegistrationKindName(st.busy_kind)) + " cancelled");
+    return;
+  }
+  RegistrationOutcome r = std::move(**st.running.outcome);
   if (!r.status.ok()) {
     app.Report(r.status);
   } else {
@@ -99,7 +103,7 @@ void RunButton(AppState& app, PanelState& st, const char* label, RegistrationKin
     RegistrationInputs run = in;
     if (kind == RegistrationKind::kStereoCloud && RoiApplies(app.roi, s.sequence().id))
       run.roi = RoiMask(app.roi, s.camera().width, s.camera().height);
-    st.running = StartRegistration(std::move(run));
+    st.running = StartRegistration(app.tasks, std::move(run));
     app.registration_running = true;
   }
   ImGui::EndDisabled();

@@ -2,8 +2,7 @@
 
 #include <imgui.h>
 
-#include <chrono>
-#include <future>
+#include <memory>
 #include <optional>
 
 #include "assets/mesh_io.h"
@@ -28,7 +27,8 @@ struct ShapeResult {
 // One window, one registration at a time: the state lives with the panel, keyed by the project and twin.
 struct ShapeState {
   std::string key;  // project path + twin name the result belongs to
-  std::future<StatusOr<ShapeResult>> running;
+  TaskHandle running;                          // the registration task (Jobs tab: "shape registration")
+  std::shared_ptr<ShapeResult> running_result;  // filled by the task when it is done
   bool busy = false;
   std::optional<ShapeResult> result;
   std::string message;
@@ -68,29 +68,33 @@ void Start(AppState& app, ShapeState& st) {
   PrototypeRegistrationOptions options;
   options.mirror_twin = st.mirror;
   options.estimate_scale = st.estimate_scale;
-  st.running = std::async(std::launch::async, [surface = Surface(*app.session->twin()),
-                                               options]() -> StatusOr<ShapeResult> {
+  auto out = std::make_shared<ShapeResult>();
+  st.running_result = out;
+  st.running = app.tasks.Launch("shape registration", [surface = Surface(*app.session->twin()), options,
+                                                       out](Job& job) -> Status {
+    job.SetStatusText("registering the twin to the prototype");
     const PatientTwin prototype_twin = MakePrototypeKidney();
     const TriangleMesh& prototype =
         prototype_twin.structures[static_cast<size_t>(prototype_twin.FindRole(StructureRole::kParenchyma))].mesh;
     auto r = RegisterToPrototype(surface, prototype, options);
     if (!r.ok()) return r.status();
-    ShapeResult out;
-    out.twin_surface = surface;
-    out.registration = std::move(*r);
-    out.shape = SummariseErrors(out.registration.twin_vertex_distance_mm);
-    out.colour_max_mm = std::max(1.0, 2.0 * out.shape.rms);
-    out.twin_surface.colors = DistanceColors(out.registration.twin_vertex_distance_mm, out.colour_max_mm);
-    return out;
+    out->twin_surface = surface;
+    out->registration = std::move(*r);
+    out->shape = SummariseErrors(out->registration.twin_vertex_distance_mm);
+    out->colour_max_mm = std::max(1.0, 2.0 * out->shape.rms);
+    out->twin_surface.colors = DistanceColors(out->registration.twin_vertex_distance_mm, out->colour_max_mm);
+    return Status::Ok();
   });
 }
 
 void Drain(ShapeState& st) {
-  if (!st.busy || st.running.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  if (!st.busy || !st.running.job || !st.running.job->IsFinished()) return;
   st.busy = false;
-  StatusOr<ShapeResult> r = st.running.get();
-  if (!r.ok()) {
-    st.message = "registration to the prototype failed: " + r.status().message();
+  std::shared_ptr<ShapeResult> r = std::move(st.running_result);
+  if (st.running.job->state() != JobState::kDone) {
+    st.message = st.running.job->state() == JobState::kCancelled
+                     ? "registration to the prototype cancelled"
+                     : "registration to the prototype failed: " + st.running.job->error();
     return;
   }
   st.result = std::move(*r);

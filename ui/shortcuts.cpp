@@ -2,10 +2,10 @@
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 
+#include "session/manipulation.h"
 #include "ui/background_jobs.h"
 #include "ui/contour_view.h"
-#include "ui/manipulation.h"
-#include "ui/navigation.h"
+#include "ui/navigation_actions.h"
 #include "ui/panels.h"
 #include "ui/twin_view_actions.h"
 

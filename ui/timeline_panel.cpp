@@ -1,6 +1,6 @@
 // Timeline: transport buttons, frame/time fields, a zoomable bar (provenance coverage, keyframes, gaps, re-acquired
 // frames, weak spans, observed contours, open flags, the scrubber) and under it a minimap of the whole sequence
-// with the visible window. Every lane is aggregated per screen column (ui/timeline_bins.h), so the drawing costs
+// with the visible window. Every lane is aggregated per screen column (session/timeline_bins.h), so the drawing costs
 // the same at 300 and at 300,000 frames. Wheel over the bar zooms about the cursor; left drag scrubs; right or
 // middle drag pans; a click or drag on the minimap moves the window there.
 #include <imgui.h>
@@ -9,9 +9,9 @@
 #include <cmath>
 #include <tuple>
 
+#include "session/timeline_bins.h"
 #include "ui/panels.h"
 #include "ui/provenance_colors.h"
-#include "ui/timeline_bins.h"
 
 namespace twinlabel::ui {
 namespace {

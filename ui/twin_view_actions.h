@@ -1,8 +1,8 @@
 #pragma once
 // The workstation's "bring the twin into view" actions (View > Twin view, Shift+F, Shift+1..6, numpad): Fit twin
-// and the anatomical view presets, each one undoable pose edit of the current frame (ui/twin_view.h does the math).
+// and the anatomical view presets, each one undoable pose edit of the current frame (session/twin_view.h does the math).
+#include "session/twin_view.h"
 #include "ui/app_state.h"
-#include "ui/twin_view.h"
 
 namespace twinlabel::ui {
 

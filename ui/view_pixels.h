@@ -7,8 +7,8 @@
 #include <Eigen/Core>
 
 #include "core/camera_model.h"
+#include "session/roi_drawing.h"
 #include "ui/app_state.h"
-#include "ui/roi_drawing.h"
 
 namespace twinlabel::ui {
 

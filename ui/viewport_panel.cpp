@@ -8,15 +8,16 @@
 #include <cstdio>
 
 #include "labelling/see_through_overlay.h"
+#include "session/manipulation.h"
+#include "session/registration_preview.h"
+#include "session/residual_colors.h"
+#include "session/twin_view.h"
+#include "session/view_crop.h"
 #include "ui/contour_view.h"
-#include "ui/manipulation.h"
 #include "ui/panels.h"
-#include "ui/workstation_layout.h"
-#include "ui/registration_preview.h"
-#include "ui/view_crop.h"
-#include "ui/residual_colors.h"
-#include "ui/twin_view.h"
+#include "ui/pose_preview_bar.h"
 #include "ui/view_pixels.h"
+#include "ui/workstation_layout.h"
 
 namespace twinlabel::ui {
 namespace {

@@ -15,15 +15,15 @@
 
 #include "core/log.h"
 #include "core/rasterizer.h"
+#include "session/learned_preview.h"
+#include "ui/background_jobs.h"
 #include "ui/contour_view.h"
 #include "ui/gl.h"
-#include "ui/background_jobs.h"
 #include "ui/gl_program.h"
 #include "ui/glfw_input.h"
 #include "ui/input_script.h"
-#include "ui/learned_preview.h"
-#include "ui/panels.h"
 #include "ui/layout_settings.h"
+#include "ui/panels.h"
 #include "ui/workstation_layout.h"
 
 namespace twinlabel::ui {
@@ -226,11 +226,9 @@ int RunWorkstation(const WorkstationOptions& options) {
 
       PollOutsideChanges(app);
       AdvancePlayback(app, dt);
-      HandleFinishedJobs(app);
+      app.HandleFinishedTasks();
       if (script) {
-        bool jobs_busy = false;
-        for (const BackgroundJob& j : app.jobs) jobs_busy |= !j.finish_handled;
-        jobs_busy |= app.registration_running;
+        const bool jobs_busy = app.tasks.Busy() || app.registration_running;
         for (const InputEvent& e : script->Next(input.pending() == 0, jobs_busy)) input.Inject(e);
         if (script->done()) {
           // Where the image lay (window pixels) and what the timeline drew: what script authors aim clicks at.
@@ -274,10 +272,8 @@ int RunWorkstation(const WorkstationOptions& options) {
     }
     SaveUiStateOnExit(app);
     if (Status saved = SaveLayoutSettings(app.layout); !saved.ok()) Log().warn("{}", saved.message());
-    for (BackgroundJob& job : app.jobs) {
-      job.job->RequestCancel();
-      if (job.thread && job.thread->joinable()) job.thread->join();
-    }
+    app.tasks.CancelAll();
+    app.tasks.JoinAll();
     if (app.frame_texture) glDeleteTextures(1, &app.frame_texture);
     app.fetcher.reset();
   }

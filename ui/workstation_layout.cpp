@@ -6,7 +6,7 @@
 
 #include <algorithm>
 
-#include "ui/navigation.h"
+#include "ui/navigation_actions.h"
 #include "ui/panels.h"
 #include "ui/recent_projects.h"
 #include "ui/shape_panel.h"

@@ -1,5 +1,5 @@
 // Two processes on one project (issue 12): this test process holds the project open as the GUI does (a
-// ProjectStore, the connection ui::Session uses) while the real `twinlabel track` executable writes to it.
+// ProjectStore, the connection Session uses) while the real `twinlabel track` executable writes to it.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sqlite3.h>

@@ -1,5 +1,5 @@
 // Scale (issue 12): a 300,000-frame sequence (synthesised poses, no video) written, reopened and read back the way
-// ui::Session::Open/Reload does, with exact values checked at every frame. Prints the times and the peak memory.
+// Session::Open/Reload does, with exact values checked at every frame. Prints the times and the peak memory.
 // Times are this thread's CPU seconds (the store works in the calling thread): on the shared, overloaded build
 // machine wall time mostly measures the other jobs. They are not checked under the sanitizers (TWINLABEL_SANITIZED,
 // set by `make test-sanitize`), where only correctness is.

@@ -11,13 +11,10 @@
 namespace twinlabel::ui {
 namespace {
 
-// Waits (bounded) until every job of the app finished, then runs their follow-ups as the UI loop would.
+// Waits (bounded) until every task of the app finished, then runs their follow-ups as the UI loop would.
 void FinishJobs(AppState& app) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(3);
-  for (BackgroundJob& j : app.jobs)
-    while (!j.job->IsFinished() && std::chrono::steady_clock::now() < deadline)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  HandleFinishedJobs(app);
+  for (const TaskInfo& t : app.tasks.List()) EXPECT_TRUE(app.tasks.Wait(t.id, std::chrono::minutes(3))) << t.name;
+  app.HandleFinishedTasks();
 }
 
 // A synthetic project with keyframes only, opened into a window-less AppState as the workstation would.
@@ -37,13 +34,14 @@ TEST(BackgroundJobs, TrackJobFillsTheSessionWithAccuratePoses) {
   ASSERT_NO_FATAL_FAILURE(OpenSynthApp(app, p));
   ASSERT_TRUE(app.session->frame_poses().empty());
   StartTrackJob(app, /*force=*/false);
-  ASSERT_EQ(app.jobs.size(), 1u);
+  ASSERT_EQ(app.tasks.List().size(), 1u);
   EXPECT_TRUE(JobRunning(app, "track"));
   StartTrackJob(app, false);  // refused while one runs
-  EXPECT_EQ(app.jobs.size(), 1u);
+  EXPECT_EQ(app.tasks.List().size(), 1u);
   FinishJobs(app);
-  ASSERT_EQ(app.jobs[0].job->state(), JobState::kDone) << app.jobs[0].job->error();
-  EXPECT_TRUE(app.jobs[0].finish_handled);
+  const TaskInfo track = app.tasks.List().at(0);
+  ASSERT_EQ(track.state, JobState::kDone) << track.message;
+  EXPECT_TRUE(track.finish_handled);
   const auto& poses = app.session->frame_poses();
   EXPECT_GE(poses.size(), 38u);  // frames 1-19 and 21-39 at least
   double worst_mm = 0;
@@ -66,8 +64,9 @@ TEST(BackgroundJobs, ScrubProxyJobBuildsAndOpensTheProxy) {
   EXPECT_EQ(app.proxy, nullptr);  // none yet
   StartScrubProxyJob(app);
   FinishJobs(app);
-  ASSERT_EQ(app.jobs[0].job->state(), JobState::kDone) << app.jobs[0].job->error();
-  EXPECT_DOUBLE_EQ(app.jobs[0].job->progress(), 1.0);
+  const TaskInfo proxy = app.tasks.List().at(0);
+  ASSERT_EQ(proxy.state, JobState::kDone) << proxy.message;
+  EXPECT_DOUBLE_EQ(proxy.progress, 1.0);
   ASSERT_NE(app.proxy, nullptr);
   EXPECT_EQ(app.proxy->info().frame_count, 12);
   ASSERT_NE(app.proxy_fetcher, nullptr);

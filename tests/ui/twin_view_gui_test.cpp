@@ -11,11 +11,11 @@
 #include <cfloat>
 #include <initializer_list>
 
+#include "session/manipulation.h"
+#include "session/twin_view.h"
 #include "tests/labelling/export_fixture.h"
 #include "ui/gl_context.h"
-#include "ui/manipulation.h"
 #include "ui/panels.h"
-#include "ui/twin_view.h"
 #include "ui/twin_view_actions.h"
 #include "ui/workstation_layout.h"
 
