@@ -1,18 +1,13 @@
 #include "session/session.h"
 
 #include <algorithm>
-#include <filesystem>
 
-#include "assets/calibration_io.h"
-#include "assets/twin_io.h"
 #include "labelling/anomaly_check.h"
 #include "labelling/contour_commands.h"
 #include "labelling/keyframe_suggestions.h"
 #include "labelling/keyframe_timing.h"
-#include "labelling/project_setup.h"
 #include "labelling/relink.h"
 #include "labelling/review_commands.h"
-#include "labelling/sequence_context.h"
 #include "session/manipulation.h"
 
 namespace twinlabel {
@@ -93,68 +88,32 @@ std::optional<std::string> Session::UiState(const std::string& key) const {
 }
 
 void Session::LoadAssets(Job* job) {
-  problems_.clear();
-  // Camera: the intrinsics copied into the sequence, else its calibration file.
-  if (sequence_.fx > 0 && sequence_.width > 0) {
-    camera_ = SequenceCamera(sequence_);
-    if (Status s = camera_.Validate(); !s.ok()) {
-      problems_.push_back({LoadProblem::Kind::kCalibration, "", s.message()});
-      camera_ = CameraModel();
-      camera_.width = 0;
-    }
+  if (job) { job->SetStatusText("loading the sequence's twin and video"); job->SetProgress(0.2); }
+  SequenceLoadOptions options;
+  options.tolerant = true;
+  options.video = WorkstationVideoOptions();
+  StatusOr<SequenceLoad> ctx = LoadSequence(*store_, sequence_, options);
+  camera_ = CameraModel();
+  camera_.width = 0;
+  twin_.reset();
+  twin_centroid_ = Eigen::Vector3d::Zero();
+  video_.reset();
+  video_path_.clear();
+  if (!ctx.ok()) {  // the store could not be read: nothing of the sequence is loaded
+    problems_ = {{LoadProblem::Kind::kTwin, "", ctx.status().message()}};
+    return;
   }
-  if (camera_.width == 0 && !sequence_.calibration_path.empty()) {
-    const std::string path = store_->ResolvePath(sequence_.calibration_path);
-    auto calib = LoadCalibration(path, sequence_.width, sequence_.height);
-    if (calib.ok()) camera_ = calib->left;
-    else problems_.push_back({LoadProblem::Kind::kCalibration, path, calib.status().message()});
-  }
-  if (job) { job->SetStatusText("opening video"); job->SetProgress(0.2); }
-  std::string video_path = store_->ResolvePath(sequence_.video_path);
-  auto video = VideoSource::Open(video_path, WorkstationVideoOptions());
-  if (video.ok()) {
-    video_ = std::shared_ptr<VideoSource>(std::move(video).value());
-    video_path_ = video_path;
-    if (camera_.width == 0) {
-      // No calibration: a guess (60 degree horizontal field of view) so that the twin can still be shown.
-      const VideoInfo& info = video_->info();
-      const double f = 0.5 * info.width / std::tan(30.0 * M_PI / 180.0);
-      camera_ = *CameraModel::FromK((Eigen::Matrix3d() << f, 0, (info.width - 1) * 0.5, 0, f,
-                                     (info.height - 1) * 0.5, 0, 0, 1).finished(),
-                                    info.width, info.height);
-      problems_.push_back({LoadProblem::Kind::kCalibration, "", "no intrinsics: using a 60 degree guess"});
-    }
-  } else {
-    problems_.push_back({LoadProblem::Kind::kVideo, video_path, video.status().message()});
-  }
-  if (job) { job->SetStatusText("loading twin"); job->SetProgress(0.6); }
-  if (sequence_.twin_id > 0) {
-    auto record = store_->GetTwin(sequence_.twin_id);
-    if (!record.ok()) {
-      problems_.push_back({LoadProblem::Kind::kTwin, "", record.status().message()});
-      return;
-    }
-    std::string twin_path = store_->ResolvePath(record->description_path);
-    // As every command loads it (labelling/sequence_context.cpp): a twin added with --allow-outside-paths keeps it.
-    TwinLoadOptions twin_options;
-    twin_options.allow_outside_paths = TwinAllowsOutsidePaths(*store_, record->id);
-    auto twin = LoadTwin(twin_path, twin_options);
-    if (!twin.ok()) {
-      problems_.push_back({LoadProblem::Kind::kTwin, twin_path, twin.status().message()});
-      return;
-    }
-    twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
+  problems_ = std::move(ctx->problems);
+  camera_ = ctx->context.camera;
+  if (ctx->twin_loaded) {
+    twin_ = std::make_unique<PatientTwin>(std::move(ctx->context.twin));
     twin_centroid_ = twin_->Centroid();
-    // Display state stored in the project wins over the description's defaults.
-    for (size_t i = 0; i < twin_->structures.size() && i < record->structures.size(); ++i) {
-      if (record->structures[i].name != twin_->structures[i].name) continue;
-      twin_->structures[i].color = record->structures[i].color;
-      twin_->structures[i].opacity = record->structures[i].opacity;
-      twin_->structures[i].visible = record->structures[i].visible;
-    }
-  } else {
-    problems_.push_back({LoadProblem::Kind::kTwin, "", "the sequence has no twin"});
   }
+  if (ctx->context.video) {
+    video_ = std::shared_ptr<VideoSource>(std::move(ctx->context.video));
+    video_path_ = ctx->video_path;
+  }
+  if (job) job->SetProgress(0.8);
 }
 
 Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
@@ -164,26 +123,16 @@ Status Session::Relink(LoadProblem::Kind kind, const std::string& new_path) {
                                                                  : RelinkTarget::kCalibration;
   if (auto stored = RelinkSequence(*store_, *history_, sequence_.id, target, new_path); !stored.ok())
     return stored.status();
-  const std::string abs = std::filesystem::absolute(new_path).lexically_normal().string();
-  if (kind == LoadProblem::Kind::kVideo) {
-    auto video = VideoSource::Open(abs, WorkstationVideoOptions());
-    if (!video.ok()) return video.status().WithContext(abs);
-    video_ = std::shared_ptr<VideoSource>(std::move(video).value());
-    video_path_ = abs;
-  } else if (kind == LoadProblem::Kind::kTwin) {
-    auto twin = LoadTwin(abs);
-    if (!twin.ok()) return twin.status().WithContext(abs);
-    twin_ = std::make_unique<PatientTwin>(std::move(twin).value());
-    twin_centroid_ = twin_->Centroid();
-  } else {
-    auto calib = LoadCalibration(abs, camera_.width, camera_.height);
-    if (!calib.ok()) return calib.status().WithContext(abs);
-    camera_ = calib->left;
-  }
-  problems_.erase(std::remove_if(problems_.begin(), problems_.end(),
-                                 [kind](const LoadProblem& p) { return p.kind == kind; }),
-                  problems_.end());
+  // The sequence again, as every command opens it now (the relinked path, a relinked calibration's camera).
+  auto sequence = store_->GetSequence(sequence_.id);
+  if (!sequence.ok()) return sequence.status();
+  sequence_ = *sequence;
+  for (SequenceRecord& r : sequences_)
+    if (r.id == sequence_.id) r = sequence_;
+  LoadAssets(nullptr);
   RefreshWorkingPose();
+  for (const LoadProblem& p : problems_)
+    if (p.kind == kind) return Status::Error(p.message);
   return Status::Ok();
 }
 

@@ -19,16 +19,10 @@
 #include "labelling/observed_contour.h"
 #include "labelling/pose_spans.h"
 #include "labelling/project_store.h"
+#include "labelling/sequence_load.h"
 #include "labelling/undo_stack.h"
 
 namespace twinlabel {
-
-// Something of the sequence that could not be loaded; the session stays open and the user may relink it.
-struct LoadProblem {
-  enum class Kind { kVideo, kTwin, kCalibration } kind = Kind::kVideo;
-  std::string path;     // the resolved path that failed
-  std::string message;  // why
-};
 
 // Where the pose shown at the current frame comes from.
 enum class PoseOrigin { kNone, kKeyframe, kStored, kDraft };
@@ -36,8 +30,9 @@ const char* PoseOriginName(PoseOrigin origin);
 
 class Session {
  public:
-  // Opens a project and its first sequence (or `sequence`, a name or id). Only a missing or broken project file
-  // fails; a missing video, twin or calibration is reported in problems(). job (optional) gets progress/cancel.
+  // Opens a project and its first sequence (or `sequence`, a name or id) as every command does
+  // (labelling/sequence_load.h, in its tolerant mode). Only a missing or broken project file fails; a missing video,
+  // twin or calibration is reported in problems(). job (optional) gets progress/cancel.
   static StatusOr<std::unique_ptr<Session>> Open(const std::string& project_path, const std::string& sequence = "",
                                                  Job* job = nullptr);
   ~Session();
@@ -61,7 +56,8 @@ class Session {
   int64_t frame_count() const;
   double fps() const;
 
-  // Relinks a missing video or twin to a new file (kept in the ui state of the project, so reopening uses it).
+  // Relinks a missing video, calibration or twin to a new file: a stored, audited, undoable project edit
+  // (labelling/relink.h, as `twinlabel relink`), after which the sequence is loaded again.
   Status Relink(LoadProblem::Kind kind, const std::string& new_path);
 
   // Re-reads keyframes and frame poses from the store (after a job wrote to it).
