@@ -60,6 +60,7 @@ void EnsureWorker(Workspace& app, LearnedState& st) {
           }
           r.cam_from_twin = p->cam_from_twin;
           r.orthonormality_error = p->orthonormality_error;
+          r.range = CheckTrainingRange(network->card(), *p);
         } catch (const std::exception& e) {
           r.error = e.what();
         }
@@ -68,7 +69,8 @@ void EnsureWorker(Workspace& app, LearnedState& st) {
       });
 }
 
-// The line of figures under a live prediction: timings and, when the frame has a label, the error against it.
+// The line of figures under a live prediction: timings, the error against the frame's label when it has one, and
+// the first reason the prediction lies outside the model's training data when it does.
 std::string Figures(const LearnedState& st, const Session& s, const LearnedPreviewResult& r, int64_t frame) {
   char buf[256];
   int n = std::snprintf(buf, sizeof(buf), "net %.1f ms, decode %.1f ms, request to result %.1f ms", r.ms, r.decode_ms,
@@ -87,7 +89,10 @@ std::string Figures(const LearnedState& st, const Session& s, const LearnedPrevi
     std::snprintf(buf + n, sizeof(buf) - n, "\nvs the %s label: %.1f mm, %.1f deg, vertex %.1f mm", it->second.source.c_str(),
                   e.translation_mm, e.rotation_deg, e.vertex_mm);
   }
-  return buf;
+  std::string out = buf;
+  if (r.range.outside && !r.range.reasons.empty())
+    out += "\noutside the model's training data: " + r.range.reasons.front();
+  return out;
 }
 
 }  // namespace

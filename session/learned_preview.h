@@ -14,6 +14,7 @@
 #include "session/latest_wins_worker.h"
 #include "session/workspace.h"
 #include "tracking/pose_network_batch.h"
+#include "tracking/pose_network_range.h"
 
 namespace twinlabel {
 
@@ -26,6 +27,8 @@ struct LearnedPreviewResult {
   double decode_ms = 0;
   double ms = 0;  // standardise + inference + post-processing
   double orthonormality_error = 0;
+  TrainingRangeCheck range;  // whether the prediction lies within the model's training data, as `register learned`
+                             // checks it (tracking/pose_network_range.h)
   std::string error;  // empty when it worked
   std::chrono::steady_clock::time_point finished_at;  // when the worker had it
 };

@@ -110,6 +110,18 @@ void LiveSection(AppState& app, LearnedState& st) {
                         static_cast<unsigned long long>(st.worker->completed()),
                         static_cast<unsigned long long>(st.worker->dropped()));
   if (!r.error.empty()) ImGui::TextColored(ImVec4(1, 0.45f, 0.45f, 1), "%s", r.error.c_str());
+  if (r.error.empty() && r.range.outside) {
+    // As `register learned` flags it: the model may be used on another anatomy or camera than it was trained on.
+    ImGui::TextColored(ImVec4(1.0f, 0.6f, 0.2f, 1.0f), "outside the model's training data");
+    if (ImGui::IsItemHovered()) {
+      std::string reasons;
+      for (const std::string& line : r.range.reasons) reasons += line + "\n";
+      ImGui::SetTooltip("%sthe model may be used on another anatomy or camera than it was trained on",
+                        reasons.c_str());
+    }
+  } else if (r.error.empty() && !r.range.distribution_known) {
+    ImGui::TextDisabled("the model's card has no training distribution: range not checked");
+  }
   if (app.session && !PosePreviewApplies(app.preview, *app.session) && st.last_frame == app.session->frame() &&
       r.error.empty())
     HintWrapped("accepted or discarded: the next frame gets a new one");

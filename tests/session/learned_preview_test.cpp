@@ -98,6 +98,19 @@ TEST(LearnedPreview, LiveShowsTheNetworksPoseOfTheCurrentFrame) {
   EXPECT_LT(MeanVertexDistanceMm(twin, app.preview.cam_from_twin, fx.Gt(5)), 25.0);
   ASSERT_TRUE(Learned(app).last.has_value());
   EXPECT_GT(Learned(app).last->ms, 0.0);
+  {
+    // The out-of-range flag is the one `register learned` (the batch) reports for the same frame.
+    auto network = PoseNetwork::Load(kModel);
+    ASSERT_TRUE(network.ok()) << network.status().message();
+    auto batch = RunPoseNetworkBatch(*network, *app.session->video(), app.session->camera(), twin, {5}, {});
+    ASSERT_TRUE(batch.ok()) << batch.status().message();
+    ASSERT_EQ(batch->frames.size(), 1u);
+    const TrainingRangeCheck& live = Learned(app).last->range;
+    EXPECT_EQ(live.distribution_known, batch->frames[0].range.distribution_known);
+    EXPECT_EQ(live.outside, batch->frames[0].range.outside);
+    EXPECT_EQ(live.reasons, batch->frames[0].range.reasons);
+    EXPECT_EQ(live.outside, app.preview.figures.find("outside the model's training data") != std::string::npos);
+  }
   EXPECT_GE(Learned(app).last_latency_ms, Learned(app).last->ms);
 
   // Moving on: the preview follows to the new frame.
