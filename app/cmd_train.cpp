@@ -3,13 +3,13 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 
 #include "app/command.h"
 #include "app/progress.h"
 #include "labelling/train_pipeline.h"
+#include "session/train_task.h"
 
 namespace twinlabel::app {
 namespace {
@@ -26,13 +26,8 @@ extern "C" void OnTrainInterrupt(int) {
   if (Job* job = g_train_job.load()) job->RequestCancel();
 }
 
-std::string DefaultTrainer() {
-  if (const char* env = std::getenv("TWINLABEL_TRAINER")) return env;
-  return TWINLABEL_TRAINER_DEFAULT;
-}
-
 int RunTrain(TrainArgs a) {
-  if (a.options.trainer.empty()) a.options.trainer = DefaultTrainer();
+  if (a.options.trainer.empty()) a.options.trainer = DefaultTrainerPath();
   if (!a.options.Check()) {
     std::cerr << "twinlabel train: give PROJECTS and --out, at most one of --holdout and --lopo, --epochs >= 0, "
                  "--size 16-1024, --width >= 2, --stride >= 1\n";

@@ -36,6 +36,7 @@ void StartButtons(AppState& app) {
 
 void DrawJobsPanel(AppState& app) {
   StartButtons(app);
+  DrawTrainSection(app);
   const std::vector<TaskInfo> tasks = app.tasks.List();
   if (tasks.empty()) ImGui::TextDisabled("no background jobs");
   for (const TaskInfo& t : tasks) {

@@ -51,6 +51,8 @@ bool RejectShownProposal(AppState& app);
 void DrawHistoryPanel(AppState& app);
 // Background jobs with progress and cancel (jobs_panel.cpp).
 void DrawJobsPanel(AppState& app);
+// The Jobs tab's form that trains a pose network on the open project in the background (train_panel.cpp).
+void DrawTrainSection(AppState& app);
 // Project: open/create, recent projects, add sequence, relink missing files (project_panel.cpp).
 void DrawProjectPanel(AppState& app);
 // The '?' overlay with the shortcuts (help_overlay.cpp).
