@@ -15,6 +15,7 @@ namespace {
 struct ContoursArgs {
   std::string project, sequence, init, structures;
   int64_t frame = -1;
+  double edge_weight = 0.0;
   bool write = false, json = false;
 };
 
@@ -28,7 +29,8 @@ int RunContours(const ContoursArgs& a) {
   if (a.frame < 0 || a.frame >= sequence->frame_count)
     return Fail("--frame " + std::to_string(a.frame) + " is outside sequence '" + sequence->name + "' (" +
                 std::to_string(sequence->frame_count) + " frames)");
-  auto ctx = LoadSequenceContext(**store, *sequence, false);
+  const bool use_edges = a.edge_weight > 0;
+  auto ctx = LoadSequenceContext(**store, *sequence, /*open_video=*/use_edges);
   if (!ctx.ok()) return Fail(ctx.status());
   std::set<std::string> only;
   std::stringstream ss(a.structures);
@@ -44,8 +46,16 @@ int RunContours(const ContoursArgs& a) {
                 (only.empty() ? std::string() : " of " + a.structures) + " (add one with `twinlabel contours add`)");
   auto start = RegistrationStart(a.init, a.frame, **store, sequence->id);
   if (!start.ok()) return Fail(start.status());
+  cv::Mat image;
+  if (use_edges) {
+    auto frame = ctx->video->Frame(a.frame);
+    if (!frame.ok()) return Fail(frame.status());
+    image = *frame;
+  }
+  ContourRegistrationOptions options;
+  options.edge_weight = a.edge_weight;
   const auto t0 = std::chrono::steady_clock::now();
-  auto r = RegisterToContours(ctx->camera, ctx->twin, start->first, contours);
+  auto r = RegisterToContours(ctx->camera, ctx->twin, start->first, contours, options, image);
   if (!r.ok()) return Fail(r.status().WithContext("contour alignment of frame " + std::to_string(a.frame)));
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (a.write) {
@@ -65,6 +75,12 @@ int RunContours(const ContoursArgs& a) {
   doc["rounds"] = r->rounds;
   doc["points"] = r->points;
   doc["converged"] = r->converged;
+  doc["edge_weight"] = a.edge_weight;
+  if (use_edges) {  // the silhouette-to-edge term's last round
+    doc["edge_sampled"] = r->edge_sampled;
+    doc["edge_matched"] = r->edge_matched;
+    doc["edge_rms_px"] = r->edge_rms_px;
+  }
   doc["moved_mm"] = TranslationDistance(r->cam_from_twin, start->first);
   doc["rotated_deg"] = RotationDistance(r->cam_from_twin, start->first) * 180.0 / M_PI;
   doc["time_ms"] = ms;
@@ -87,6 +103,10 @@ CLI::App* SetupRegisterContours(CLI::App& register_command, std::function<int()>
   sub->add_option("--init", a->init,
                   "start pose {\"R\", \"t\"} or a pose-track JSON (its --frame); default: the frame's keyframe, "
                   "else its stored pose");
+  sub->add_option("--edge-weight", a->edge_weight,
+                  "weight of the silhouette-to-edge term (the twin's silhouette pulled onto the frame's image edges, "
+                  "as `register snap`), per edge match relative to one contour point; 0 = off (default)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--write", a->write, "store the result as the frame's keyframe (provenance manual; audited)");
   sub->add_flag("--json", a->json, "print one JSON document");
   *run = [a] { return RunContours(*a); };

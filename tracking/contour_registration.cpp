@@ -5,6 +5,8 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
+#include "tracking/silhouette_edges.h"
+
 namespace twinlabel {
 namespace {
 
@@ -72,6 +74,14 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
                                                        const Rigid3& init_cam_from_twin,
                                                        const std::vector<StructureContour>& contours,
                                                        const ContourRegistrationOptions& options) {
+  return RegisterToContours(camera, twin, init_cam_from_twin, contours, options, cv::Mat());
+}
+
+StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera, const PatientTwin& twin,
+                                                       const Rigid3& init_cam_from_twin,
+                                                       const std::vector<StructureContour>& contours,
+                                                       const ContourRegistrationOptions& options,
+                                                       const cv::Mat& image) {
   if (!options.Check()) return Status::Error("invalid contour registration options");
   if (contours.empty()) return Status::Error("no observed contour to register to");
   if (!init_cam_from_twin.IsValid()) return Status::Error("the initial pose has NaN/inf values");
@@ -89,6 +99,17 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
     prepared.push_back(std::move(p));
   }
   const CameraModel pinhole = camera.WithoutDistortion();
+  const bool use_edges = options.edge_weight > 0;
+  std::vector<SilhouetteEdgeView> edge_views;
+  if (use_edges) {
+    if (image.empty()) return Status::Error("the silhouette-to-edge term needs the frame's image");
+    edge_views.resize(1);
+    if (Status s = PrepareSilhouetteEdgeView(image, camera, Rigid3::Identity(), twin, options.edges, "image",
+                                             &edge_views[0]);
+        !s.ok())
+      return s;
+  }
+  std::vector<SilhouetteEdgeMatch> edge_matches;
   ContourRegistrationResult result;
   result.cam_from_twin = init_cam_from_twin;
   result.mean_px_before = MeanError(camera, twin, init_cam_from_twin, contours, options.outline);
@@ -143,6 +164,24 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
       }
     }
     result.points = used;
+    if (use_edges) {
+      // The silhouette against the image edges at this round's search range, in the same normal equations.
+      const std::vector<double>& ranges = options.edges.search_px;
+      const double range = ranges[std::min<size_t>(static_cast<size_t>(round), ranges.size() - 1)];
+      result.edge_sampled = FindSilhouetteEdgeMatches(edge_views, pose, range, options.edges, &edge_matches);
+      if (result.edge_sampled == 0)
+        return Status::Error("the twin's silhouette is not in the image (silhouette-to-edge term)");
+      result.edge_matched = static_cast<int>(edge_matches.size());
+      for (const SilhouetteEdgeMatch& m : edge_matches) {
+        double r = 0;
+        Eigen::Matrix<double, 1, 6> J;
+        if (!SilhouetteEdgeResidual(edge_views[m.view], pose, m, &r, &J)) continue;
+        const double k = options.edges.huber_px;
+        const double w = options.edge_weight * (std::abs(r) <= k ? 1.0 : k / std::abs(r));
+        H += w * J.transpose() * J;
+        g += w * J.transpose() * r;
+      }
+    }
     if (used < 6) {
       if (round == 0) return Status::Error("no point of the projected outlines lies near the observed contours");
       break;
@@ -160,6 +199,17 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
   }
   result.cam_from_twin = pose;
   result.mean_px = MeanError(camera, twin, pose, contours, options.outline);
+  if (use_edges) {
+    double sum = 0;
+    int n = 0;
+    for (const SilhouetteEdgeMatch& m : edge_matches) {
+      double r = 0;
+      if (!SilhouetteEdgeResidual(edge_views[m.view], pose, m, &r, nullptr)) continue;
+      sum += r * r;
+      ++n;
+    }
+    result.edge_rms_px = n ? std::sqrt(sum / n) : 0.0;
+  }
   return result;
 }
 

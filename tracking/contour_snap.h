@@ -4,6 +4,7 @@
 // contour normals for the strongest step edge (of the rim's dominant polarity) where the image gradient's direction
 // matches the normal, then runs damped
 // Gauss-Newton (Levenberg-Marquardt) on the 6-DoF pose over the point-to-edge distances along the normals.
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -23,6 +24,12 @@ struct ContourSnapOptions {
   // Edges are scored by their step contrast: mean grey inside minus outside over this many px each side.
   int contrast_window_px = 2;
   double min_gradient = 6.0;         // minimum step contrast (grey levels); weaker edges are not matched
+  // The contour samples are the silhouette mask's outermost pixels, whose centres lie inside the silhouette's
+  // boundary: on average about half a pixel (measured on synthetic scenes at the true pose: the matched edges lie
+  // 0.6-0.67 px outward of the samples). The edge distance is measured from the boundary, this far outward of the
+  // sample along its normal (px; 0 = from the sample itself, which pulls the silhouette that much too wide, i.e.
+  // the twin too near in depth: 1-1.5 mm at 320x256).
+  double rim_offset_px = 0.6;
   double min_direction_cos = 0.7;    // |cos| between the image gradient and the contour normal
   double huber_px = 2.0;             // robust loss scale
   int gauss_newton_iterations = 8;   // per round, with the matches of that round
@@ -52,7 +59,7 @@ struct ContourSnapOptions {
   // along a direction they barely fix (a near-symmetric organ's silhouette) it keeps the start.
   double rotation_prior_deg = 5.0;
   bool Check() const {
-    return samples >= 12 && contrast_window_px >= 1 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
+    return samples >= 12 && contrast_window_px >= 1 && std::abs(rim_offset_px) <= 2 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
            min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && gauss_newton_iterations >= 1 &&
            damping >= 0 && misfit_tolerance >= 0 && rotation_prior_deg >= 0 && min_step_px >= 0 &&
            min_relative_improvement >= 0 && converged_rounds >= 1 && extra_rounds >= 0;

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "tracking/registration_metrics.h"
+#include "tracking/silhouette_edges.h"
 
 namespace twinlabel {
 namespace {
@@ -85,14 +87,60 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
     f.start_spread_mm = std::max(f.start_spread_mm, MeanVertexError(mesh, s.snap.cam_from_twin, out.cam_from_twin));
   ContourSnapOptions probe_options = options.snap;
   probe_options.translation_first_px.clear();
-  for (int k = 0; k < options.probes; ++k) {
-    auto r = SnapContour(image, camera, twin, Probe(out.cam_from_twin, k, options.probe_mm, options.probe_deg),
-                         probe_options);
-    ++f.snaps;
-    // A probe that cannot snap at all did not come back either.
-    f.start_spread_mm = std::max(f.start_spread_mm, r.ok() ? MeanVertexError(mesh, r->cam_from_twin, out.cam_from_twin)
-                                                           : options.grade.untrusted_min_start_spread_mm);
+  // The probes around the choice; a probe that fits the edges clearly better becomes the choice, probed again.
+  std::vector<SilhouetteEdgeView> edge_view(1);
+  const bool can_adopt = options.max_adoptions > 0 && options.probes > 0 &&
+                         PrepareSilhouetteEdgeView(image, camera, Rigid3::Identity(), twin, options.snap, "image",
+                                                   &edge_view[0]).ok();
+  const double range = options.snap.search_px.back();
+  double chosen_misfit = can_adopt ? SilhouetteEdgeMisfit(edge_view, out.cam_from_twin, range, options.snap) : 0.0;
+  double probe_spread = 0;
+  for (int pass = 0; pass <= options.max_adoptions; ++pass) {
+    probe_spread = 0;
+    std::optional<ContourSnapResult> better;
+    double better_misfit = chosen_misfit;
+    for (int k = 0; k < options.probes; ++k) {
+      auto r = SnapContour(image, camera, twin, Probe(out.cam_from_twin, k, options.probe_mm, options.probe_deg),
+                           probe_options);
+      ++f.snaps;
+      // A probe that cannot snap at all did not come back either.
+      probe_spread = std::max(probe_spread, r.ok() ? MeanVertexError(mesh, r->cam_from_twin, out.cam_from_twin)
+                                                   : options.grade.untrusted_min_start_spread_mm);
+      if (!r.ok() || !can_adopt || pass == options.max_adoptions) continue;
+      const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
+      if (m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit) {
+        better = *r;
+        better->edge_misfit = m;
+        better_misfit = m;
+      }
+    }
+    for (int k = 0; can_adopt && pass < options.max_adoptions && k < options.escape_probes; ++k) {
+      auto r = SnapContour(image, camera, twin, Probe(out.cam_from_twin, k + 3, options.escape_mm, options.escape_deg),
+                           probe_options);
+      if (!r.ok()) continue;
+      ++f.snaps;
+      const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
+      if (m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit) {
+        better = *r;
+        better->edge_misfit = m;
+        better_misfit = m;
+      }
+    }
+    if (!better) break;
+    // Adopt: the figures are the adopted snap's, and the probes run again around it.
+    out.cam_from_twin = better->cam_from_twin;
+    out.snap = *better;
+    chosen_misfit = better_misfit;
+    ++out.adoptions;
+    f.converged = better->converged;
+    f.matched_share = better->sampled > 0 ? static_cast<double>(better->matched) / better->sampled : 0.0;
+    f.edge_rms_px = better->rms_px;
+    f.edge_misfit = better_misfit;
+    f.weakest_rotation_sigma_deg = better->weakest_rotation_sigma_deg;
+    // The starts' snaps fit worse than the adopted one: its agreement is judged by the probes around it.
+    f.start_spread_mm = 0;
   }
+  f.start_spread_mm = std::max(f.start_spread_mm, probe_spread);
   // A start that failed to snap at all is a disagreement too.
   if (snapped.size() < all.size())
     f.start_spread_mm = std::max(f.start_spread_mm, options.grade.untrusted_min_start_spread_mm);

@@ -41,7 +41,23 @@ struct KeyframeProposalOptions {
   int probes = 3;
   double probe_mm = 3.0;
   double probe_deg = 3.0;
-  bool Check() const { return snap.Check() && grade.Check() && probes >= 0 && probe_mm >= 0 && probe_deg >= 0; }
+  // A probe whose snap fits the edges clearly better (edge misfit at the snap's last search range below
+  // (1 - adopt_margin) times the chosen one's) is adopted as the new choice and probed again, up to max_adoptions
+  // times (0 = probes only verify, the chain before this option): on synthetic scenes the snap's wrong fits 3-5 mm
+  // off have about twice the misfit of the truth (bench/bench_proposals), so a probe that lands in the true basin wins.
+  // An adopted choice's spread (ProposalFigures::start_spread_mm) is that of the probes around it only.
+  int max_adoptions = 2;
+  double adopt_margin = 0.15;
+  // Escape probes: farther disturbances (escape_mm / escape_deg, the probes' directions with the opposite signs)
+  // snapped only to look for a better fit to adopt, not counted in the spread (from that far a right pose need not
+  // come back). The snap's wrong basins are wide enough that the 3 mm / 3 deg probes often return to them.
+  int escape_probes = 3;
+  double escape_mm = 6.0;
+  double escape_deg = 6.0;
+  bool Check() const {
+    return snap.Check() && grade.Check() && probes >= 0 && probe_mm >= 0 && probe_deg >= 0 && max_adoptions >= 0 &&
+           adopt_margin >= 0 && adopt_margin < 1 && escape_probes >= 0 && escape_mm >= 0 && escape_deg >= 0;
+  }
 };
 
 struct KeyframeProposal {
@@ -52,6 +68,7 @@ struct KeyframeProposal {
   ProposalFigures figures;
   ProposalGrade grade = ProposalGrade::kNotTrusted;
   std::vector<std::string> reasons;  // why it is not high ("" list when high)
+  int adoptions = 0;                 // probes adopted as the choice (KeyframeProposalOptions::max_adoptions)
   double cpu_ms = 0;                 // wall time of the chain on this frame (one thread)
 };
 
