@@ -6,8 +6,13 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include <array>
+#include <cstdio>
+
 #include "core/rigid3.h"
 #include "labelling/project_store.h"
+#include "labelling/sequence_context.h"
+#include "tracking/registration_metrics.h"
 #include "tests/app/cli_test_util.h"
 
 namespace {
@@ -104,6 +109,79 @@ TEST_F(ContoursCli, RegisterContoursMovesAnOffsetStartBackOntoTheObservedContour
   EXPECT_LT((t - truth.translation).norm(), 1.0);
   EXPECT_EQ(Run("register contours " + project + " --frame 1").code, 1);  // no contour on frame 1
   EXPECT_EQ(Run("register contours " + project + " --frame 0 --structures spleen").code, 1);
+}
+
+}  // namespace
+
+namespace {
+
+// `register contours --edge-weight` on a `synth --contour-hidden 0.5 --contour-noise 0.5` project (half of each
+// outline observed, clicked with noise), from 5 mm / 5 deg starts: the silhouette-to-edge term against the contours
+// alone and against `register snap` on the same starts, by the mean vertex error at the keyframe's true pose.
+TEST_F(ContoursCli, RegisterContoursEdgeWeightHelpsHalfHiddenContours) {
+  const std::string dir = scratch_.File("hidden");
+  ASSERT_EQ(Run("synth --out " + dir + " --frames 4 --size 320x256 --seed 5 --keyframe-every 3 --observed-contours "
+                "--contour-hidden 0.5 --contour-noise 0.5")
+                .code,
+            0);
+  const std::string project = (fs::path(dir) / "project.twinlabel").string();
+  twinlabel::Rigid3 truth;
+  twinlabel::TriangleMesh kidney;
+  {
+    auto store = twinlabel::ProjectStore::Open(project, twinlabel::OpenMode::kReadOnly);
+    ASSERT_TRUE(store.ok());
+    auto sequence = (*store)->FindSequence("");
+    ASSERT_TRUE(sequence.ok());
+    auto k = (*store)->GetKeyframe(sequence->id, 0);
+    ASSERT_TRUE(k.ok() && k->has_value());
+    truth = (*k)->cam_from_twin;
+    auto ctx = twinlabel::LoadSequenceContext(**store, *sequence, false);
+    ASSERT_TRUE(ctx.ok()) << ctx.status().message();
+    kidney = ctx->twin.structures[static_cast<size_t>(ctx->twin.FindRole(twinlabel::StructureRole::kParenchyma))].mesh;
+  }
+  auto pose_of = [](const nlohmann::json& doc) {
+    std::array<double, 9> r;
+    for (int i = 0; i < 9; ++i) r[static_cast<size_t>(i)] = doc["R"][static_cast<size_t>(i)].get<double>();
+    return twinlabel::Rigid3::FromRowMajor(
+        r, Eigen::Vector3d(doc["t"][0].get<double>(), doc["t"][1].get<double>(), doc["t"][2].get<double>()));
+  };
+  double sum_alone = 0, sum_edges = 0, sum_snap = 0;
+  int n = 0;
+  for (const Eigen::Vector3d& axis : {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(1, -1, 0)}) {
+    const twinlabel::Rigid3 start =
+        truth * twinlabel::Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(5 * M_PI / 180, axis.normalized())),
+                                  5.0 * Eigen::Vector3d(axis.y(), axis.x(), 0).normalized());
+    const auto r = start.RotationRowMajor();
+    const nlohmann::json init = {{"R", std::vector<double>(r.begin(), r.end())},
+                                 {"t", {start.translation.x(), start.translation.y(), start.translation.z()}}};
+    const std::string init_path = scratch_.File("init" + std::to_string(n) + ".json");
+    std::ofstream(init_path) << init.dump();
+    const std::string common = project + " --frame 0 --init " + init_path + " --json";
+    const CliResult alone = Run("register contours " + common);
+    const CliResult edges = Run("register contours " + common + " --edge-weight 1");
+    const CliResult snap = Run("register snap " + common);
+    ASSERT_EQ(alone.code, 0) << alone.err;
+    ASSERT_EQ(edges.code, 0) << edges.err;
+    ASSERT_EQ(snap.code, 0) << snap.err;
+    const nlohmann::json e = nlohmann::json::parse(edges.out);
+    EXPECT_EQ(e["edge_weight"].get<double>(), 1.0);
+    EXPECT_GT(e["edge_matched"].get<int>(), 0);
+    EXPECT_LT(e["contour_mean_px"].get<double>(), e["contour_mean_px_before"].get<double>());
+    EXPECT_FALSE(nlohmann::json::parse(alone.out).contains("edge_matched"));
+    const double by_alone = twinlabel::MeanVertexError(kidney, pose_of(nlohmann::json::parse(alone.out)), truth);
+    const double by_edges = twinlabel::MeanVertexError(kidney, pose_of(e), truth);
+    const double by_snap = twinlabel::MeanVertexError(kidney, pose_of(nlohmann::json::parse(snap.out)), truth);
+    std::printf("[ register contours, half hidden ] start %.2f mm -> contours %.2f mm, with edges %.2f mm, snap %.2f mm\n",
+                twinlabel::MeanVertexError(kidney, start, truth), by_alone, by_edges, by_snap);
+    sum_alone += by_alone;
+    sum_edges += by_edges;
+    sum_snap += by_snap;
+    ++n;
+  }
+  EXPECT_LT(sum_edges, sum_alone);
+  EXPECT_LT(sum_edges, sum_snap);
+  EXPECT_LE(sum_edges / n, 1.5);  // the issue's goal
+  EXPECT_EQ(Run("register contours " + project + " --frame 0 --edge-weight -1").code, 2);
 }
 
 }  // namespace
