@@ -11,6 +11,8 @@
 // truth is an objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin).
 // Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
 //                        [--far-every M (4)] [--baseline] [--verbose]
+//                        [--escape-probes N] [--max-adoptions N] [--truncate-px PX] [--rim-offset-px PX] (override
+//                        the defaults of the "after" configuration, for experiments)
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -141,6 +143,7 @@ int main(int argc, char** argv) {
   int scenes = 4, per_scene = 6, far_every = 4, width = 640, height = 512;
   uint32_t first_seed = 101;
   bool verbose = false, baseline = false;
+  tl::KeyframeProposalOptions tuned;  // the "after" configuration: the defaults unless overridden below
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : ""; };
@@ -150,6 +153,10 @@ int main(int argc, char** argv) {
     else if (a == "--far-every") far_every = std::atoi(next());
     else if (a == "--size") std::sscanf(next(), "%dx%d", &width, &height);
     else if (a == "--baseline") baseline = true;
+    else if (a == "--escape-probes") tuned.escape_probes = std::atoi(next());
+    else if (a == "--max-adoptions") tuned.max_adoptions = std::atoi(next());
+    else if (a == "--truncate-px") tuned.snap.truncate_px = std::atof(next());
+    else if (a == "--rim-offset-px") tuned.snap.rim_offset_px = std::atof(next());
     else if (a == "--verbose") verbose = true;
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
@@ -188,7 +195,7 @@ int main(int argc, char** argv) {
     old.options.escape_probes = 0;
     configs.push_back(old);
   }
-  configs.push_back({"after", {}});
+  configs.push_back({"after", tuned});
   int bad_high = 0;
   for (const Config& c : configs) bad_high += RunConfig(c, cases, made, static_cast<int>(first_seed), verbose);
   return bad_high == 0 ? 0 : 1;

@@ -55,6 +55,11 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SilhouetteEdgeView>& views, co
     result.sampled = sampled;
     result.matched = static_cast<int>(matches.size());
     if (matches.size() < 12) return Status::Error("too few contour points found a matching image edge");
+    // The robust loss: Huber, constant beyond truncate_px when that is set.
+    auto loss = [&](double e) {
+      const bool truncated = options.truncate_px > 0 && std::abs(e) > options.truncate_px;
+      return EdgeHuber(truncated ? options.truncate_px : e, options.huber_px);
+    };
     auto residuals = [&](const Rigid3& T, std::vector<double>* r) {
       r->resize(matches.size());
       for (size_t i = 0; i < matches.size(); ++i) {
@@ -70,7 +75,7 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SilhouetteEdgeView>& views, co
     };
     auto robust_cost = [&](const std::vector<double>& res) {
       double sum = 0;
-      for (double x : res) sum += EdgeHuber(x, options.huber_px);
+      for (double x : res) sum += loss(x);
       return sum;
     };
     std::vector<double> r;
@@ -103,10 +108,14 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SilhouetteEdgeView>& views, co
         dq(2, 3) = q.y(), dq(2, 4) = -q.x(), dq(2, 5) = 0;
         const Eigen::Matrix<double, 1, 6> J = m.normal.transpose() * dpi * view.view_from_ref.RotationMatrix() * dq;
         const double e = r[i], a = std::abs(e);
+        if (options.truncate_px > 0 && a > options.truncate_px) {
+          cost += loss(e);
+          continue;
+        }
         const double w = a <= options.huber_px ? 1.0 : options.huber_px / a;
         H += w * J.transpose() * J;
         g += w * J.transpose() * e;
-        cost += EdgeHuber(e, options.huber_px);
+        cost += loss(e);
         weighted_sq += w * e * e;
         weights += w;
       }
@@ -132,7 +141,7 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SilhouetteEdgeView>& views, co
       std::vector<double> rc;
       residuals(candidate, &rc);
       double new_cost = 0;
-      for (double e : rc) new_cost += EdgeHuber(e, options.huber_px);
+      for (double e : rc) new_cost += loss(e);
       new_cost += 0.5 * prior * RotationFromStart(candidate, init_ref_from_twin).squaredNorm();
       if (new_cost > cost) break;  // no further descent with these matches
       pose = candidate;

@@ -32,6 +32,9 @@ struct ContourSnapOptions {
   double rim_offset_px = 0.6;
   double min_direction_cos = 0.7;    // |cos| between the image gradient and the contour normal
   double huber_px = 2.0;             // robust loss scale
+  // Matches farther than this from their edge (px) get no weight in the Gauss-Newton steps (0 = none dropped):
+  // a wrong edge then stops pulling instead of pulling with the Huber loss's constant force.
+  double truncate_px = 0.0;
   int gauss_newton_iterations = 8;   // per round, with the matches of that round
   double damping = 1e-3;             // Levenberg-Marquardt lambda relative to the diagonal
   // Convergence: the fit has stopped improving when, over the last converged_rounds rounds (all at the last
@@ -60,7 +63,7 @@ struct ContourSnapOptions {
   double rotation_prior_deg = 5.0;
   bool Check() const {
     return samples >= 12 && contrast_window_px >= 1 && std::abs(rim_offset_px) <= 2 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
-           min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && gauss_newton_iterations >= 1 &&
+           min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && truncate_px >= 0 && gauss_newton_iterations >= 1 &&
            damping >= 0 && misfit_tolerance >= 0 && rotation_prior_deg >= 0 && min_step_px >= 0 &&
            min_relative_improvement >= 0 && converged_rounds >= 1 && extra_rounds >= 0;
   }
