@@ -11,7 +11,8 @@
 // truth is an objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin).
 // Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
 //                        [--far-every M (4)] [--baseline] [--verbose]
-//                        [--escape-probes N] [--max-adoptions N] [--truncate-px PX] [--rim-offset-px PX] (override
+//                        [--escape-probes N] [--escape-mm MM (mm and deg)] [--max-adoptions N] [--truncate-px PX]
+//                        [--rim-offset-px PX] [--translation-first PX,PX,...|none] (override
 //                        the defaults of the "after" configuration, for experiments)
 #include <algorithm>
 #include <cstdio>
@@ -156,6 +157,16 @@ int main(int argc, char** argv) {
     else if (a == "--escape-probes") tuned.escape_probes = std::atoi(next());
     else if (a == "--max-adoptions") tuned.max_adoptions = std::atoi(next());
     else if (a == "--truncate-px") tuned.snap.truncate_px = std::atof(next());
+    else if (a == "--escape-mm") tuned.escape_mm = tuned.escape_deg = std::atof(next());
+    else if (a == "--translation-first") {  // comma-separated px values, "none" = a single snap per start
+      tuned.snap.translation_first_px.clear();
+      std::string list = next();
+      for (size_t p = 0; list != "none" && p < list.size();) {
+        const size_t q = list.find(',', p);
+        tuned.snap.translation_first_px.push_back(std::atof(list.substr(p, q - p).c_str()));
+        p = q == std::string::npos ? list.size() : q + 1;
+      }
+    }
     else if (a == "--rim-offset-px") tuned.snap.rim_offset_px = std::atof(next());
     else if (a == "--verbose") verbose = true;
     else {
