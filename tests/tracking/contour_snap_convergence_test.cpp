@@ -85,8 +85,8 @@ TEST(ContourSnapConvergence, ASnapThatLandsReportsConvergedAndACappedOneDoesNot)
       ExpectFiguresAgree(*c, capped);
     }
   }
-  std::printf("[ snap convergence ] %d of %d starts landed within %.1f mm, %d of them converged\n", kLanded, landed,
-              2 * static_cast<int>(std::size(kStarts)), landed_converged);
+  std::printf("[ snap convergence ] %d of %d starts landed within %.1f mm, %d of them converged\n", landed,
+              2 * static_cast<int>(std::size(kStarts)), kLanded, landed_converged);
   EXPECT_GE(landed, 3);
 }
 
