@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "assets/synth_render.h"
 #include "assets/synth_scene.h"
 #include "tracking/keyframe_proposal.h"
@@ -174,6 +176,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  cv::setNumThreads(1);  // one thread: the process CPU time is the chain's own work
   std::mt19937 rng(first_seed);
   std::uniform_real_distribution<double> near_mm(4, 7), near_deg(3, 5), far_mm(10, 16), far_deg(8, 12);
   std::vector<tl::SynthScene> made;

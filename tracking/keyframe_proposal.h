@@ -51,7 +51,7 @@ struct KeyframeProposalOptions {
   // Escape probes: farther disturbances (escape_mm / escape_deg, the probes' directions with the opposite signs)
   // snapped only to look for a better fit to adopt, not counted in the spread (from that far a right pose need not
   // come back). The snap's wrong basins are wide enough that the 3 mm / 3 deg probes often return to them.
-  int escape_probes = 3;
+  int escape_probes = 6;
   double escape_mm = 6.0;
   double escape_deg = 6.0;
   bool Check() const {
