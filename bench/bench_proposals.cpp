@@ -5,10 +5,11 @@
 // error (4-7 mm, 3-5 deg, random directions, seeded), and one start in `--far-every` is perturbed 10-16 mm / 8-12
 // deg (a network's bad day), so the not-trusted grade is exercised. The reference in the same run is the start
 // itself (its error before the chain); with --baseline the previous configuration of the chain (the snap measuring
-// edge distances from the mask's outermost pixel centres, rim_offset_px = 0) runs on the same starts in the same
-// process (also without the probe adoption and escape probes, and with its not-trusted edge RMS of 3 px). Each proposal worse than 1 mm is diagnosed: its edge misfit at the result against the misfit at the
-// ground truth (the snap's own measure, at its last search range): a result that fits the edges better than the
-// truth is an objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin).
+// edge distances from the mask's outermost pixel centres, rim_offset_px = 0; no probe adoption, no escape probes;
+// not trusted from 3 px edge RMS) runs on the same starts in the same process. Each proposal worse than 1 mm is
+// diagnosed: its edge misfit at the result against the misfit at the ground truth (the snap's own measure, at its
+// last search range): a result that fits the edges better than the truth is an objective problem (wrong edges
+// win), one that fits them worse is an optimiser problem (a basin). Runs single-threaded (cv::setNumThreads(1)).
 // Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
 //                        [--far-every M (4)] [--baseline] [--verbose]
 //                        [--escape-probes N] [--escape-mm MM (mm and deg)] [--max-adoptions N] [--truncate-px PX]
@@ -86,8 +87,9 @@ int RunConfig(const Config& config, const std::vector<Case>& cases, const std::v
     const double e0 = tl::MeanVertexError(kidney, c.start, c.truth);
     if (!p.ok()) {
       ++failed;
-      if (verbose) std::printf("  [%s] seed %u frame %d: start %.2f mm, no proposal (%s)\n", config.name.c_str(), c.seed,
-                               c.frame, e0, p.status().message().c_str());
+      if (verbose)
+        std::printf("  [%s] seed %u frame %d: start %.2f mm, no proposal (%s)\n", config.name.c_str(), c.seed, c.frame,
+                    e0, p.status().message().c_str());
       continue;
     }
     const double e = tl::MeanVertexError(kidney, p->cam_from_twin, c.truth);
@@ -125,7 +127,8 @@ int RunConfig(const Config& config, const std::vector<Case>& cases, const std::v
   const int m = static_cast<int>(after.size());
   std::printf("[%s] %zu starts, %d without a proposal\n", config.name.c_str(), cases.size(), failed);
   if (m == 0) return 1;
-  std::printf("  start error (reference): median %.2f mm, p90 %.2f mm\n", Percentile(before, 0.5), Percentile(before, 0.9));
+  std::printf("  start error (reference): median %.2f mm, p90 %.2f mm\n", Percentile(before, 0.5),
+              Percentile(before, 0.9));
   std::printf("  proposal error: median %.2f mm, p90 %.2f mm; within 1 mm %.0f %%, within 2 mm %.0f %%\n",
               Percentile(after, 0.5), Percentile(after, 0.9), 100.0 * within_1 / m, 100.0 * within_2 / m);
   std::printf("  grades: high %d, review %d, not_trusted %d; high within 1 mm %d of %d\n", grades[0], grades[1],
@@ -135,7 +138,8 @@ int RunConfig(const Config& config, const std::vector<Case>& cases, const std::v
   std::printf("  worse than 1 mm: %d; edge misfit lower at the result than at the truth (objective) %d, higher "
               "(optimiser) %d\n",
               objective + optimiser, objective, optimiser);
-  std::printf("  per proposal: wall median %.0f ms, p90 %.0f ms; CPU (process, all threads) median %.0f ms, p90 %.0f ms\n",
+  std::printf("  per proposal: wall median %.0f ms, p90 %.0f ms; CPU (process, all threads) median %.0f ms, "
+              "p90 %.0f ms\n",
               Percentile(cpu, 0.5), Percentile(cpu, 0.9), Percentile(process_cpu, 0.5), Percentile(process_cpu, 0.9));
   return worse_3_high;
 }

@@ -221,7 +221,9 @@ StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel&
   if (!options.Check()) return Status::Error("invalid contour snap options");
   if (twin.structures.empty()) return Status::Error("the twin has no structures");
   std::vector<SilhouetteEdgeView> views(1);
-  if (Status s = PrepareSilhouetteEdgeView(image, camera, Rigid3::Identity(), twin, options, "image", &views[0]); !s.ok()) return s;
+  if (Status s = PrepareSilhouetteEdgeView(image, camera, Rigid3::Identity(), twin, options, "image", &views[0]);
+      !s.ok())
+    return s;
   return SnapCandidates(views, init_cam_from_twin, options);
 }
 
@@ -232,10 +234,12 @@ StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat
   if (!calibration.IsStereo()) return Status::Error("stereo contour snap needs a stereo calibration (R, T)");
   if (twin.structures.empty()) return Status::Error("the twin has no structures");
   std::vector<SilhouetteEdgeView> views(2);
-  if (Status s = PrepareSilhouetteEdgeView(left, calibration.left, Rigid3::Identity(), twin, options, "left", &views[0]); !s.ok())
+  if (Status s =
+          PrepareSilhouetteEdgeView(left, calibration.left, Rigid3::Identity(), twin, options, "left", &views[0]);
+      !s.ok())
     return s;
-  if (Status s = PrepareSilhouetteEdgeView(right, *calibration.right, *calibration.right_from_left, twin, options, "right",
-                             &views[1]);
+  if (Status s = PrepareSilhouetteEdgeView(right, *calibration.right, *calibration.right_from_left, twin, options,
+                                           "right", &views[1]);
       !s.ok())
     return s;
   return SnapCandidates(views, init_cam_from_twin, options);

@@ -62,8 +62,9 @@ struct ContourSnapOptions {
   // along a direction they barely fix (a near-symmetric organ's silhouette) it keeps the start.
   double rotation_prior_deg = 5.0;
   bool Check() const {
-    return samples >= 12 && contrast_window_px >= 1 && std::abs(rim_offset_px) <= 2 && !search_px.empty() && gradient_sigma_px >= 0 && min_gradient >= 0 &&
-           min_direction_cos >= 0 && min_direction_cos < 1 && huber_px > 0 && truncate_px >= 0 && gauss_newton_iterations >= 1 &&
+    return samples >= 12 && contrast_window_px >= 1 && std::abs(rim_offset_px) <= 2 && !search_px.empty() &&
+           gradient_sigma_px >= 0 && min_gradient >= 0 && min_direction_cos >= 0 && min_direction_cos < 1 &&
+           huber_px > 0 && truncate_px >= 0 && gauss_newton_iterations >= 1 &&
            damping >= 0 && misfit_tolerance >= 0 && rotation_prior_deg >= 0 && min_step_px >= 0 &&
            min_relative_improvement >= 0 && converged_rounds >= 1 && extra_rounds >= 0;
   }

@@ -171,7 +171,8 @@ TEST_F(ContoursCli, RegisterContoursEdgeWeightHelpsHalfHiddenContours) {
     const double by_alone = twinlabel::MeanVertexError(kidney, pose_of(nlohmann::json::parse(alone.out)), truth);
     const double by_edges = twinlabel::MeanVertexError(kidney, pose_of(e), truth);
     const double by_snap = twinlabel::MeanVertexError(kidney, pose_of(nlohmann::json::parse(snap.out)), truth);
-    std::printf("[ register contours, half hidden ] start %.2f mm -> contours %.2f mm, with edges %.2f mm, snap %.2f mm\n",
+    std::printf("[ register contours, half hidden ] start %.2f mm -> contours %.2f mm, with edges %.2f mm, snap %.2f "
+                "mm\n",
                 twinlabel::MeanVertexError(kidney, start, truth), by_alone, by_edges, by_snap);
     sum_alone += by_alone;
     sum_edges += by_edges;

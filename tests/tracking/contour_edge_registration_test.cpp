@@ -26,7 +26,8 @@ std::vector<StructureContour> HiddenContours(const SynthScene& scene, const Rigi
   fine.supersample = 8;
   std::vector<StructureContour> out;
   for (const char* name : {"parenchyma", "tumour_exophytic"}) {
-    auto outline = ProjectStructureOutline(scene.camera, scene.kidney.twin, scene.kidney.twin.FindName(name), truth, fine);
+    const PatientTwin& twin = scene.kidney.twin;
+    auto outline = ProjectStructureOutline(scene.camera, twin, twin.FindName(name), truth, fine);
     if (!outline.ok()) continue;
     for (const OutlinePolyline& line : *outline) {
       std::vector<Eigen::Vector2d> kept;
