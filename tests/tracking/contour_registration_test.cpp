@@ -115,7 +115,7 @@ TEST(ContourRegistration, BeatsTheSilhouetteSnapOnTheSyntheticKidney) {
     double deg;
     Eigen::Vector3d axis, t_mm;
   };
-  // Two of the snap test's four starts (all four, 640x512: snap 1.33-1.44 mm, contours 0.00 mm).
+  // Two of the snap test's four starts (640x512: snap 0.17-0.18 mm, 1.33-1.44 before rim_offset_px; contours 0.00).
   const Start starts[] = {{5, {1, 0, 0}, {5, 0, 0}}, {5, {1, -1, 0}, {3, 4, 0}}};
   double snap_sum = 0, contour_sum = 0;
   for (const Start& st : starts) {

@@ -77,7 +77,8 @@ void RunSnaps(bool distortion) {
       sum_before += before;
       sum_after += after;
       ++n;
-      // Measured without distortion: 5.2-5.7 mm -> 1.1-1.7 mm (the depth is the weakest direction of a silhouette).
+      // Measured without distortion: 5.2-5.7 mm -> 0.11-1.03 mm, mean 0.26 (1.1-1.7 mm before the snap measured from
+      // the silhouette's boundary, ContourSnapOptions::rim_offset_px).
       EXPECT_GT(before, 5.0);
       EXPECT_LT(after, 0.45 * before);
       EXPECT_GT(iou_after, iou_before);
