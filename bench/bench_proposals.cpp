@@ -5,11 +5,12 @@
 // error (4-7 mm, 3-5 deg, random directions, seeded), and one start in `--far-every` is perturbed 10-16 mm / 8-12
 // deg (a network's bad day), so the not-trusted grade is exercised. The reference in the same run is the start
 // itself (its error before the chain); with --baseline the previous configuration of the chain (the snap measuring
-// edge distances from the mask's outermost pixel centres, rim_offset_px = 0; no probe adoption, no escape probes;
-// not trusted from 3 px edge RMS) runs on the same starts in the same process. Each proposal worse than 1 mm is
-// diagnosed: its edge misfit at the result against the misfit at the ground truth (the snap's own measure, at its
-// last search range): a result that fits the edges better than the truth is an objective problem (wrong edges
-// win), one that fits them worse is an optimiser problem (a basin). Runs single-threaded (cv::setNumThreads(1)).
+// edge distances from the mask's outermost pixel centres, rim_offset_px = 0; three translation-first candidates;
+// no probe adoption, no escape probes; not trusted from 3 px edge RMS) runs on the same starts in the same process.
+// Each proposal worse than 1 mm is diagnosed: its edge misfit at the result against the misfit at the ground truth
+// (the snap's own measure, at its last search range): a result that fits the edges better than the truth is an
+// objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin). Runs
+// single-threaded (cv::setNumThreads(1)).
 // Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
 //                        [--far-every M (4)] [--baseline] [--verbose]
 //                        [--escape-probes N] [--escape-mm MM (mm and deg)] [--max-adoptions N] [--truncate-px PX]
@@ -211,6 +212,7 @@ int main(int argc, char** argv) {
     old.options.snap.rim_offset_px = 0.0;  // the chain as it was: edge distances from the mask's pixel centres,
     old.options.max_adoptions = 0;         // probes that only verify
     old.options.escape_probes = 0;
+    old.options.snap.translation_first_px = tl::ContourSnapOptions().translation_first_px;  // all three candidates
     old.options.grade.untrusted_min_edge_rms_px = 3.0;  // and its grade
     configs.push_back(old);
   }

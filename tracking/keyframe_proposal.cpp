@@ -31,6 +31,12 @@ struct Snapped {
 
 }  // namespace
 
+ContourSnapOptions ProposalSnapOptions() {
+  ContourSnapOptions options;
+  options.translation_first_px = {6};
+  return options;
+}
+
 const char* ProposalStartKindName(ProposalStartKind kind) {
   switch (kind) {
     case ProposalStartKind::kLearned: return "learned";

@@ -31,8 +31,13 @@ struct ProposalStart {
   Rigid3 cam_from_twin;
 };
 
+// The chain's contour snap: the snap's defaults with one translation-first candidate (6 px) instead of three; the
+// probe adoption below finds what the others would, at less cost (bench/bench_proposals: 83 % within 1 mm against
+// 81 % with all three).
+ContourSnapOptions ProposalSnapOptions();
+
 struct KeyframeProposalOptions {
-  ContourSnapOptions snap;
+  ContourSnapOptions snap = ProposalSnapOptions();
   ProposalGradeOptions grade;
   // Basin probes: the chosen snap is disturbed by each of these (twin frame: a turn of probe_deg about one axis
   // through the twin's origin, then a shift of probe_mm along another) and snapped again (a single snap, without
