@@ -53,7 +53,7 @@ struct KeyframeProposalOptions {
   // An adopted choice's spread (ProposalFigures::start_spread_mm) is that of the probes around it only.
   int max_adoptions = 2;
   double adopt_margin = 0.15;
-  // Escape probes: farther disturbances (escape_mm / escape_deg, the probes' directions with the opposite signs)
+  // Escape probes: farther disturbances (escape_mm / escape_deg; the probes' turn and shift axes, both signs)
   // snapped only to look for a better fit to adopt, not counted in the spread (from that far a right pose need not
   // come back). The snap's wrong basins are wide enough that the 3 mm / 3 deg probes often return to them.
   int escape_probes = 6;
