@@ -199,7 +199,8 @@ TEST_F(ShardMerge, ShardsOfAFrameRangeMergeIntoWhatASingleRangedRunWrites) {
             nlohmann::json::parse(single.out)["frames_written"]);
   const std::string tracked = scratch_.File("tracked.json");
   ASSERT_EQ(Run("poses export '" + merged_ + "' --which tracked --out '" + tracked + "'").code, 0);
-  for (const auto& f : nlohmann::json::parse(testing::SlurpFile(tracked))["frames"]) {
+  const nlohmann::json tracked_doc = nlohmann::json::parse(testing::SlurpFile(tracked));  // alive over the loop
+  for (const auto& f : tracked_doc["frames"]) {
     EXPECT_GE(f["index"].get<int>(), 10);
     EXPECT_LE(f["index"].get<int>(), 30);
   }
