@@ -46,7 +46,19 @@ void ContourSnapRun(const RegistrationInputs& in, RegistrationOutcome* out) {
 
 // Contour-guided alignment to the frame's observed contours, the code of `twinlabel register contours`.
 void ObservedContoursRun(const RegistrationInputs& in, RegistrationOutcome* out) {
-  auto r = RegisterToContours(in.camera, *in.twin, in.start, in.contours);
+  ContourRegistrationOptions options;
+  options.edge_weight = in.contour_edge_weight;
+  cv::Mat image;
+  if (options.edge_weight > 0) {
+    auto frame = in.video->Frame(in.frame);
+    if (!frame.ok()) {
+      out->status = frame.status();
+      return;
+    }
+    image = *frame;
+  }
+  auto r = options.edge_weight > 0 ? RegisterToContours(in.camera, *in.twin, in.start, in.contours, options, image)
+                                   : RegisterToContours(in.camera, *in.twin, in.start, in.contours, options);
   if (!r.ok()) {
     out->status = r.status().WithContext("register to contours");
     return;
@@ -57,6 +69,9 @@ void ObservedContoursRun(const RegistrationInputs& in, RegistrationOutcome* out)
   out->figures = Format("contour error %.2f -> %.2f px over %.0f contours", r->mean_px_before, r->mean_px,
                         static_cast<double>(in.contours.size())) +
                  Format(", %.0f rounds, %.0f rim points", r->rounds, r->points) + (r->converged ? "" : ", not converged");
+  if (options.edge_weight > 0)
+    out->figures += Format("\nedges (weight %.1f): %.0f of %.0f silhouette points matched, RMS %.2f px",
+                           options.edge_weight, r->edge_matched, r->edge_sampled, r->edge_rms_px);
   out->doubt = RegistrationDoubt(r->converged, 0, 0);
   if (r->mean_px > r->mean_px_before)
     out->doubt += (out->doubt.empty() ? "" : ", ") + std::string("the contour error grew");
@@ -213,6 +228,7 @@ std::string RegistrationRefusal(const RegistrationInputs& in) {
       return "";
     case RegistrationKind::kObservedContours:
       if (in.camera.width <= 0) return "the sequence has no calibration";
+      if (in.contour_edge_weight > 0 && !in.video) return "the edge term needs the sequence's video";
       if (in.contours.empty()) return "the frame has no observed contour: draw one in Align > Contours (C)";
       return "";
   }

@@ -53,6 +53,8 @@ struct RegistrationInputs {
                                               // twin's projected region at `start`, dilated)
   std::shared_ptr<const FrameCloud> cloud;    // kCloudIcp, kGlobal: a cloud of the same frame
   std::vector<StructureContour> contours;     // kObservedContours: the frame's observed contours (raw px)
+  double contour_edge_weight = 0.0;           // kObservedContours: > 0 also pulls the twin's silhouette onto the
+                                              // frame's edges (`register contours --edge-weight W`; needs the video)
 };
 
 struct RegistrationOutcome {

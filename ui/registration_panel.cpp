@@ -28,6 +28,9 @@ struct PanelState {
   std::optional<RegistrationOutcome> last;   // the last finished run (figures, message)
   std::shared_ptr<const FrameCloud> cloud;   // the last stereo cloud
   bool show_points = true;
+  // Register to contours: also pull the silhouette onto the image's edges (weight per edge match; 0 = off).
+  bool contour_edges = false;
+  float contour_edge_weight = 1.0f;
   // Residual colour map: the cloud's drawn points coloured by their distance to the twin surface at the preview's
   // pose (or the working pose), recomputed when the pose, the cloud or the twin's visible structures change.
   bool color_by_residual = true;
@@ -91,7 +94,8 @@ void Drain(AppState& app, PanelState& st) {
 // A button that is disabled with a reason (shown as its tooltip) or runs `kind`.
 void RunButton(AppState& app, PanelState& st, const char* label, RegistrationKind kind, const char* what) {
   Session& s = *app.session;
-  const RegistrationInputs in = MakeRegistrationInputs(s, kind, st.stereo, st.cloud);
+  RegistrationInputs in = MakeRegistrationInputs(s, kind, st.stereo, st.cloud);
+  if (kind == RegistrationKind::kObservedContours && st.contour_edges) in.contour_edge_weight = st.contour_edge_weight;
   std::string why = RegistrationRefusal(in);
   if (why.empty() && st.busy) why = std::string("busy: ") + RegistrationKindName(st.busy_kind) + " is running";
   if (why.empty() && kind != RegistrationKind::kStereoCloud && kind != RegistrationKind::kGlobal && !s.has_pose())
@@ -338,6 +342,15 @@ void DrawRegistrationPanel(AppState& app) {
   ImGui::TextUnformatted("Observed contours");
   Hint("moves the twin so that its projected outlines fit the contours drawn on this frame (Align > Contours), from "
        "the working pose; as `twinlabel register contours`");
+  ImGui::Checkbox("with image edges", &st.contour_edges);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("also pull the twin's silhouette onto the image's edges (--edge-weight): helps when the drawn "
+                      "contours cover only part of the outline");
+  if (st.contour_edges) {
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(90);
+    ImGui::SliderFloat("weight", &st.contour_edge_weight, 0.1f, 5.0f, "%.1f");
+  }
   RunButton(app, st, "Register to contours", RegistrationKind::kObservedContours,
             "the result is the cyan ghost with the contour error before and after; accept it or use it as a start");
   StereoSection(app, st);

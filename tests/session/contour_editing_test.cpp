@@ -198,5 +198,32 @@ TEST(RegistrationPreview, RegisterToContoursFromAnOffPoseLandsOnTheTruthAndNeeds
   EXPECT_LT(TranslationDistance(s.keyframes().at(6).cam_from_twin, *r.cam_from_twin), 1e-9);
 }
 
+TEST(RegistrationPreview, RegisterToContoursWithImageEdgesRunsTheCommandsEdgeTerm) {
+  // The panel's "with image edges" runs `register contours --edge-weight W` on the frame's image: the edge figures
+  // come back, and the pose lands on the truth as it does without them (here the contours are complete).
+  auto p = MakeSynthProject("ui_contours_edges", 12, 320, 256, 6, true);
+  auto session = SessionWithTrueContours(p);
+  ASSERT_TRUE(session);
+  Session& s = *session;
+  s.SetFrame(6);
+  const Rigid3 truth = p.gt.frames.at(6).cam_from_twin;
+  const Rigid3 start =
+      truth * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d(1, 1, 0).normalized())),
+                     Eigen::Vector3d(2, -2, 0));
+  ASSERT_TRUE(s.SetPose(start, "rough").ok());
+  RegistrationInputs in = MakeRegistrationInputs(s, RegistrationKind::kObservedContours, {}, {});
+  in.contour_edge_weight = 1.0;
+  EXPECT_EQ(RegistrationRefusal(in), "");
+  const RegistrationOutcome r = RunRegistration(in);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  ASSERT_TRUE(r.cam_from_twin);
+  std::printf("[ gui register contours + edges ] %.0f ms: %s; %.3f mm from the truth\n", r.ms, r.figures.c_str(),
+              TranslationDistance(*r.cam_from_twin, truth));
+  EXPECT_NE(r.figures.find("edges (weight 1.0)"), std::string::npos) << r.figures;
+  EXPECT_LT(TranslationDistance(*r.cam_from_twin, truth), 0.5 * TranslationDistance(start, truth));
+  in.video.reset();
+  EXPECT_NE(RegistrationRefusal(in).find("needs the sequence's video"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace twinlabel
