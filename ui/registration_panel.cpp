@@ -342,6 +342,8 @@ void DrawRegistrationPanel(AppState& app) {
   ImGui::TextUnformatted("Observed contours");
   Hint("moves the twin so that its projected outlines fit the contours drawn on this frame (Align > Contours), from "
        "the working pose; as `twinlabel register contours`");
+  RunButton(app, st, "Register to contours", RegistrationKind::kObservedContours,
+            "the result is the cyan ghost with the contour error before and after; accept it or use it as a start");
   ImGui::Checkbox("with image edges", &st.contour_edges);
   if (ImGui::IsItemHovered())
     ImGui::SetTooltip("also pull the twin's silhouette onto the image's edges (--edge-weight): helps when the drawn "
@@ -351,8 +353,6 @@ void DrawRegistrationPanel(AppState& app) {
     ImGui::SetNextItemWidth(90);
     ImGui::SliderFloat("weight", &st.contour_edge_weight, 0.1f, 5.0f, "%.1f");
   }
-  RunButton(app, st, "Register to contours", RegistrationKind::kObservedContours,
-            "the result is the cyan ghost with the contour error before and after; accept it or use it as a start");
   StereoSection(app, st);
 
   ImGui::Separator();
