@@ -31,6 +31,7 @@
 #include "labelling/project_store.h"
 #include "labelling/track_job.h"
 #include "tracking/registration_metrics.h"
+#include "tracking/view_search_profile.h"
 
 namespace tl = twinlabel;
 namespace fs = std::filesystem;
@@ -166,6 +167,7 @@ int main(int argc, char** argv) {
   Score scores[2];
   double seconds[2] = {0, 0};
   tl::TrackJobResult results[2];
+  tl::ViewSearchProfile searches[2], closures[2];
   for (int run = reference ? 0 : 1; run < 2; ++run) {
     const std::string project = (fs::path(out) / ("bench" + std::to_string(run) + ".twinlabel")).string();
     for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(project + suffix);
@@ -190,9 +192,12 @@ int main(int argc, char** argv) {
     if (backfill_min_contrast >= 0) track.propagation.backfill_min_contrast = backfill_min_contrast;
     if (max_backfill >= 0) track.propagation.max_backfill_frames = max_backfill;
     if (run == 0) track.max_interpolation_s = -1, track.propagation.fusion.max_interpolated_frames = -1;
+    tl::ResetGlobalViewSearchProfiles();
     const auto t1 = std::chrono::steady_clock::now();
     auto result = tl::RunTrackJob(**store, track);
     seconds[run] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    searches[run] = tl::GlobalViewSearchProfile(tl::ViewSearchKind::kReacquire);
+    closures[run] = tl::GlobalViewSearchProfile(tl::ViewSearchKind::kLoopClosure);
     if (!result.ok()) {
       std::fprintf(stderr, "track: %s\n", result.status().message().c_str());
       return 1;
@@ -217,6 +222,12 @@ int main(int argc, char** argv) {
                 static_cast<long long>(r.reacquire_attempts), r.reacquire_ms_per_attempt,
                 static_cast<long long>(r.num_lost_no_content), static_cast<long long>(r.num_lost_not_found));
     std::printf("  frames per keyframe within 2 mm: %.0f (2 keyframes)\n", s.within_2mm / 2.0);
+    if (searches[run].searches > 0)
+      std::printf("  database searches by stage (%lld searches, wall clock):\n%s",
+                  static_cast<long long>(searches[run].searches), searches[run].Summary().c_str());
+    if (closures[run].searches > 0)
+      std::printf("  loop closures by stage (%lld attempts, wall clock):\n%s",
+                  static_cast<long long>(closures[run].searches), closures[run].Summary().c_str());
   }
   if (reference)
     std::printf("\nratio with / without re-acquisition: frames within 2 mm %.2f, tracked share %.2f, mean error %.2f\n",

@@ -165,7 +165,7 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
 }
 
 StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::vector<Eigen::Vector2d>& raw_pixels,
-                                             int matches) {
+                                             int matches, ViewSearchProfile& profile) {
   const int inliers = static_cast<int>(pnp.inliers.size());
   if (inliers < options_.min_inliers)
     return Status::Error(std::to_string(inliers) + " inliers (" + std::to_string(options_.min_inliers) + " needed)");
@@ -182,12 +182,18 @@ StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::ve
   if (r.visible_fraction < options_.min_visible_fraction) return Status::Error("the twin is out of view at the pose");
   // The inliers must cover the organ, not a small patch of it (a patch of similar texture elsewhere matches a few
   // features that agree on a wrong pose).
+  StageTimer timer;
+  ++profile.verify_renders;
   view_.Render(pnp.cam_from_twin);
   const cv::Rect silhouette = cv::boundingRect(view_.FeatureMask());
-  if (silhouette.area() <= 0) return Status::Error("the twin covers no pixel at the pose");
+  if (silhouette.area() <= 0) {
+    timer.Lap(&profile.render_ms);
+    return Status::Error("the twin covers no pixel at the pose");
+  }
   double x0 = std::numeric_limits<double>::max(), y0 = x0, x1 = -x0, y1 = -x0;
   int inside = 0;
   const cv::Mat mask = view_.FeatureMask();
+  timer.Lap(&profile.render_ms);
   for (int i : pnp.inliers) {
     const Eigen::Vector2d& p = raw_pixels[static_cast<size_t>(i)];
     x0 = std::min(x0, p.x());
@@ -205,7 +211,7 @@ StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::ve
   return r;
 }
 
-bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
+bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c, ViewSearchProfile& profile) {
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
   std::vector<TemplatedPoint> matched;
@@ -223,6 +229,7 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
     tmpl->contrast = view.contrast;
     const Eigen::Vector2d start = camera_.Project(c.found.cam_from_twin * c.points[k]);
     double relative = 0;
+    ++profile.refined;
     const std::optional<Eigen::Vector2d> x = RefineAgainstTemplate(gray, start, *tmpl, c.points[k],
                                                                    c.found.cam_from_twin, camera_, options_.refine,
                                                                    &relative);
@@ -251,12 +258,15 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
 }
 
 StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                             const std::vector<size_t>& views, const cv::Mat& gray) {
+                                             const std::vector<size_t>& views, const cv::Mat& gray,
+                                             ViewSearchProfile& profile) {
   cv::BFMatcher matcher(cv::NORM_HAMMING);
   std::string why = "no view matched";
   std::optional<Reacquisition> best_tracked, best_key;
   for (size_t vi : views) {
     const View& v = views_[vi];
+    StageTimer timer;
+    ++profile.views_matched;
     std::vector<std::vector<cv::DMatch>> knn;
     matcher.knnMatch(descriptors, v.descriptors, knn, 2);
     Candidate c;
@@ -272,16 +282,22 @@ StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& ke
       pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(r) : r);
     }
     const int matches = static_cast<int>(c.points.size());
+    timer.Lap(&profile.match_ms);
     if (matches < options_.min_inliers) {
       why = "view of frame " + std::to_string(v.frame) + ": " + std::to_string(matches) + " matches";
       continue;
     }
+    ++profile.pnp_solved;
     StatusOr<PnpResult> pnp = SolvePnpPoseWithoutPrior(c.points, pixels, K_, options_.pnp);
+    timer.Lap(&profile.pnp_ms);
     if (!pnp.ok()) {
       why = "view of frame " + std::to_string(v.frame) + ": " + pnp.status().message();
       continue;
     }
-    StatusOr<Reacquisition> verified = Verify(*pnp, c.raw, matches);
+    const double render_before = profile.render_ms;
+    StatusOr<Reacquisition> verified = Verify(*pnp, c.raw, matches, profile);
+    timer.Lap(&profile.verify_ms);
+    profile.verify_ms -= profile.render_ms - render_before;  // the rendering is its own stage
     if (!verified.ok()) {
       why = "view of frame " + std::to_string(v.frame) + ": " + verified.status().message();
       continue;
@@ -290,7 +306,9 @@ StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& ke
     c.found.view_frame = v.frame;
     c.found.keyframe_view = v.keyframe;
     c.inliers = pnp->inliers;
-    if (options_.refine_matches) Refine(v, gray, c);
+    ++profile.verified;
+    if (options_.refine_matches) Refine(v, gray, c, profile);
+    timer.Lap(&profile.refine_ms);
     std::optional<Reacquisition>& slot = v.keyframe ? best_key : best_tracked;
     if (!slot || c.found.inliers > slot->inliers) slot = c.found;
   }
@@ -304,13 +322,29 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   if (views_.empty()) return Status::Error("no views to re-acquire from");
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
     throw std::invalid_argument("ViewDatabase::Reacquire: a grey image of the camera's size is needed");
+  ViewSearchProfile profile;
+  profile.searches = 1;
+  StageTimer timer;
+  StatusOr<Reacquisition> found = ReacquireTimed(gray, exclude, profile);
+  timer.Lap(&profile.total_ms);
+  reacquire_profile_.Add(profile);
+  AddToGlobalViewSearchProfile(ViewSearchKind::kReacquire, profile);
+  return found;
+}
+
+StatusOr<Reacquisition> ViewDatabase::ReacquireTimed(const cv::Mat& gray, const cv::Mat& exclude,
+                                                     ViewSearchProfile& profile) {
+  StageTimer timer;
   std::vector<double> sharpness;
   for (const View& v : views_) sharpness.push_back(v.sharpness);
   const double reference = Median(sharpness);
   const double query_sharpness = MeasureFrameContent(gray).sharpness;
-  if (query_sharpness < options_.min_sharpness_ratio * reference)
+  timer.Lap(&profile.screen_ms);
+  if (query_sharpness < options_.min_sharpness_ratio * reference) {
+    ++profile.screened_out;
     return Status::Error("the image is too hazy or blurred to search (sharpness " + std::to_string(query_sharpness) +
                          ", views " + std::to_string(reference) + ")");
+  }
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   cv::Mat mask;
@@ -318,9 +352,13 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
     mask = cv::Mat(gray.size(), CV_8U, cv::Scalar(255));
     mask.setTo(cv::Scalar(0), exclude);
   }
+  timer.Lap(&profile.screen_ms);
   orb_->detectAndCompute(gray, mask, keypoints, descriptors);
-  if (static_cast<int>(keypoints.size()) < options_.min_inliers)
+  timer.Lap(&profile.detect_ms);
+  if (static_cast<int>(keypoints.size()) < options_.min_inliers) {
+    ++profile.screened_out;
     return Status::Error("only " + std::to_string(keypoints.size()) + " features in the image");
+  }
 
   // Shortlist: the views most alike in global appearance, the view added last and the keyframe views.
   const cv::Mat thumb = Thumbnail(gray);
@@ -340,28 +378,46 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   add(newest);
   for (size_t i = 0; i < views_.size(); ++i)
     if (views_[i].keyframe) add(i);
-  return Search(keypoints, descriptors, shortlist, gray);
+  timer.Lap(&profile.shortlist_ms);
+  return Search(keypoints, descriptors, shortlist, gray, profile);
 }
 
 StatusOr<Reacquisition> ViewDatabase::MatchKeyframe(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
                                                     const cv::Mat& exclude) {
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
     throw std::invalid_argument("ViewDatabase::MatchKeyframe: a grey image of the camera's size is needed");
+  ViewSearchProfile profile;
+  profile.searches = 1;
+  StageTimer timer;
+  StatusOr<Reacquisition> found = MatchKeyframeTimed(gray, keyframe, prior, exclude, profile);
+  timer.Lap(&profile.total_ms);
+  closure_profile_.Add(profile);
+  AddToGlobalViewSearchProfile(ViewSearchKind::kLoopClosure, profile);
+  return found;
+}
+
+StatusOr<Reacquisition> ViewDatabase::MatchKeyframeTimed(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
+                                                         const cv::Mat& exclude, ViewSearchProfile& profile) {
   std::vector<size_t> keys;
   for (size_t i = 0; i < views_.size(); ++i)
     if (views_[i].keyframe && views_[i].frame == keyframe) keys.push_back(i);
   if (keys.empty()) return Status::Error("no keyframe view of frame " + std::to_string(keyframe));
+  StageTimer timer;
   view_.Render(prior);
   cv::Mat mask = view_.FeatureMask();
   if (cv::countNonZero(mask) == 0) return Status::Error("the twin covers no pixel at the tracked pose");
   cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(31, 31)));
   mask = WithoutExcluded(mask, exclude);
+  timer.Lap(&profile.screen_ms);
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   orb_->detectAndCompute(gray, mask, keypoints, descriptors);
-  if (static_cast<int>(keypoints.size()) < options_.closure_min_inliers)
+  timer.Lap(&profile.detect_ms);
+  if (static_cast<int>(keypoints.size()) < options_.closure_min_inliers) {
+    ++profile.screened_out;
     return Status::Error("only " + std::to_string(keypoints.size()) + " features on the twin");
-  StatusOr<Reacquisition> found = Search(keypoints, descriptors, keys, gray);
+  }
+  StatusOr<Reacquisition> found = Search(keypoints, descriptors, keys, gray, profile);
   if (!found.ok()) return found;
   if (found->refined < options_.closure_min_inliers)
     return Status::Error(std::to_string(found->refined) + " refined inliers (" +

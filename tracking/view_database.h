@@ -21,6 +21,7 @@
 #include "tracking/pnp_pose.h"
 #include "tracking/template_refiner.h"
 #include "tracking/twin_view.h"
+#include "tracking/view_search_profile.h"
 
 namespace twinlabel {
 
@@ -126,6 +127,10 @@ class ViewDatabase {
 
   size_t size() const { return views_.size(); }
   const CameraModel& camera() const { return camera_; }
+  // Time per stage and counts of this database's searches so far (also added to GlobalViewSearchProfile).
+  const ViewSearchProfile& profile(ViewSearchKind kind) const {
+    return kind == ViewSearchKind::kReacquire ? reacquire_profile_ : closure_profile_;
+  }
 
  private:
   struct View {
@@ -152,12 +157,15 @@ class ViewDatabase {
   };
   cv::Mat Thumbnail(const cv::Mat& gray) const;
   StatusOr<Reacquisition> Verify(const PnpResult& pnp, const std::vector<Eigen::Vector2d>& raw_pixels,
-                                 int matches);
+                                 int matches, ViewSearchProfile& profile);
   // Matches the query's features against `views`, returns the best verified candidate (keyframe views preferred).
   StatusOr<Reacquisition> Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                 const std::vector<size_t>& views, const cv::Mat& gray);
+                                 const std::vector<size_t>& views, const cv::Mat& gray, ViewSearchProfile& profile);
   // Re-aligns a candidate's inliers with the view's appearance and solves again; false when too few refine.
-  bool Refine(const View& view, const cv::Mat& gray, Candidate& candidate);
+  bool Refine(const View& view, const cv::Mat& gray, Candidate& candidate, ViewSearchProfile& profile);
+  StatusOr<Reacquisition> ReacquireTimed(const cv::Mat& gray, const cv::Mat& exclude, ViewSearchProfile& profile);
+  StatusOr<Reacquisition> MatchKeyframeTimed(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
+                                             const cv::Mat& exclude, ViewSearchProfile& profile);
 
   CameraModel camera_;
   Eigen::Matrix3d K_;
@@ -167,6 +175,7 @@ class ViewDatabase {
   cv::Ptr<cv::ORB> orb_;
   std::vector<View> views_;
   int64_t added_ = 0;  // views added so far
+  ViewSearchProfile reacquire_profile_, closure_profile_;
 };
 
 }  // namespace twinlabel
