@@ -8,6 +8,7 @@
 #include <string>
 
 #include "tracking/frame_content.h"
+#include "tracking/hamming_matcher.h"
 
 namespace twinlabel {
 namespace {
@@ -185,15 +186,13 @@ StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::ve
   StageTimer timer;
   ++profile.verify_renders;
   view_.Render(pnp.cam_from_twin);
-  const cv::Rect silhouette = cv::boundingRect(view_.FeatureMask());
-  if (silhouette.area() <= 0) {
-    timer.Lap(&profile.render_ms);
-    return Status::Error("the twin covers no pixel at the pose");
-  }
+  verified_mask_ = view_.FeatureMask();  // Refine measures the refined spread on it
+  timer.Lap(&profile.render_ms);
+  const cv::Mat& mask = verified_mask_;
+  const cv::Rect silhouette = cv::boundingRect(mask);
+  if (silhouette.area() <= 0) return Status::Error("the twin covers no pixel at the pose");
   double x0 = std::numeric_limits<double>::max(), y0 = x0, x1 = -x0, y1 = -x0;
   int inside = 0;
-  const cv::Mat mask = view_.FeatureMask();
-  timer.Lap(&profile.render_ms);
   for (int i : pnp.inliers) {
     const Eigen::Vector2d& p = raw_pixels[static_cast<size_t>(i)];
     x0 = std::min(x0, p.x());
@@ -250,7 +249,7 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c, V
   c.found.refined = static_cast<int>(pnp->inliers.size());
   c.found.points.clear();
   for (int i : pnp->inliers) c.found.points.push_back(matched[static_cast<size_t>(i)]);
-  c.found.refined_spread = Spread(c.found.points, view_.FeatureMask());
+  c.found.refined_spread = Spread(c.found.points, verified_mask_);
   c.found.contrast = Median(contrasts);
   c.found.sigma_mm = PoseSigmaMm(pnp->cam_from_twin, points, pnp->errors_px, pnp->inliers, K_, twin_.Centroid(),
                                  std::max(1.0, 0.5 * twin_.Bounds().Diagonal()));
@@ -260,26 +259,33 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c, V
 StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                              const std::vector<size_t>& views, const cv::Mat& gray,
                                              ViewSearchProfile& profile) {
-  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  // The query's pixels undistorted once each, when first matched (views share them).
+  std::vector<Eigen::Vector2d> undistorted(keypoints.size());
+  std::vector<char> undistorted_done(keypoints.size(), 0);
+  std::vector<std::vector<cv::DMatch>> knn;
   std::string why = "no view matched";
   std::optional<Reacquisition> best_tracked, best_key;
   for (size_t vi : views) {
     const View& v = views_[vi];
     StageTimer timer;
     ++profile.views_matched;
-    std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(descriptors, v.descriptors, knn, 2);
+    MatchHammingKnn2(descriptors, v.descriptors, &knn);
     Candidate c;
     std::vector<Eigen::Vector2d> pixels;
     for (const auto& m : knn) {
       if (m.empty()) continue;
       if (m.size() == 2 && m[0].distance > options_.match_ratio * m[1].distance) continue;
-      const cv::Point2f& kp = keypoints[static_cast<size_t>(m[0].queryIdx)].pt;
+      const size_t q = static_cast<size_t>(m[0].queryIdx);
+      const cv::Point2f& kp = keypoints[q].pt;
       const Eigen::Vector2d r(kp.x, kp.y);
       c.points.push_back(v.points[static_cast<size_t>(m[0].trainIdx)]);
       c.train.push_back(m[0].trainIdx);
       c.raw.push_back(r);
-      pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(r) : r);
+      if (!undistorted_done[q]) {
+        undistorted[q] = camera_.HasDistortion() ? camera_.UndistortPixel(r) : r;
+        undistorted_done[q] = 1;
+      }
+      pixels.push_back(undistorted[q]);
     }
     const int matches = static_cast<int>(c.points.size());
     timer.Lap(&profile.match_ms);

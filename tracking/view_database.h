@@ -176,6 +176,7 @@ class ViewDatabase {
   std::vector<View> views_;
   int64_t added_ = 0;  // views added so far
   ViewSearchProfile reacquire_profile_, closure_profile_;
+  cv::Mat verified_mask_;  // the feature mask at the pose Verify last rendered
 };
 
 }  // namespace twinlabel
