@@ -11,6 +11,7 @@
 //        [--reference 0|1 (1: also run the earlier behaviour)] [--per-frame FILE (CSV: each frame's truth, source
 //        and vertex error with re-acquisition)] [--min-contrast C (the tracker's, default 0.12)]
 //        [--backfill-min-contrast C (the back-fill's, default 0.07)] [--max-backfill N (frames, default 120)]
+//        [--ap3p-ransac 0|1 (searches' RANSAC on AP3P samples, default 0)] [--parallel-views 0|1 (default 1)]
 //        bench_reacquisition --scene DIR   (a folder written by `twinlabel synth --preset degraded`: no rendering)
 #include <algorithm>
 #include <chrono>
@@ -108,6 +109,7 @@ int main(int argc, char** argv) {
   bool reference = true;
   double min_contrast = -1, backfill_min_contrast = -1;
   int max_backfill = -1;
+  bool ap3p_ransac = false, parallel_views = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) std::sscanf(argv[i + 1], "%dx%d", &width, &height);
@@ -120,6 +122,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--min-contrast")) min_contrast = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--backfill-min-contrast")) backfill_min_contrast = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--max-backfill")) max_backfill = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--ap3p-ransac")) ap3p_ransac = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--parallel-views")) parallel_views = std::atoi(argv[i + 1]) != 0;
   }
   tl::SynthWriteResult written;
   const tl::SynthWriteResult* files = &written;
@@ -191,6 +195,8 @@ int main(int argc, char** argv) {
     if (min_contrast >= 0) track.propagation.tracker.min_contrast = min_contrast;
     if (backfill_min_contrast >= 0) track.propagation.backfill_min_contrast = backfill_min_contrast;
     if (max_backfill >= 0) track.propagation.max_backfill_frames = max_backfill;
+    track.propagation.database.ap3p_ransac = ap3p_ransac;
+    track.propagation.database.parallel_views = parallel_views;
     if (run == 0) track.max_interpolation_s = -1, track.propagation.fusion.max_interpolated_frames = -1;
     tl::ResetGlobalViewSearchProfiles();
     const auto t1 = std::chrono::steady_clock::now();

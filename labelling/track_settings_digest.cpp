@@ -139,6 +139,8 @@ void AddDatabase(Fields& f, const std::string& p, const ViewDatabaseOptions& o) 
   f.Add(p + "min_visible_fraction", o.min_visible_fraction);
   f.Add(p + "keyframe_preference", o.keyframe_preference);
   f.Add(p + "refine_matches", o.refine_matches);
+  f.Add(p + "ap3p_ransac", o.ap3p_ransac);
+  f.Add(p + "parallel_views", o.parallel_views);
   AddRefine(f, p + "refine.", o.refine);
   f.Add(p + "closure_min_inliers", o.closure_min_inliers);
   f.Add(p + "closure_max_median_px", o.closure_max_median_px);

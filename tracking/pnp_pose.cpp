@@ -215,7 +215,7 @@ namespace twinlabel {
 
 StatusOr<PnpResult> SolvePnpPoseWithoutPrior(const std::vector<Eigen::Vector3d>& points_in_twin,
                                              const std::vector<Eigen::Vector2d>& pixels, const Eigen::Matrix3d& K,
-                                             const PnpOptions& options) {
+                                             const PnpOptions& options, bool ap3p_samples) {
   if (!options.Check()) throw std::invalid_argument("SolvePnpPoseWithoutPrior: invalid PnpOptions");
   if (points_in_twin.size() != pixels.size()) throw std::invalid_argument("SolvePnpPoseWithoutPrior: size mismatch");
   const int n = static_cast<int>(points_in_twin.size());
@@ -235,7 +235,8 @@ StatusOr<PnpResult> SolvePnpPoseWithoutPrior(const std::vector<Eigen::Vector3d>&
   std::vector<int> ransac_inliers;
   const bool ok = cv::solvePnPRansac(object, image, camera_matrix, cv::noArray(), rvec, tvec, false,
                                      options.ransac_iterations, static_cast<float>(options.ransac_threshold_px),
-                                     options.ransac_confidence, ransac_inliers, cv::SOLVEPNP_EPNP);
+                                     options.ransac_confidence, ransac_inliers,
+                                     ap3p_samples ? cv::SOLVEPNP_AP3P : cv::SOLVEPNP_EPNP);
   if (!ok || !cv::checkRange(rvec) || !cv::checkRange(tvec) ||
       static_cast<int>(ransac_inliers.size()) < options.min_inliers) {
     return Status::Error("no pose explains " + std::to_string(options.min_inliers) + " of the " + std::to_string(n) +

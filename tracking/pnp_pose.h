@@ -44,8 +44,10 @@ StatusOr<PnpResult> SolvePnpPose(const std::vector<Eigen::Vector3d>& points_in_t
 
 // Estimates cam_from_twin with no prior pose (re-acquisition after a loss): EPnP RANSAC over all the
 // correspondences, then the same LM refinement as SolvePnpPose. Fails when too few correspondences agree.
+// `ap3p_samples`: RANSAC on 4-point AP3P samples instead of 5-point EPnP ones (the final fit on the inliers is EPnP
+// either way): cheaper per sample and fewer samples needed, different poses.
 StatusOr<PnpResult> SolvePnpPoseWithoutPrior(const std::vector<Eigen::Vector3d>& points_in_twin,
                                              const std::vector<Eigen::Vector2d>& pixels, const Eigen::Matrix3d& K,
-                                             const PnpOptions& options = {});
+                                             const PnpOptions& options = {}, bool ap3p_samples = false);
 
 }  // namespace twinlabel

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
@@ -263,15 +264,18 @@ StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& ke
   std::vector<Eigen::Vector2d> undistorted(keypoints.size());
   std::vector<char> undistorted_done(keypoints.size(), 0);
   std::vector<std::vector<cv::DMatch>> knn;
-  std::string why = "no view matched";
-  std::optional<Reacquisition> best_tracked, best_key;
-  for (size_t vi : views) {
-    const View& v = views_[vi];
-    StageTimer timer;
+  // Matching, view by view; then RANSAC PnP of the views with enough matches, in parallel (each is a function of
+  // the query and its view alone); then verification and refinement in the views' order, which share the twin's
+  // rendering: the same results as one view after the other.
+  StageTimer timer;
+  std::vector<Candidate> candidates(views.size());
+  std::vector<std::vector<Eigen::Vector2d>> pixels(views.size());
+  std::vector<size_t> to_solve;
+  for (size_t k = 0; k < views.size(); ++k) {
+    const View& v = views_[views[k]];
     ++profile.views_matched;
     MatchHammingKnn2(descriptors, v.descriptors, &knn);
-    Candidate c;
-    std::vector<Eigen::Vector2d> pixels;
+    Candidate& c = candidates[k];
     for (const auto& m : knn) {
       if (m.empty()) continue;
       if (m.size() == 2 && m[0].distance > options_.match_ratio * m[1].distance) continue;
@@ -285,17 +289,36 @@ StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& ke
         undistorted[q] = camera_.HasDistortion() ? camera_.UndistortPixel(r) : r;
         undistorted_done[q] = 1;
       }
-      pixels.push_back(undistorted[q]);
+      pixels[k].push_back(undistorted[q]);
     }
+    if (static_cast<int>(c.points.size()) >= options_.min_inliers) to_solve.push_back(k);
+  }
+  timer.Lap(&profile.match_ms);
+  std::vector<std::optional<StatusOr<PnpResult>>> solved(views.size());
+  profile.pnp_solved += static_cast<int64_t>(to_solve.size());
+  const auto solve = [&](size_t k) {
+    solved[k] = SolvePnpPoseWithoutPrior(candidates[k].points, pixels[k], K_, options_.pnp, options_.ap3p_ransac);
+  };
+  if (options_.parallel_views && to_solve.size() > 1) {
+    cv::parallel_for_(cv::Range(0, static_cast<int>(to_solve.size())), [&](const cv::Range& range) {
+      for (int j = range.start; j < range.end; ++j) solve(to_solve[static_cast<size_t>(j)]);
+    });
+  } else {
+    for (size_t k : to_solve) solve(k);
+  }
+  timer.Lap(&profile.pnp_ms);
+
+  std::string why = "no view matched";
+  std::optional<Reacquisition> best_tracked, best_key;
+  for (size_t k = 0; k < views.size(); ++k) {
+    const View& v = views_[views[k]];
+    Candidate& c = candidates[k];
     const int matches = static_cast<int>(c.points.size());
-    timer.Lap(&profile.match_ms);
     if (matches < options_.min_inliers) {
       why = "view of frame " + std::to_string(v.frame) + ": " + std::to_string(matches) + " matches";
       continue;
     }
-    ++profile.pnp_solved;
-    StatusOr<PnpResult> pnp = SolvePnpPoseWithoutPrior(c.points, pixels, K_, options_.pnp);
-    timer.Lap(&profile.pnp_ms);
+    const StatusOr<PnpResult>& pnp = *solved[k];
     if (!pnp.ok()) {
       why = "view of frame " + std::to_string(v.frame) + ": " + pnp.status().message();
       continue;

@@ -58,6 +58,12 @@ struct ViewDatabaseOptions {
   // warped through the twin's surface from the view's pose), and the pose solved again from them: ORB keypoints are
   // only good to a pixel or so, and a pose restarted from them would carry that error into the track.
   bool refine_matches = true;
+  // RANSAC of a search on 4-point AP3P samples instead of 5-point EPnP ones (then EPnP on the inliers and LM, as
+  // before): each sample costs a fraction and fewer are needed, but the poses found differ, so it is off by default.
+  bool ap3p_ransac = false;
+  // The RANSAC PnP of a search's views runs on OpenCV's threads (the same results, less wall time where a core is
+  // free: a track job with a single keyframe interval runs on one thread).
+  bool parallel_views = true;
   TemplateRefineOptions refine = [] {
     TemplateRefineOptions o;
     o.max_shift_px = 3.0;

@@ -111,6 +111,8 @@ const std::map<std::string, Mutator>& Mutators() {
       {"database.min_visible_fraction", [](PropagationOptions& o) { o.database.min_visible_fraction += 0.01; }},
       {"database.keyframe_preference", [](PropagationOptions& o) { o.database.keyframe_preference -= 0.1; }},
       {"database.refine_matches", [](PropagationOptions& o) { o.database.refine_matches = !o.database.refine_matches; }},
+      {"database.ap3p_ransac", [](PropagationOptions& o) { o.database.ap3p_ransac = !o.database.ap3p_ransac; }},
+      {"database.parallel_views", [](PropagationOptions& o) { o.database.parallel_views = !o.database.parallel_views; }},
       {"database.refine.half_size", [](PropagationOptions& o) { o.database.refine.half_size += 1; }},
       {"database.refine.max_iterations", [](PropagationOptions& o) { o.database.refine.max_iterations += 1; }},
       {"database.refine.epsilon_px", [](PropagationOptions& o) { o.database.refine.epsilon_px *= 2; }},
