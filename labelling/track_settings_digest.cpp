@@ -140,7 +140,6 @@ void AddDatabase(Fields& f, const std::string& p, const ViewDatabaseOptions& o) 
   f.Add(p + "keyframe_preference", o.keyframe_preference);
   f.Add(p + "refine_matches", o.refine_matches);
   f.Add(p + "ap3p_ransac", o.ap3p_ransac);
-  f.Add(p + "parallel_views", o.parallel_views);
   AddRefine(f, p + "refine.", o.refine);
   f.Add(p + "closure_min_inliers", o.closure_min_inliers);
   f.Add(p + "closure_max_median_px", o.closure_max_median_px);
@@ -166,6 +165,7 @@ const std::vector<std::string>& TrackSettingsExcluded() {
       "max_cached_frames",        // memory only: longer ranges are decoded again in chunks, the same frames
       "fusion.pivot_in_twin",     // TrackInterval replaces it by the twin's centroid
       "fusion.twin_radius_mm",    // and this by half the twin's bounding-box diagonal
+      "database.parallel_views",  // where a search's PnP runs, not what it finds
   };
   return kExcluded;
 }

@@ -112,7 +112,6 @@ const std::map<std::string, Mutator>& Mutators() {
       {"database.keyframe_preference", [](PropagationOptions& o) { o.database.keyframe_preference -= 0.1; }},
       {"database.refine_matches", [](PropagationOptions& o) { o.database.refine_matches = !o.database.refine_matches; }},
       {"database.ap3p_ransac", [](PropagationOptions& o) { o.database.ap3p_ransac = !o.database.ap3p_ransac; }},
-      {"database.parallel_views", [](PropagationOptions& o) { o.database.parallel_views = !o.database.parallel_views; }},
       {"database.refine.half_size", [](PropagationOptions& o) { o.database.refine.half_size += 1; }},
       {"database.refine.max_iterations", [](PropagationOptions& o) { o.database.refine.max_iterations += 1; }},
       {"database.refine.epsilon_px", [](PropagationOptions& o) { o.database.refine.epsilon_px *= 2; }},
@@ -177,9 +176,11 @@ TEST(TrackSettingsDigest, OptionsThatCannotChangeAResultAreLeftOutByName) {
   o.max_cached_frames = 17;
   o.fusion.pivot_in_twin = Eigen::Vector3d(1, 2, 3);
   o.fusion.twin_radius_mm = 7.0;
+  o.database.parallel_views = !o.database.parallel_views;
   EXPECT_EQ(TrackSettingsDigest(o), digest);
   const std::set<std::string> excluded(TrackSettingsExcluded().begin(), TrackSettingsExcluded().end());
-  EXPECT_EQ(excluded, (std::set<std::string>{"max_cached_frames", "fusion.pivot_in_twin", "fusion.twin_radius_mm"}));
+  EXPECT_EQ(excluded, (std::set<std::string>{"max_cached_frames", "fusion.pivot_in_twin", "fusion.twin_radius_mm",
+                                             "database.parallel_views"}));
   for (const auto& [name, value] : TrackSettingsFields(base)) EXPECT_EQ(excluded.count(name), 0u) << name;
 }
 
