@@ -13,7 +13,8 @@ namespace {
 // smaller than the second, and goes first only when the first is strictly larger, so ties keep the lower index.
 // Inlined into a function compiled for popcount.
 template <int kWords>
-__attribute__((always_inline)) inline void Knn2Rows(const cv::Mat& query, const cv::Mat& train, std::vector<std::vector<cv::DMatch>>* matches) {
+__attribute__((always_inline)) inline void Knn2Rows(const cv::Mat& query, const cv::Mat& train,
+                                                    std::vector<std::vector<cv::DMatch>>* matches) {
   const int n = train.rows;
   for (int i = 0; i < query.rows; ++i) {
     uint64_t a[kWords];
