@@ -11,6 +11,7 @@
 //        [--reference 0|1 (1: also run the earlier behaviour)] [--per-frame FILE (CSV: each frame's truth, source
 //        and vertex error with re-acquisition)] [--min-contrast C (the tracker's, default 0.12)]
 //        [--backfill-min-contrast C (the back-fill's, default 0.07)] [--max-backfill N (frames, default 120)]
+//        [--ap3p-ransac 0|1 (searches' RANSAC on AP3P samples, default 0)] [--parallel-views 0|1 (default 1)]
 //        bench_reacquisition --scene DIR   (a folder written by `twinlabel synth --preset degraded`: no rendering)
 #include <algorithm>
 #include <chrono>
@@ -31,6 +32,7 @@
 #include "labelling/project_store.h"
 #include "labelling/track_job.h"
 #include "tracking/registration_metrics.h"
+#include "tracking/view_search_profile.h"
 
 namespace tl = twinlabel;
 namespace fs = std::filesystem;
@@ -107,6 +109,7 @@ int main(int argc, char** argv) {
   bool reference = true;
   double min_contrast = -1, backfill_min_contrast = -1;
   int max_backfill = -1;
+  bool ap3p_ransac = false, parallel_views = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) std::sscanf(argv[i + 1], "%dx%d", &width, &height);
@@ -119,6 +122,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--min-contrast")) min_contrast = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--backfill-min-contrast")) backfill_min_contrast = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--max-backfill")) max_backfill = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--ap3p-ransac")) ap3p_ransac = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--parallel-views")) parallel_views = std::atoi(argv[i + 1]) != 0;
   }
   tl::SynthWriteResult written;
   const tl::SynthWriteResult* files = &written;
@@ -166,6 +171,7 @@ int main(int argc, char** argv) {
   Score scores[2];
   double seconds[2] = {0, 0};
   tl::TrackJobResult results[2];
+  tl::ViewSearchProfile searches[2], closures[2];
   for (int run = reference ? 0 : 1; run < 2; ++run) {
     const std::string project = (fs::path(out) / ("bench" + std::to_string(run) + ".twinlabel")).string();
     for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(project + suffix);
@@ -189,10 +195,15 @@ int main(int argc, char** argv) {
     if (min_contrast >= 0) track.propagation.tracker.min_contrast = min_contrast;
     if (backfill_min_contrast >= 0) track.propagation.backfill_min_contrast = backfill_min_contrast;
     if (max_backfill >= 0) track.propagation.max_backfill_frames = max_backfill;
+    track.propagation.database.ap3p_ransac = ap3p_ransac;
+    track.propagation.database.parallel_views = parallel_views;
     if (run == 0) track.max_interpolation_s = -1, track.propagation.fusion.max_interpolated_frames = -1;
+    tl::ResetGlobalViewSearchProfiles();
     const auto t1 = std::chrono::steady_clock::now();
     auto result = tl::RunTrackJob(**store, track);
     seconds[run] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    searches[run] = tl::GlobalViewSearchProfile(tl::ViewSearchKind::kReacquire);
+    closures[run] = tl::GlobalViewSearchProfile(tl::ViewSearchKind::kLoopClosure);
     if (!result.ok()) {
       std::fprintf(stderr, "track: %s\n", result.status().message().c_str());
       return 1;
@@ -217,6 +228,12 @@ int main(int argc, char** argv) {
                 static_cast<long long>(r.reacquire_attempts), r.reacquire_ms_per_attempt,
                 static_cast<long long>(r.num_lost_no_content), static_cast<long long>(r.num_lost_not_found));
     std::printf("  frames per keyframe within 2 mm: %.0f (2 keyframes)\n", s.within_2mm / 2.0);
+    if (searches[run].searches > 0)
+      std::printf("  database searches by stage (%lld searches, wall clock):\n%s",
+                  static_cast<long long>(searches[run].searches), searches[run].Summary().c_str());
+    if (closures[run].searches > 0)
+      std::printf("  loop closures by stage (%lld attempts, wall clock):\n%s",
+                  static_cast<long long>(closures[run].searches), closures[run].Summary().c_str());
   }
   if (reference)
     std::printf("\nratio with / without re-acquisition: frames within 2 mm %.2f, tracked share %.2f, mean error %.2f\n",

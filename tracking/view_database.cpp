@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 
 #include "tracking/frame_content.h"
+#include "tracking/hamming_matcher.h"
 
 namespace twinlabel {
 namespace {
@@ -165,7 +167,7 @@ bool ViewDatabase::AddView(const cv::Mat& gray, const Rigid3& cam_from_twin, int
 }
 
 StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::vector<Eigen::Vector2d>& raw_pixels,
-                                             int matches) {
+                                             int matches, ViewSearchProfile& profile) {
   const int inliers = static_cast<int>(pnp.inliers.size());
   if (inliers < options_.min_inliers)
     return Status::Error(std::to_string(inliers) + " inliers (" + std::to_string(options_.min_inliers) + " needed)");
@@ -182,12 +184,16 @@ StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::ve
   if (r.visible_fraction < options_.min_visible_fraction) return Status::Error("the twin is out of view at the pose");
   // The inliers must cover the organ, not a small patch of it (a patch of similar texture elsewhere matches a few
   // features that agree on a wrong pose).
+  StageTimer timer;
+  ++profile.verify_renders;
   view_.Render(pnp.cam_from_twin);
-  const cv::Rect silhouette = cv::boundingRect(view_.FeatureMask());
+  verified_mask_ = view_.FeatureMask();  // Refine measures the refined spread on it
+  timer.Lap(&profile.render_ms);
+  const cv::Mat& mask = verified_mask_;
+  const cv::Rect silhouette = cv::boundingRect(mask);
   if (silhouette.area() <= 0) return Status::Error("the twin covers no pixel at the pose");
   double x0 = std::numeric_limits<double>::max(), y0 = x0, x1 = -x0, y1 = -x0;
   int inside = 0;
-  const cv::Mat mask = view_.FeatureMask();
   for (int i : pnp.inliers) {
     const Eigen::Vector2d& p = raw_pixels[static_cast<size_t>(i)];
     x0 = std::min(x0, p.x());
@@ -205,7 +211,7 @@ StatusOr<Reacquisition> ViewDatabase::Verify(const PnpResult& pnp, const std::ve
   return r;
 }
 
-bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
+bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c, ViewSearchProfile& profile) {
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
   std::vector<TemplatedPoint> matched;
@@ -223,6 +229,7 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
     tmpl->contrast = view.contrast;
     const Eigen::Vector2d start = camera_.Project(c.found.cam_from_twin * c.points[k]);
     double relative = 0;
+    ++profile.refined;
     const std::optional<Eigen::Vector2d> x = RefineAgainstTemplate(gray, start, *tmpl, c.points[k],
                                                                    c.found.cam_from_twin, camera_, options_.refine,
                                                                    &relative);
@@ -243,7 +250,7 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
   c.found.refined = static_cast<int>(pnp->inliers.size());
   c.found.points.clear();
   for (int i : pnp->inliers) c.found.points.push_back(matched[static_cast<size_t>(i)]);
-  c.found.refined_spread = Spread(c.found.points, view_.FeatureMask());
+  c.found.refined_spread = Spread(c.found.points, verified_mask_);
   c.found.contrast = Median(contrasts);
   c.found.sigma_mm = PoseSigmaMm(pnp->cam_from_twin, points, pnp->errors_px, pnp->inliers, K_, twin_.Centroid(),
                                  std::max(1.0, 0.5 * twin_.Bounds().Diagonal()));
@@ -251,37 +258,75 @@ bool ViewDatabase::Refine(const View& view, const cv::Mat& gray, Candidate& c) {
 }
 
 StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                             const std::vector<size_t>& views, const cv::Mat& gray) {
-  cv::BFMatcher matcher(cv::NORM_HAMMING);
-  std::string why = "no view matched";
-  std::optional<Reacquisition> best_tracked, best_key;
-  for (size_t vi : views) {
-    const View& v = views_[vi];
-    std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(descriptors, v.descriptors, knn, 2);
-    Candidate c;
-    std::vector<Eigen::Vector2d> pixels;
+                                             const std::vector<size_t>& views, const cv::Mat& gray,
+                                             ViewSearchProfile& profile) {
+  // The query's pixels undistorted once each, when first matched (views share them).
+  std::vector<Eigen::Vector2d> undistorted(keypoints.size());
+  std::vector<char> undistorted_done(keypoints.size(), 0);
+  std::vector<std::vector<cv::DMatch>> knn;
+  // Matching, view by view; then RANSAC PnP of the views with enough matches, in parallel (each is a function of
+  // the query and its view alone); then verification and refinement in the views' order, which share the twin's
+  // rendering: the same results as one view after the other.
+  StageTimer timer;
+  std::vector<Candidate> candidates(views.size());
+  std::vector<std::vector<Eigen::Vector2d>> pixels(views.size());
+  std::vector<size_t> to_solve;
+  for (size_t k = 0; k < views.size(); ++k) {
+    const View& v = views_[views[k]];
+    ++profile.views_matched;
+    MatchHammingKnn2(descriptors, v.descriptors, &knn);
+    Candidate& c = candidates[k];
     for (const auto& m : knn) {
       if (m.empty()) continue;
       if (m.size() == 2 && m[0].distance > options_.match_ratio * m[1].distance) continue;
-      const cv::Point2f& kp = keypoints[static_cast<size_t>(m[0].queryIdx)].pt;
+      const size_t q = static_cast<size_t>(m[0].queryIdx);
+      const cv::Point2f& kp = keypoints[q].pt;
       const Eigen::Vector2d r(kp.x, kp.y);
       c.points.push_back(v.points[static_cast<size_t>(m[0].trainIdx)]);
       c.train.push_back(m[0].trainIdx);
       c.raw.push_back(r);
-      pixels.push_back(camera_.HasDistortion() ? camera_.UndistortPixel(r) : r);
+      if (!undistorted_done[q]) {
+        undistorted[q] = camera_.HasDistortion() ? camera_.UndistortPixel(r) : r;
+        undistorted_done[q] = 1;
+      }
+      pixels[k].push_back(undistorted[q]);
     }
+    if (static_cast<int>(c.points.size()) >= options_.min_inliers) to_solve.push_back(k);
+  }
+  timer.Lap(&profile.match_ms);
+  std::vector<std::optional<StatusOr<PnpResult>>> solved(views.size());
+  profile.pnp_solved += static_cast<int64_t>(to_solve.size());
+  const auto solve = [&](size_t k) {
+    solved[k] = SolvePnpPoseWithoutPrior(candidates[k].points, pixels[k], K_, options_.pnp, options_.ap3p_ransac);
+  };
+  if (options_.parallel_views && to_solve.size() > 1) {
+    cv::parallel_for_(cv::Range(0, static_cast<int>(to_solve.size())), [&](const cv::Range& range) {
+      for (int j = range.start; j < range.end; ++j) solve(to_solve[static_cast<size_t>(j)]);
+    });
+  } else {
+    for (size_t k : to_solve) solve(k);
+  }
+  timer.Lap(&profile.pnp_ms);
+
+  std::string why = "no view matched";
+  std::optional<Reacquisition> best_tracked, best_key;
+  for (size_t k = 0; k < views.size(); ++k) {
+    const View& v = views_[views[k]];
+    Candidate& c = candidates[k];
     const int matches = static_cast<int>(c.points.size());
     if (matches < options_.min_inliers) {
       why = "view of frame " + std::to_string(v.frame) + ": " + std::to_string(matches) + " matches";
       continue;
     }
-    StatusOr<PnpResult> pnp = SolvePnpPoseWithoutPrior(c.points, pixels, K_, options_.pnp);
+    const StatusOr<PnpResult>& pnp = *solved[k];
     if (!pnp.ok()) {
       why = "view of frame " + std::to_string(v.frame) + ": " + pnp.status().message();
       continue;
     }
-    StatusOr<Reacquisition> verified = Verify(*pnp, c.raw, matches);
+    const double render_before = profile.render_ms;
+    StatusOr<Reacquisition> verified = Verify(*pnp, c.raw, matches, profile);
+    timer.Lap(&profile.verify_ms);
+    profile.verify_ms -= profile.render_ms - render_before;  // the rendering is its own stage
     if (!verified.ok()) {
       why = "view of frame " + std::to_string(v.frame) + ": " + verified.status().message();
       continue;
@@ -290,7 +335,9 @@ StatusOr<Reacquisition> ViewDatabase::Search(const std::vector<cv::KeyPoint>& ke
     c.found.view_frame = v.frame;
     c.found.keyframe_view = v.keyframe;
     c.inliers = pnp->inliers;
-    if (options_.refine_matches) Refine(v, gray, c);
+    ++profile.verified;
+    if (options_.refine_matches) Refine(v, gray, c, profile);
+    timer.Lap(&profile.refine_ms);
     std::optional<Reacquisition>& slot = v.keyframe ? best_key : best_tracked;
     if (!slot || c.found.inliers > slot->inliers) slot = c.found;
   }
@@ -304,13 +351,29 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   if (views_.empty()) return Status::Error("no views to re-acquire from");
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
     throw std::invalid_argument("ViewDatabase::Reacquire: a grey image of the camera's size is needed");
+  ViewSearchProfile profile;
+  profile.searches = 1;
+  StageTimer timer;
+  StatusOr<Reacquisition> found = ReacquireTimed(gray, exclude, profile);
+  timer.Lap(&profile.total_ms);
+  reacquire_profile_.Add(profile);
+  AddToGlobalViewSearchProfile(ViewSearchKind::kReacquire, profile);
+  return found;
+}
+
+StatusOr<Reacquisition> ViewDatabase::ReacquireTimed(const cv::Mat& gray, const cv::Mat& exclude,
+                                                     ViewSearchProfile& profile) {
+  StageTimer timer;
   std::vector<double> sharpness;
   for (const View& v : views_) sharpness.push_back(v.sharpness);
   const double reference = Median(sharpness);
   const double query_sharpness = MeasureFrameContent(gray).sharpness;
-  if (query_sharpness < options_.min_sharpness_ratio * reference)
+  timer.Lap(&profile.screen_ms);
+  if (query_sharpness < options_.min_sharpness_ratio * reference) {
+    ++profile.screened_out;
     return Status::Error("the image is too hazy or blurred to search (sharpness " + std::to_string(query_sharpness) +
                          ", views " + std::to_string(reference) + ")");
+  }
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   cv::Mat mask;
@@ -318,9 +381,13 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
     mask = cv::Mat(gray.size(), CV_8U, cv::Scalar(255));
     mask.setTo(cv::Scalar(0), exclude);
   }
+  timer.Lap(&profile.screen_ms);
   orb_->detectAndCompute(gray, mask, keypoints, descriptors);
-  if (static_cast<int>(keypoints.size()) < options_.min_inliers)
+  timer.Lap(&profile.detect_ms);
+  if (static_cast<int>(keypoints.size()) < options_.min_inliers) {
+    ++profile.screened_out;
     return Status::Error("only " + std::to_string(keypoints.size()) + " features in the image");
+  }
 
   // Shortlist: the views most alike in global appearance, the view added last and the keyframe views.
   const cv::Mat thumb = Thumbnail(gray);
@@ -340,28 +407,46 @@ StatusOr<Reacquisition> ViewDatabase::Reacquire(const cv::Mat& gray, const cv::M
   add(newest);
   for (size_t i = 0; i < views_.size(); ++i)
     if (views_[i].keyframe) add(i);
-  return Search(keypoints, descriptors, shortlist, gray);
+  timer.Lap(&profile.shortlist_ms);
+  return Search(keypoints, descriptors, shortlist, gray, profile);
 }
 
 StatusOr<Reacquisition> ViewDatabase::MatchKeyframe(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
                                                     const cv::Mat& exclude) {
   if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height)
     throw std::invalid_argument("ViewDatabase::MatchKeyframe: a grey image of the camera's size is needed");
+  ViewSearchProfile profile;
+  profile.searches = 1;
+  StageTimer timer;
+  StatusOr<Reacquisition> found = MatchKeyframeTimed(gray, keyframe, prior, exclude, profile);
+  timer.Lap(&profile.total_ms);
+  closure_profile_.Add(profile);
+  AddToGlobalViewSearchProfile(ViewSearchKind::kLoopClosure, profile);
+  return found;
+}
+
+StatusOr<Reacquisition> ViewDatabase::MatchKeyframeTimed(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
+                                                         const cv::Mat& exclude, ViewSearchProfile& profile) {
   std::vector<size_t> keys;
   for (size_t i = 0; i < views_.size(); ++i)
     if (views_[i].keyframe && views_[i].frame == keyframe) keys.push_back(i);
   if (keys.empty()) return Status::Error("no keyframe view of frame " + std::to_string(keyframe));
+  StageTimer timer;
   view_.Render(prior);
   cv::Mat mask = view_.FeatureMask();
   if (cv::countNonZero(mask) == 0) return Status::Error("the twin covers no pixel at the tracked pose");
   cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(31, 31)));
   mask = WithoutExcluded(mask, exclude);
+  timer.Lap(&profile.screen_ms);
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   orb_->detectAndCompute(gray, mask, keypoints, descriptors);
-  if (static_cast<int>(keypoints.size()) < options_.closure_min_inliers)
+  timer.Lap(&profile.detect_ms);
+  if (static_cast<int>(keypoints.size()) < options_.closure_min_inliers) {
+    ++profile.screened_out;
     return Status::Error("only " + std::to_string(keypoints.size()) + " features on the twin");
-  StatusOr<Reacquisition> found = Search(keypoints, descriptors, keys, gray);
+  }
+  StatusOr<Reacquisition> found = Search(keypoints, descriptors, keys, gray, profile);
   if (!found.ok()) return found;
   if (found->refined < options_.closure_min_inliers)
     return Status::Error(std::to_string(found->refined) + " refined inliers (" +

@@ -21,6 +21,7 @@
 #include "tracking/pnp_pose.h"
 #include "tracking/template_refiner.h"
 #include "tracking/twin_view.h"
+#include "tracking/view_search_profile.h"
 
 namespace twinlabel {
 
@@ -57,6 +58,12 @@ struct ViewDatabaseOptions {
   // warped through the twin's surface from the view's pose), and the pose solved again from them: ORB keypoints are
   // only good to a pixel or so, and a pose restarted from them would carry that error into the track.
   bool refine_matches = true;
+  // RANSAC of a search on 4-point AP3P samples instead of 5-point EPnP ones (then EPnP on the inliers and LM, as
+  // before): each sample costs a fraction and fewer are needed, but the poses found differ, so it is off by default.
+  bool ap3p_ransac = false;
+  // The RANSAC PnP of a search's views runs on OpenCV's threads (the same results, less wall time where a core is
+  // free: a track job with a single keyframe interval runs on one thread).
+  bool parallel_views = true;
   TemplateRefineOptions refine = [] {
     TemplateRefineOptions o;
     o.max_shift_px = 3.0;
@@ -126,6 +133,10 @@ class ViewDatabase {
 
   size_t size() const { return views_.size(); }
   const CameraModel& camera() const { return camera_; }
+  // Time per stage and counts of this database's searches so far (also added to GlobalViewSearchProfile).
+  const ViewSearchProfile& profile(ViewSearchKind kind) const {
+    return kind == ViewSearchKind::kReacquire ? reacquire_profile_ : closure_profile_;
+  }
 
  private:
   struct View {
@@ -152,12 +163,15 @@ class ViewDatabase {
   };
   cv::Mat Thumbnail(const cv::Mat& gray) const;
   StatusOr<Reacquisition> Verify(const PnpResult& pnp, const std::vector<Eigen::Vector2d>& raw_pixels,
-                                 int matches);
+                                 int matches, ViewSearchProfile& profile);
   // Matches the query's features against `views`, returns the best verified candidate (keyframe views preferred).
   StatusOr<Reacquisition> Search(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                 const std::vector<size_t>& views, const cv::Mat& gray);
+                                 const std::vector<size_t>& views, const cv::Mat& gray, ViewSearchProfile& profile);
   // Re-aligns a candidate's inliers with the view's appearance and solves again; false when too few refine.
-  bool Refine(const View& view, const cv::Mat& gray, Candidate& candidate);
+  bool Refine(const View& view, const cv::Mat& gray, Candidate& candidate, ViewSearchProfile& profile);
+  StatusOr<Reacquisition> ReacquireTimed(const cv::Mat& gray, const cv::Mat& exclude, ViewSearchProfile& profile);
+  StatusOr<Reacquisition> MatchKeyframeTimed(const cv::Mat& gray, int64_t keyframe, const Rigid3& prior,
+                                             const cv::Mat& exclude, ViewSearchProfile& profile);
 
   CameraModel camera_;
   Eigen::Matrix3d K_;
@@ -167,6 +181,8 @@ class ViewDatabase {
   cv::Ptr<cv::ORB> orb_;
   std::vector<View> views_;
   int64_t added_ = 0;  // views added so far
+  ViewSearchProfile reacquire_profile_, closure_profile_;
+  cv::Mat verified_mask_;  // the feature mask at the pose Verify last rendered
 };
 
 }  // namespace twinlabel
