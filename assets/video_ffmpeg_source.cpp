@@ -156,6 +156,12 @@ bool FrameThreadingIsExact(AVCodecID codec) {
   }
 }
 
+// Codecs whose decoder skips non-reference pictures on AVDISCARD_NONREF without touching any other picture (no
+// later frame predicts from them), so a seek may drop those shown before its target (mpv's hr-seek framedrop).
+bool CanSkipNonReference(AVCodecID codec) {
+  return codec == AV_CODEC_ID_H264 || codec == AV_CODEC_ID_HEVC;
+}
+
 class FfmpegVideoSource final : public VideoSource {
  public:
   explicit FfmpegVideoSource(const VideoOpenOptions& options)
@@ -191,6 +197,7 @@ class FfmpegVideoSource final : public VideoSource {
     decoder_->thread_type = FrameThreadingIsExact(stream_->codecpar->codec_id) ? FF_THREAD_FRAME | FF_THREAD_SLICE
                                                                                : FF_THREAD_SLICE;
     decoder_->pkt_timebase = stream_->time_base;
+    skip_supported_ = CanSkipNonReference(stream_->codecpar->codec_id);
     ret = avcodec_open2(decoder_, codec, nullptr);
     if (ret < 0) return Status::Error(std::string("cannot open the ") + codec->name + " decoder: " + AvErrorText(ret));
     frame_ = av_frame_alloc();
@@ -239,7 +246,10 @@ class FfmpegVideoSource final : public VideoSource {
     }
     std::unique_lock<std::mutex> lock(mutex_);
     ++request_serial_;
-    StatusOr<FramePtr> decoded = Fetch(index);
+    // A jump (not a step to a neighbour) may skip the non-reference frames before its target; a step decodes and
+    // caches them all, since stepping on in either direction asks for them next.
+    const bool jump = last_request_ < 0 || index > last_request_ + 1 || index < last_request_ - 1;
+    StatusOr<FramePtr> decoded = Fetch(index, jump && options_.skip_nonref_on_jump);
     if (!decoded.ok()) return decoded.status();
     cv::Mat bgr;
     Status status = converter_.Convert(decoded->get(), &bgr);
@@ -308,8 +318,9 @@ class FfmpegVideoSource final : public VideoSource {
     info_.max_gop = std::max(max_gop, 1);
   }
 
-  // Decoded frame `target` from the cache or the decoder. Caller holds mutex_.
-  StatusOr<FramePtr> Fetch(int64_t target) {
+  // Decoded frame `target` from the cache or the decoder; with `skip_nonref`, the first attempt drops the
+  // non-reference frames shown before the target (they are then neither converted nor cached). Caller holds mutex_.
+  StatusOr<FramePtr> Fetch(int64_t target, bool skip_nonref = false) {
     if (auto hit = cache_.Get(target)) return *hit;
     if (damaged_frames_.count(target)) return Status::Error("frame " + std::to_string(target) + " is damaged");
     if (!index_.timestamps_valid) return FetchByOrder(target);
@@ -327,7 +338,10 @@ class FfmpegVideoSource final : public VideoSource {
         if (!status.ok()) continue;
         ++seeks_;
       }
+      // Retries decode everything: a stream that misbehaves after a seek gets the plain path.
+      skip_before_pts_ = skip_nonref && attempt == 0 && skip_supported_ ? index_.frame_pts[target] : AV_NOPTS_VALUE;
       StatusOr<Outcome> outcome = DecodeUntil(target);
+      skip_before_pts_ = AV_NOPTS_VALUE;
       if (!outcome.ok()) return outcome.status();
       if (*outcome == Outcome::kFound) {
         if (damaged_frames_.count(target)) break;
@@ -370,6 +384,7 @@ class FfmpegVideoSource final : public VideoSource {
     }
     if (ret < 0) return Status::Error("seek failed: " + AvErrorText(ret));
     ResetDecoder();
+    first_key_packet_ = index_.keyframe_packets[key];
     return Status::Ok();
   }
 
@@ -392,6 +407,7 @@ class FfmpegVideoSource final : public VideoSource {
     last_output_ = -1;
     output_count_ = 0;
     previous_packet_ = -1;
+    first_key_packet_ = -1;
   }
 
   // Decodes forward until `target` is output (kFound), a later frame is output first (kPassed), or the stream
@@ -450,7 +466,9 @@ class FfmpegVideoSource final : public VideoSource {
       previous_packet_ = number;
       const bool key = (packet_->flags & AV_PKT_FLAG_KEY) != 0 || (number >= 0 && index_.packets[number].key);
       if (waiting_for_key_ && index_.timestamps_valid) {
-        if (!key || number < 0) {
+        // A demuxer may land a keyframe early: the mp4 demuxer seeks by a timestamp shifted by the B-frame delay,
+        // so a seek to the second GOP's key lands on the first. Packets before the wanted key are read, not decoded.
+        if (!key || number < 0 || number < first_key_packet_) {
           av_packet_unref(packet_);
           continue;
         }
@@ -461,6 +479,10 @@ class FfmpegVideoSource final : public VideoSource {
         if (first_fed_packet_ < 0) first_fed_packet_ = static_cast<int32_t>(number);
         last_fed_packet_ = std::max<int32_t>(last_fed_packet_, static_cast<int32_t>(number));
       }
+      // Per packet: frame threads copy skip_frame from the user's context when the packet is submitted.
+      decoder_->skip_frame = skip_before_pts_ != AV_NOPTS_VALUE && number >= 0 && packet_->pts < skip_before_pts_
+                                 ? AVDISCARD_NONREF
+                                 : AVDISCARD_DEFAULT;
       const int send = avcodec_send_packet(decoder_, packet_);
       av_packet_unref(packet_);
       if (send < 0 && send != AVERROR(EAGAIN) && send != AVERROR_INVALIDDATA) {
@@ -561,10 +583,13 @@ class FfmpegVideoSource final : public VideoSource {
   int64_t start_pts_ = AV_NOPTS_VALUE;
   int64_t last_output_ = -1;
   int64_t previous_packet_ = -1;
+  int32_t first_key_packet_ = -1;  // after SeekToKey: decoding starts at this packet (the key), not before
   int64_t output_count_ = 0;
   int64_t decode_errors_ = 0;
   int64_t seeks_ = 0;
   int64_t frames_decoded_ = 0;
+  bool skip_supported_ = false;
+  int64_t skip_before_pts_ = AV_NOPTS_VALUE;  // packets shown before this pts are sent with AVDISCARD_NONREF
   FramePtr found_;  // the frame DecodeUntil was asked for (kept even when the cache is too small)
 
   std::thread prefetch_thread_;

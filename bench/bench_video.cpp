@@ -55,7 +55,9 @@ double TimeShell(const std::string& command) {
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  // bench_video [FRAMES] [seek]: "seek" stops after the random-seek comparison.
   const int frames = argc > 1 ? std::atoi(argv[1]) : 240;
+  const bool seek_only = argc > 2 && std::string(argv[2]) == "seek";
   const fs::path dir = fs::temp_directory_path() / "twinlabel-bench-video";
   fs::create_directories(dir);
   const std::string path = (dir / "bench_1280x1024_gop120.mp4").string();
@@ -115,50 +117,83 @@ int main(int argc, char** argv) {
               ours_s, open_s, double(n) / ours_s, cli_null_s, cli_bgr_s, cli_null_s / ours_total_s,
               cli_bgr_s / ours_total_s);
 
-  // 2. Random exact seeks (no cache) vs the time to decode one GOP sequentially.
+  // 2 + 3. Random exact seeks without a cache: ours (skipping the non-reference frames before a jump's target),
+  // ours decoding every frame (the earlier behaviour), and OpenCV's CAP_PROP_POS_FRAMES, interleaved target by
+  // target, with a one-GOP sequential decode (fresh source, frames 0..GOP-1 to BGR) timed every 10 targets, so
+  // that all of them see the same load on this shared machine. OpenCV's exactness is against its own sequential
+  // read.
   std::mt19937 rng(42);
   std::uniform_int_distribution<int64_t> pick(0, n - 1);
   std::vector<int64_t> targets(200);
   for (auto& t : targets) t = pick(rng);
+  twinlabel::VideoOpenOptions no_skip = uncached;
+  no_skip.skip_nonref_on_jump = false;
   auto seeker = twinlabel::VideoSource::Open(path, uncached);
-  std::vector<double> seek_ms;
-  int exact = 0;
-  for (int64_t t : targets) {
+  auto plain_seeker = twinlabel::VideoSource::Open(path, no_skip);
+  cv::VideoCapture capture(path, cv::CAP_FFMPEG);
+  std::vector<uint64_t> cv_hashes;
+  if (capture.isOpened()) {
+    cv::Mat image;
+    while (capture.read(image)) cv_hashes.push_back(Hash(image));
+  }
+  std::vector<double> seek_ms, plain_ms, cv_ms, gop_samples_ms, decodes_per_seek, plain_decodes_per_seek;
+  int exact = 0, plain_exact = 0, cv_exact = 0;
+  for (size_t k = 0; k < targets.size(); ++k) {
+    const int64_t t = targets[k];
+    if (k % 10 == 0) {
+      auto fresh = twinlabel::VideoSource::Open(path, uncached);
+      start = Clock::now();
+      for (int64_t i = 0; i < gop && i < n; ++i) MustDecode((*fresh)->Frame(i));
+      gop_samples_ms.push_back(1e3 * Seconds(start));
+    }
+    int64_t before = (*seeker)->stats().frames_decoded;
     start = Clock::now();
     auto frame = (*seeker)->Frame(t);
     seek_ms.push_back(1e3 * Seconds(start));
+    decodes_per_seek.push_back(double((*seeker)->stats().frames_decoded - before));
     if (frame.ok() && Hash(*frame) == hashes[t]) ++exact;
-  }
-  const double gop_ms = 1e3 * per_frame * gop;
-  std::printf("random seek (200, uncached): p50 %.1f ms, p95 %.1f ms, exact %d/200; one GOP sequentially %.1f ms; "
-              "ratio p50/GOP %.2f, p95/GOP %.2f\n",
-              Percentile(seek_ms, 0.5), Percentile(seek_ms, 0.95), exact, gop_ms, Percentile(seek_ms, 0.5) / gop_ms,
-              Percentile(seek_ms, 0.95) / gop_ms);
 
-  // 3. OpenCV VideoCapture with CAP_PROP_POS_FRAMES: exactness against its own sequential decode.
-  {
-    cv::VideoCapture capture(path, cv::CAP_FFMPEG);
-    if (!capture.isOpened()) {
-      std::printf("opencv: cannot open the file with CAP_FFMPEG\n");
-    } else {
-      std::vector<uint64_t> cv_hashes;
+    before = (*plain_seeker)->stats().frames_decoded;
+    start = Clock::now();
+    auto plain = (*plain_seeker)->Frame(t);
+    plain_ms.push_back(1e3 * Seconds(start));
+    plain_decodes_per_seek.push_back(double((*plain_seeker)->stats().frames_decoded - before));
+    if (plain.ok() && Hash(*plain) == hashes[t]) ++plain_exact;
+
+    if (capture.isOpened()) {
       cv::Mat image;
-      while (capture.read(image)) cv_hashes.push_back(Hash(image));
-      std::vector<double> cv_ms;
-      int cv_exact = 0;
-      for (int64_t t : targets) {
-        start = Clock::now();
-        capture.set(cv::CAP_PROP_POS_FRAMES, double(t));
-        const bool ok = capture.read(image);
-        cv_ms.push_back(1e3 * Seconds(start));
-        if (ok && t < int64_t(cv_hashes.size()) && Hash(image) == cv_hashes[t]) ++cv_exact;
-      }
-      std::printf("opencv CAP_PROP_POS_FRAMES (200): p50 %.1f ms, p95 %.1f ms, exact %d/200 (vs its own sequential "
-                  "read of %zu frames); ours p50/opencv p50 %.2f\n",
-                  Percentile(cv_ms, 0.5), Percentile(cv_ms, 0.95), cv_exact, cv_hashes.size(),
-                  Percentile(seek_ms, 0.5) / Percentile(cv_ms, 0.5));
+      start = Clock::now();
+      capture.set(cv::CAP_PROP_POS_FRAMES, double(t));
+      const bool ok = capture.read(image);
+      cv_ms.push_back(1e3 * Seconds(start));
+      if (ok && t < int64_t(cv_hashes.size()) && Hash(image) == cv_hashes[t]) ++cv_exact;
     }
   }
+  const double gop_ms = Percentile(gop_samples_ms, 0.5);
+  std::printf("one GOP sequentially (%d frames to BGR, median of %zu interleaved runs): %.1f ms\n", gop,
+              gop_samples_ms.size(), gop_ms);
+  std::printf("random seek (200, uncached, skip non-reference before the target): p50 %.1f ms, p95 %.1f ms, exact "
+              "%d/200, frames output per seek p50 %.0f p95 %.0f; ratio p50/GOP %.2f, p95/GOP %.2f\n",
+              Percentile(seek_ms, 0.5), Percentile(seek_ms, 0.95), exact, Percentile(decodes_per_seek, 0.5),
+              Percentile(decodes_per_seek, 0.95), Percentile(seek_ms, 0.5) / gop_ms,
+              Percentile(seek_ms, 0.95) / gop_ms);
+  std::printf("random seek (200, uncached, every frame decoded): p50 %.1f ms, p95 %.1f ms, exact %d/200, frames "
+              "output per seek p50 %.0f p95 %.0f; ratio p50/GOP %.2f, p95/GOP %.2f\n",
+              Percentile(plain_ms, 0.5), Percentile(plain_ms, 0.95), plain_exact,
+              Percentile(plain_decodes_per_seek, 0.5), Percentile(plain_decodes_per_seek, 0.95),
+              Percentile(plain_ms, 0.5) / gop_ms, Percentile(plain_ms, 0.95) / gop_ms);
+  if (cv_ms.empty()) {
+    std::printf("opencv: cannot open the file with CAP_FFMPEG\n");
+  } else {
+    std::printf("opencv CAP_PROP_POS_FRAMES (200): p50 %.1f ms, p95 %.1f ms, exact %d/200 (vs its own sequential "
+                "read of %zu frames); ours p50/opencv p50 %.2f (every frame decoded: %.2f), ours p95/opencv p95 "
+                "%.2f\n",
+                Percentile(cv_ms, 0.5), Percentile(cv_ms, 0.95), cv_exact, cv_hashes.size(),
+                Percentile(seek_ms, 0.5) / Percentile(cv_ms, 0.5), Percentile(plain_ms, 0.5) / Percentile(cv_ms, 0.5),
+                Percentile(seek_ms, 0.95) / Percentile(cv_ms, 0.95));
+  }
+
+  if (seek_only) return 0;
 
   // 4. Cached neighbour steps: jump into a GOP, then step back 30 and forward 30 frames.
   {
