@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "core/mesh_decimation.h"
 #include "ui/gl.h"
 #include "ui/gl_camera.h"
 #include "ui/gl_program.h"
@@ -57,11 +58,56 @@ void main() {
   frag = vec4(0.0);
 })";
 
-struct GpuMesh {
+struct GpuBuffers {
   GLuint vao = 0, vbo = 0, ebo = 0;
   GLsizei num_indices = 0;
+};
+
+struct GpuMesh {
+  GpuBuffers full;
+  GpuBuffers coarse;  // num_indices 0: no coarse level (the full mesh is drawn)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
 };
+
+// Structures with more faces than this get a coarse level of detail of a tenth of them (at least kMinCoarseFaces).
+constexpr size_t kCoarseAboveFaces = 100000;
+constexpr size_t kMinCoarseFaces = 20000;
+
+// Positions and normals interleaved in one buffer, faces in another; mesh normals must be per vertex.
+GpuBuffers Upload(const TriangleMesh& mesh) {
+  std::vector<float> interleaved;
+  interleaved.reserve(mesh.positions.size() * 6);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.positions[i][k]);
+    for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.normals[i][k]);
+  }
+  GpuBuffers g;
+  g.num_indices = static_cast<GLsizei>(mesh.faces.size() * 3);
+  glGenVertexArrays(1, &g.vao);
+  glBindVertexArray(g.vao);
+  glGenBuffers(1, &g.vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)), interleaved.data(),
+               GL_STATIC_DRAW);
+  glGenBuffers(1, &g.ebo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.faces.size() * sizeof(mesh.faces[0])),
+               mesh.faces.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+  glBindVertexArray(0);
+  return g;
+}
+
+void Free(GpuBuffers& g) {
+  if (g.vao == 0) return;
+  glDeleteVertexArrays(1, &g.vao);
+  glDeleteBuffers(1, &g.vbo);
+  glDeleteBuffers(1, &g.ebo);
+  g = GpuBuffers();
+}
 
 }  // namespace
 
@@ -89,9 +135,8 @@ struct TwinRenderer::Impl {
 
   void FreeMeshes() {
     for (GpuMesh& m : meshes) {
-      glDeleteVertexArrays(1, &m.vao);
-      glDeleteBuffers(1, &m.vbo);
-      glDeleteBuffers(1, &m.ebo);
+      Free(m.full);
+      Free(m.coarse);
     }
     meshes.clear();
   }
@@ -127,37 +172,25 @@ void TwinRenderer::SetTwin(const PatientTwin& twin) {
   impl_->twin_styles.clear();
   impl_->bounds = twin.Bounds();
   num_triangles_ = 0;
+  num_coarse_triangles_ = 0;
   for (const TwinStructure& s : twin.structures) {
     impl_->twin_styles.push_back({s.color, s.opacity, s.visible});
     TriangleMesh mesh = s.mesh;
     if (mesh.normals.size() != mesh.positions.size()) mesh.ComputeVertexNormals();
-    std::vector<float> interleaved;
-    interleaved.reserve(mesh.positions.size() * 6);
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-      for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.positions[i][k]);
-      for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.normals[i][k]);
-    }
     GpuMesh g;
-    g.num_indices = static_cast<GLsizei>(mesh.faces.size() * 3);
     g.centroid = mesh.Bounds().Center();
-    glGenVertexArrays(1, &g.vao);
-    glBindVertexArray(g.vao);
-    glGenBuffers(1, &g.vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)), interleaved.data(),
-                 GL_STATIC_DRAW);
-    glGenBuffers(1, &g.ebo);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.faces.size() * sizeof(mesh.faces[0])),
-                 mesh.faces.data(), GL_STATIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
-                          reinterpret_cast<void*>(3 * sizeof(float)));
-    glBindVertexArray(0);
-    impl_->meshes.push_back(g);
+    g.full = Upload(mesh);
     num_triangles_ += mesh.faces.size();
+    if (mesh.faces.size() > kCoarseAboveFaces) {
+      MeshDecimationOptions lod;
+      lod.target_faces = std::max(kMinCoarseFaces, mesh.faces.size() / 10);
+      const MeshDecimationResult coarse = DecimateByClustering(mesh, lod);
+      g.coarse = Upload(coarse.mesh);
+      num_coarse_triangles_ += coarse.mesh.faces.size();
+    } else {
+      num_coarse_triangles_ += mesh.faces.size();
+    }
+    impl_->meshes.push_back(g);
   }
 }
 
@@ -200,8 +233,10 @@ void TwinRenderer::Render(const CameraModel& camera, const Rigid3& cam_from_twin
   auto draw = [&](size_t i, float alpha) {
     const StructureStyle& st = i < styles.size() ? styles[i] : StructureStyle{};
     glUniform4f(color_loc, st.color.x(), st.color.y(), st.color.z(), alpha);
-    glBindVertexArray(d.meshes[i].vao);
-    glDrawElements(GL_TRIANGLES, d.meshes[i].num_indices, GL_UNSIGNED_INT, nullptr);
+    const GpuMesh& m = d.meshes[i];
+    const GpuBuffers& buffers = options.coarse && m.coarse.num_indices > 0 ? m.coarse : m.full;
+    glBindVertexArray(buffers.vao);
+    glDrawElements(GL_TRIANGLES, buffers.num_indices, GL_UNSIGNED_INT, nullptr);
   };
   auto visible = [&](size_t i) { return i >= styles.size() || styles[i].visible; };
 

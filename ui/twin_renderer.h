@@ -39,6 +39,9 @@ struct TwinRenderOptions {
   std::vector<int> order;
   // Silhouette contour thickness in pixels.
   int contour_px = 2;
+  // Draw the coarse level of detail of structures that have one (over 100k faces: a tenth of them, by vertex
+  // clustering), e.g. while the twin is being dragged; the full meshes otherwise.
+  bool coarse = false;
   bool Check() const { return near_mm > 0 && contour_px >= 1; }
 };
 
@@ -53,6 +56,8 @@ class TwinRenderer {
   // Uploads the meshes of the twin (positions, normals) to the GPU; replaces any previous twin.
   void SetTwin(const PatientTwin& twin);
   size_t NumTriangles() const { return num_triangles_; }
+  // Triangles drawn with TwinRenderOptions::coarse.
+  size_t NumCoarseTriangles() const { return num_coarse_triangles_; }
 
   // Renders the pinhole image of camera (width x height) with cam_from_twin into target `slot` (each slot keeps
   // its own texture, e.g. the viewport and the film-strip thumbnails); the result stays in texture(slot).
@@ -71,6 +76,7 @@ class TwinRenderer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   size_t num_triangles_ = 0;
+  size_t num_coarse_triangles_ = 0;
 };
 
 // Intersection over union of two 0/nonzero masks of the same size (1 when both are empty).

@@ -89,10 +89,23 @@ void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
     styles_changed = app.styles[i].visible != last_styles[i].visible ||
                      app.styles[i].opacity != last_styles[i].opacity ||
                      app.styles[i].color != last_styles[i].color;
+  // While a mouse gesture moves the twin, the coarse level of detail; the full meshes once the pose has rested for
+  // kSettleS (the mouse stopped, still held) or the gesture ended.
+  constexpr double kSettleS = 0.15;
+  static double last_change_s = -1e9;
+  static bool last_coarse = false;
+  const bool pose_changed = !pose.IsApprox(last_pose, 1e-12, 1e-12);
+  if (pose_changed) last_change_s = app.now_s;
+  const DragState::Kind kind = app.drag.kind;
+  const bool gesture = kind == DragState::Kind::kRotate || kind == DragState::Kind::kRoll ||
+                       kind == DragState::Kind::kTranslate || kind == DragState::Kind::kWheel;
+  const bool coarse = app.force_coarse_overlay || (gesture && app.now_s - last_change_s < kSettleS);
   const bool dirty = app.overlay_dirty || app.force_overlay_render || styles_changed || last_mode != app.view.mode ||
-                     !pose.IsApprox(last_pose, 1e-12, 1e-12) || app.renderer->width() != pinhole.width;
+                     pose_changed || (last_coarse && !coarse) || app.renderer->width() != pinhole.width;
   if (!dirty) return;
   TwinRenderOptions options;
+  options.coarse = coarse;
+  last_coarse = coarse;
   options.mode = app.view.mode;
   options.styles = app.styles;
   options.contour_px = app.view.contour_px;

@@ -127,5 +127,42 @@ TEST_F(TwinRendererTest, ModesAndVisibility) {
   EXPECT_LT(rgba[center + 3], 255);
 }
 
+TEST_F(TwinRendererTest, CoarseLevelOfDetailDrawsNearlyTheSameMaskWithATenthOfTheTriangles) {
+  PatientTwin twin;
+  TwinStructure fine;
+  fine.name = "parenchyma";
+  fine.role = StructureRole::kParenchyma;
+  fine.mesh = MakeEllipsoid(Eigen::Vector3d(35, 55, 28), 75);  // 112,500 faces: over the 100k threshold
+  twin.structures.push_back(fine);
+  TwinStructure small;
+  small.name = "tumour";
+  small.mesh = MakeUvSphere(10, 24, 12);
+  for (auto& p : small.mesh.positions) p += Eigen::Vector3f(20, 15, -25);
+  twin.structures.push_back(small);
+  TwinRenderer renderer;
+  renderer.SetTwin(twin);
+  EXPECT_EQ(renderer.NumTriangles(), twin.NumFaces());
+  // The big structure drops to a tenth, but not under 20,000 triangles (here: 20,000); the small one is kept whole.
+  EXPECT_LE(renderer.NumCoarseTriangles(), 20000 + small.mesh.faces.size());
+  EXPECT_GE(renderer.NumCoarseTriangles(), 15000 + small.mesh.faces.size());
+  const CameraModel cam =
+      *CameraModel::FromK((Eigen::Matrix3d() << 700, 0, 319.5, 0, 700, 255.5, 0, 0, 1).finished(), 640, 512);
+  const Rigid3 pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0.3).normalized())),
+                    Eigen::Vector3d(5, -3, 240));
+  TwinRenderOptions options;
+  options.flat = true;
+  renderer.Render(cam, pose, options);
+  const std::vector<uint8_t> full = renderer.ReadMask();
+  const std::vector<uint8_t> full_rgba = renderer.ReadRgba();
+  options.coarse = true;
+  renderer.Render(cam, pose, options);
+  const std::vector<uint8_t> coarse = renderer.ReadMask();
+  EXPECT_GT(MaskIoU(full, coarse), 0.98);
+  EXPECT_LT(MaskIoU(full, coarse), 1.0);  // it is another mesh
+  options.coarse = false;
+  renderer.Render(cam, pose, options);
+  EXPECT_EQ(renderer.ReadRgba(), full_rgba);  // and the full one comes back exactly
+}
+
 }  // namespace
 }  // namespace twinlabel::ui
