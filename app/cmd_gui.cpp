@@ -19,7 +19,13 @@ void SetupGui(CLI::App& command, Runner& run) {
   command.add_option("--script", options->script_path,
                      "play a script of input events (keys, clicks, drags, waits for frames or jobs; see "
                      "ui/input_script.h), then quit");
+  command.add_option("--step-rate", options->stepping.rate_hz,
+                     "frames per second stepped while an arrow key is held (default 15)");
+  command.add_option("--step-delay", options->stepping.delay_s,
+                     "seconds an arrow key is held before it repeats (default 0.25)");
   run = [options, size]() {
+    if (!options->stepping.Check())
+      return Fail("--step-rate must be in (0, 1000] frames per second and --step-delay at least 0 seconds");
     int w = 0, h = 0;
     if (std::sscanf(size->c_str(), "%dx%d", &w, &h) != 2 || w < 320 || h < 240)
       return Fail("--size must be WxH with at least 320x240, got " + *size);

@@ -17,6 +17,7 @@
 #include "ui/contour_drawing.h"
 #include "ui/contour_error_view.h"
 #include "ui/frame_fetcher.h"
+#include "ui/held_key_stepper.h"
 #include "ui/landmark_registration_view.h"
 #include "ui/layout.h"
 #include "ui/pose_preview.h"
@@ -92,6 +93,8 @@ struct AppState {
 
   ViewState view;
   TimelineState timeline;
+  // Left / right arrow stepping while held (rate and delay from WorkstationOptions::stepping).
+  HeldKeyStepper step_forward, step_back;
   DragState drag;
   LandmarkState landmarks;
   std::vector<StructureStyle> styles;  // mirrors the twin's structures
@@ -130,6 +133,7 @@ struct AppState {
   std::unique_ptr<TwinRenderer> renderer;
   bool overlay_dirty = true;
   bool force_overlay_render = false;  // benchmarks: render the twin every frame
+  bool force_coarse_overlay = false;  // benchmarks: always the coarse level of detail (as while dragging)
 
   // Layout (sections, tabs, splitters; kept between runs) and what the last frame measured of it.
   LayoutState layout;

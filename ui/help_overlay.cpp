@@ -19,7 +19,7 @@ void DrawHelpOverlay(AppState& app) {
   }
   static const char* kRows[][2] = {
       {"Space", "play / pause at the video rate"},
-      {"Left / Right", "step -1 / +1 frame"},
+      {"Left / Right", "step -1 / +1 frame; held: 15 frames/s after 0.25 s (gui --step-rate, --step-delay)"},
       {"Shift+Left / Shift+Right", "step -10 / +10 frames"},
       {"Home / End", "first / last frame"},
       {"Ctrl+G", "go to a frame (0-based index) or a time (m:ss.mmm, or 12.5s)"},

@@ -53,8 +53,13 @@ void ViewKeys(AppState& app, bool ctrl, bool shift) {
 
 void HandleShortcuts(AppState& app) {
   ImGuiIO& io = ImGui::GetIO();
-  if (io.WantTextInput) return;
   const bool ctrl = io.KeyCtrl, shift = io.KeyShift, alt = io.KeyAlt;
+  // Held arrows step by the clock (ui/held_key_stepper.h), not by ImGui's per-frame key repeat. They are sampled
+  // before any early return, so a key held through a text field or a modifier does not end in a burst of steps.
+  const bool stepping_keys = !io.WantTextInput && !ctrl && !alt && app.session != nullptr;
+  const int steps_forward = app.step_forward.Update(stepping_keys && ImGui::IsKeyDown(GLFW_KEY_RIGHT), app.now_s);
+  const int steps_back = app.step_back.Update(stepping_keys && ImGui::IsKeyDown(GLFW_KEY_LEFT), app.now_s);
+  if (io.WantTextInput) return;
   bool question = false;
   for (int i = 0; i < io.InputQueueCharacters.Size; ++i) question |= io.InputQueueCharacters[i] == '?';
   if (question || Pressed(GLFW_KEY_F1, false)) app.show_help = !app.show_help;
@@ -87,8 +92,8 @@ void HandleShortcuts(AppState& app) {
     app.timeline.playing = !app.timeline.playing;
     app.timeline.play_clock_s = 0;
   }
-  if (Pressed(GLFW_KEY_RIGHT)) GoToFrame(app, f + (shift ? 10 : 1));
-  if (Pressed(GLFW_KEY_LEFT)) GoToFrame(app, f - (shift ? 10 : 1));
+  const int64_t step = shift ? 10 : 1;
+  if (steps_forward != steps_back) GoToFrame(app, f + step * (steps_forward - steps_back));
   if (Pressed(GLFW_KEY_HOME, false)) GoToFrame(app, 0);
   if (Pressed(GLFW_KEY_END, false)) GoToFrame(app, s.frame_count() - 1);
   if (Pressed(GLFW_KEY_PAGE_UP)) Navigate(app, NavTarget::kKeyframe, false);

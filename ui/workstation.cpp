@@ -204,6 +204,9 @@ int RunWorkstation(const WorkstationOptions& options) {
     AppState app;
     app.author = options.author;
     app.force_overlay_render = options.force_overlay_render;
+    app.force_coarse_overlay = options.force_coarse_overlay;
+    app.step_forward.set_options(options.stepping);
+    app.step_back.set_options(options.stepping);
     app.renderer = std::make_unique<TwinRenderer>();
     LoadLayoutSettings(app.layout);
     if (!options.project.empty()) OpenProject(app, options.project);
