@@ -1,5 +1,7 @@
-// UI frame time of the workstation at 1280x1024 with a 500k-triangle twin (re-rendered every frame, as while
-// dragging), against an empty-frame reference (same window, no project) measured in the same run.
+// UI frame time of the workstation at 1280x1024 with a 500k-triangle twin: overlay cached (idle), re-rendered every
+// frame with the full meshes (what dragging cost before the level of detail), and re-rendered every frame with the
+// coarse level of detail (what dragging draws now), against an empty-frame reference (same window, no project)
+// measured in the same run. The runs are interleaved `rounds` times and the medians of the rounds reported.
 // Needs a display: xvfb-run -a -s "-screen 0 1280x1024x24" bench_ui [triangles] [frames]
 #include <algorithm>
 #include <cmath>
@@ -73,7 +75,7 @@ std::string MakeProject(const fs::path& dir, int triangles) {
   return project;
 }
 
-double Run(const std::string& project, int frames, bool force, const std::string& times_path) {
+double Run(const std::string& project, int frames, bool force, bool coarse, const std::string& times_path) {
   ui::WorkstationOptions o;
   o.project = project;
   o.width = 1280;
@@ -81,6 +83,7 @@ double Run(const std::string& project, int frames, bool force, const std::string
   o.max_frames = frames;
   o.vsync = false;
   o.force_overlay_render = force;
+  o.force_coarse_overlay = coarse;
   o.frame_times_path = times_path;
   if (ui::RunWorkstation(o) != 0) std::exit(1);
   std::vector<double> t = ReadTimes(times_path);
@@ -93,16 +96,25 @@ double Run(const std::string& project, int frames, bool force, const std::string
 int main(int argc, char** argv) {
   const int triangles = argc > 1 ? std::atoi(argv[1]) : 500000;
   const int frames = argc > 2 ? std::atoi(argv[2]) : 60;
+  const int rounds = argc > 3 ? std::max(1, std::atoi(argv[3])) : 3;
   const fs::path dir = fs::temp_directory_path() / "twinlabel_bench_ui";
   const std::string project = MakeProject(dir, triangles);
   const std::string times = (dir / "times.txt").string();
-  const double empty_ms = Run("", frames, false, times);
-  const double cached_ms = Run(project, frames, false, times);
-  const double drag_ms = Run(project, frames, true, times);
-  std::printf("empty UI frame           %8.2f ms (%6.1f fps)  ratio 1.00\n", empty_ms, 1000.0 / empty_ms);
-  std::printf("twin, overlay cached     %8.2f ms (%6.1f fps)  ratio %.2f\n", cached_ms, 1000.0 / cached_ms,
+  std::vector<double> empty, cached, full, coarse;
+  for (int r = 0; r < rounds; ++r) {
+    empty.push_back(Run("", frames, false, false, times));
+    cached.push_back(Run(project, frames, false, false, times));
+    full.push_back(Run(project, frames, true, false, times));
+    coarse.push_back(Run(project, frames, true, true, times));
+  }
+  const double empty_ms = Median(empty), cached_ms = Median(cached), full_ms = Median(full), coarse_ms = Median(coarse);
+  std::printf("%d rounds of %d frames each, medians\n", rounds, frames);
+  std::printf("empty UI frame                   %8.2f ms (%6.1f fps)  ratio 1.00\n", empty_ms, 1000.0 / empty_ms);
+  std::printf("twin, overlay cached (idle)      %8.2f ms (%6.1f fps)  ratio %.2f\n", cached_ms, 1000.0 / cached_ms,
               cached_ms / empty_ms);
-  std::printf("twin, re-rendered/frame  %8.2f ms (%6.1f fps)  ratio %.2f\n", drag_ms, 1000.0 / drag_ms,
-              drag_ms / empty_ms);
+  std::printf("twin, full mesh every frame      %8.2f ms (%6.1f fps)  ratio %.2f\n", full_ms, 1000.0 / full_ms,
+              full_ms / empty_ms);
+  std::printf("twin, coarse LOD every frame     %8.2f ms (%6.1f fps)  ratio %.2f (drag: coarse/full %.2f)\n",
+              coarse_ms, 1000.0 / coarse_ms, coarse_ms / empty_ms, coarse_ms / full_ms);
   return 0;
 }

@@ -70,6 +70,7 @@ struct GpuMesh {
 };
 
 // Structures with more faces than this get a coarse level of detail of a tenth of them (at least kMinCoarseFaces).
+// A twentieth drew no faster on llvmpipe (bench_ui): below this the cost is the fill, not the triangles.
 constexpr size_t kCoarseAboveFaces = 100000;
 constexpr size_t kMinCoarseFaces = 20000;
 

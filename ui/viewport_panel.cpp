@@ -78,8 +78,20 @@ void Toolbar(AppState& app, int img_w, int img_h) {
   }
 }
 
-void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
-  if (!app.session->twin() || !app.session->has_pose()) return;
+// The camera the overlay is rendered with: the image's own, or, while the coarse level of detail is drawn, the image
+// scaled to the zoom it is shown at (one texel per screen pixel; llvmpipe's cost is in the fill).
+CameraModel OverlayCamera(const CameraModel& pinhole, bool coarse, float zoom) {
+  if (!coarse || zoom >= 0.9f) return pinhole;
+  const double s = std::clamp(static_cast<double>(zoom), 0.25, 1.0);
+  const int w = std::max(16, static_cast<int>(std::lround(pinhole.width * s)));
+  const int h = std::max(16, static_cast<int>(std::lround(pinhole.height * s)));
+  return pinhole.Scaled(double(w) / pinhole.width, double(h) / pinhole.height);
+}
+
+// Renders the twin overlay when something it shows changed; returns whether the overlay texture is one of this
+// image (at its own size, or reduced while dragging).
+bool RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
+  if (!app.session->twin() || !app.session->has_pose()) return false;
   static Rigid3 last_pose;
   static std::vector<StructureStyle> last_styles;
   static RenderMode last_mode = RenderMode::kSolid;
@@ -100,9 +112,11 @@ void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
   const bool gesture = kind == DragState::Kind::kRotate || kind == DragState::Kind::kRoll ||
                        kind == DragState::Kind::kTranslate || kind == DragState::Kind::kWheel;
   const bool coarse = app.force_coarse_overlay || (gesture && app.now_s - last_change_s < kSettleS);
+  const CameraModel camera = OverlayCamera(pinhole, coarse, app.view.zoom);
   const bool dirty = app.overlay_dirty || app.force_overlay_render || styles_changed || last_mode != app.view.mode ||
-                     pose_changed || (last_coarse && !coarse) || app.renderer->width() != pinhole.width;
-  if (!dirty) return;
+                     pose_changed || (last_coarse && !coarse) || app.renderer->width() != camera.width ||
+                     app.renderer->height() != camera.height;
+  if (!dirty) return true;
   TwinRenderOptions options;
   options.coarse = coarse;
   last_coarse = coarse;
@@ -110,11 +124,12 @@ void RenderOverlayIfNeeded(AppState& app, const CameraModel& pinhole) {
   options.styles = app.styles;
   options.contour_px = app.view.contour_px;
   if (options.mode == RenderMode::kSeeThrough) options.order = SeeThroughOrder(*app.session->twin(), {});
-  app.renderer->Render(pinhole, pose, options);
+  app.renderer->Render(camera, pose, options);
   last_pose = pose;
   last_styles = app.styles;
   last_mode = app.view.mode;
   app.overlay_dirty = false;
+  return true;
 }
 
 // Crop to the twin: refit the view when the frame changed (not while the twin is being dragged, so the grabbed
@@ -443,8 +458,8 @@ void DrawViewportPanel(AppState& app) {
   }
   HandleAlignment(app, origin, pinhole);
   if (v.show_overlay) {
-    RenderOverlayIfNeeded(app, pinhole);
-    if (session.twin() && app.renderer->texture() && app.renderer->width() == img_w) {
+    const bool overlay_ready = RenderOverlayIfNeeded(app, pinhole);
+    if (overlay_ready && session.twin() && app.renderer->texture()) {
       const int alpha = static_cast<int>(std::clamp(v.overlay_opacity, 0.0f, 1.0f) * 255.0f);
       dl->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(app.renderer->texture())), p0, p1,
                    ImVec2(0, 0), ImVec2(1, 1), IM_COL32(255, 255, 255, alpha));
