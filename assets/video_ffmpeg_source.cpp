@@ -333,13 +333,18 @@ class FfmpegVideoSource final : public VideoSource {
     if (wanted_key >= 3) attempts.push_back(-1);
     for (size_t attempt = 0; attempt < attempts.size(); ++attempt) {
       const int32_t key = attempts[attempt];
+      bool seeked = false;
       if (attempt > 0 || !CanContinueTo(target)) {
         Status status = key >= 0 ? SeekToKey(key) : SeekToStart();
         if (!status.ok()) continue;
         ++seeks_;
+        seeked = true;
       }
-      // Retries decode everything: a stream that misbehaves after a seek gets the plain path.
-      skip_before_pts_ = skip_nonref && attempt == 0 && skip_supported_ ? index_.frame_pts[target] : AV_NOPTS_VALUE;
+      // Only a jump that seeks skips: decoding on from where the decoder is (playback that drops a frame or two)
+      // caches every frame, so the prefetch of the previous frame finds it. Retries decode everything: a stream
+      // that misbehaves after a seek gets the plain path.
+      const bool skip = skip_nonref && seeked && attempt == 0 && skip_supported_;
+      skip_before_pts_ = skip ? index_.frame_pts[target] : AV_NOPTS_VALUE;
       StatusOr<Outcome> outcome = DecodeUntil(target);
       skip_before_pts_ = AV_NOPTS_VALUE;
       if (!outcome.ok()) return outcome.status();

@@ -42,9 +42,9 @@ struct VideoOpenOptions {
   // Frame() returns 8-bit grey (the luma, full range, as cvtColor BGR2GRAY of the colour frame gives within a level)
   // instead of BGR: trackers need no colour, and converting straight from YUV skips a BGR image per frame.
   bool grey = false;
-  // A jump (a request that is not a neighbour of the previous one) lets an H.264 / HEVC decoder skip the
-  // non-reference frames shown before its target: the target is the same picture, reached with less decoding, but
-  // those frames are not cached. Steps to a neighbour always decode and cache every frame.
+  // A jump that seeks (not a neighbour of the last request, not reached by decoding on) lets H.264 / HEVC skip the
+  // non-reference frames shown before its target: the same picture with less decoding, but those frames are not
+  // cached. Steps to a neighbour and requests reached by decoding on (playback) decode and cache every frame.
   bool skip_nonref_on_jump = true;
   // Frame rate given to image-sequence folders (they carry no timing).
   double image_sequence_fps = 25.0;
