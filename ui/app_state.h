@@ -23,6 +23,7 @@
 #include "session/roi_drawing.h"
 #include "session/session.h"
 #include "session/workspace.h"
+#include "ui/held_key_stepper.h"
 #include "ui/layout.h"
 #include "ui/twin_renderer.h"
 
@@ -73,6 +74,8 @@ struct AppState : Workspace {
 
   ViewState view;
   TimelineState timeline;
+  // Left / right arrow stepping while held (rate and delay from WorkstationOptions::stepping).
+  HeldKeyStepper step_forward, step_back;
   DragState drag;
   LandmarkState landmarks;
   std::vector<StructureStyle> styles;  // mirrors the twin's structures
@@ -106,6 +109,7 @@ struct AppState : Workspace {
 
   std::unique_ptr<TwinRenderer> renderer;
   bool force_overlay_render = false;  // benchmarks: render the twin every frame
+  bool force_coarse_overlay = false;  // benchmarks: always the coarse level of detail (as while dragging)
 
   // Layout (sections, tabs, splitters; kept between runs) and what the last frame measured of it.
   LayoutState layout;
