@@ -7,6 +7,7 @@
 #   fps = (N_LONG - N_SHORT) / (t_long - t_short).
 # Usage: bench_ui_gui.sh EXE [EXE_REFERENCE] [ROUNDS]   (the medians over ROUNDS are printed; default 3)
 set -euo pipefail
+SCRIPT_DIR=$(cd "$(dirname "$0")" && pwd)
 EXE=$(realpath "$1")
 REF=${2:+$(realpath "$2")}
 ROUNDS=${3:-3}
@@ -22,8 +23,7 @@ N_SHORT=${N_SHORT:-40}
 N_LONG=${N_LONG:-160}
 "$EXE" synth --out demo --preset smooth --frames 300 >/dev/null 2>&1
 "$EXE" new demo.twinlabel --video demo/video.mp4 --calib demo/calib.yaml --twin demo/twin/twin.json >/dev/null 2>&1
-REAL=${TWINLABEL_REAL_VIDEO:-$(dirname "$(realpath "$0")")/../../shared/data/lap-video-rvim/endo.mp4}
-[[ -f "$REAL" ]] || REAL=/work/shared/data/lap-video-rvim/endo.mp4
+REAL=${TWINLABEL_REAL_VIDEO:-$SCRIPT_DIR/../../shared/data/lap-video-rvim/endo.mp4}
 HAVE_REAL=0
 if [[ -f "$REAL" ]]; then
   "$EXE" new real.twinlabel --video "$REAL" --fov 70 --twin demo/twin/twin.json --allow-outside-paths >/dev/null 2>&1
