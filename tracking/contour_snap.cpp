@@ -92,21 +92,9 @@ StatusOr<ContourSnapResult> SnapViews(std::vector<SilhouetteEdgeView>& views, co
       double cost = 0;
       for (size_t i = 0; i < matches.size(); ++i) {
         const SilhouetteEdgeMatch& m = matches[i];
-        const SilhouetteEdgeView& view = views[m.view];
-        const Eigen::Vector3d q = pose * m.p_in_twin;       // reference camera
-        const Eigen::Vector3d p = view.view_from_ref * q;   // this view's camera
-        if (!(p.z() > 1e-6)) continue;
-        // d(pixel)/d(p) for the pinhole part; d(q)/d(rho, omega) = [I, -[q]x] for a left perturbation of the
-        // reference pose, and d(p)/d(q) = R_view_from_ref.
-        Eigen::Matrix<double, 2, 3> dpi;
-        dpi << view.camera.fx / p.z(), 0, -view.camera.fx * p.x() / (p.z() * p.z()), 0, view.camera.fy / p.z(),
-            -view.camera.fy * p.y() / (p.z() * p.z());
-        Eigen::Matrix<double, 3, 6> dq;
-        dq.leftCols<3>().setIdentity();
-        dq(0, 3) = 0, dq(0, 4) = q.z(), dq(0, 5) = -q.y();
-        dq(1, 3) = -q.z(), dq(1, 4) = 0, dq(1, 5) = q.x();
-        dq(2, 3) = q.y(), dq(2, 4) = -q.x(), dq(2, 5) = 0;
-        const Eigen::Matrix<double, 1, 6> J = m.normal.transpose() * dpi * view.view_from_ref.RotationMatrix() * dq;
+        double at_pose = 0;  // the same as r[i], measured at this pose
+        Eigen::Matrix<double, 1, 6> J;
+        if (!SilhouetteEdgeResidual(views[m.view], pose, m, &at_pose, &J)) continue;
         const double e = r[i], a = std::abs(e);
         if (options.truncate_px > 0 && a > options.truncate_px) {
           cost += loss(e);
