@@ -11,6 +11,7 @@
 #include "assets/synth_conditions.h"
 #include "assets/synth_writer.h"
 #include "assets/video_source.h"
+#include "tests/temp_cleanup.h"
 
 namespace twinlabel {
 namespace {
@@ -20,6 +21,7 @@ namespace fs = std::filesystem;
 std::string TempDir(const std::string& name) {
   const fs::path dir = fs::path(::testing::TempDir()) / ("twinlabel_synthdeg_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
+  testing::RemoveAtExit(dir);
   return dir.string();
 }
 

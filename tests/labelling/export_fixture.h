@@ -12,6 +12,7 @@
 #include "labelling/pose_exchange.h"
 #include "labelling/project_setup.h"
 #include "labelling/project_store.h"
+#include "tests/temp_cleanup.h"
 
 namespace twinlabel::testing {
 
@@ -27,6 +28,7 @@ inline SynthProject MakeSynthProject(const std::string& name, int frames = 24, i
   SynthProject p;
   p.dir = std::filesystem::temp_directory_path() / ("twinlabel_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p.dir);
+  RemoveAtExit(p.dir);
   SynthSceneOptions so;
   so.num_frames = frames;
   so.width = width;

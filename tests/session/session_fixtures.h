@@ -17,6 +17,7 @@
 #include "labelling/sequence_stereo.h"
 #include "session/session.h"
 #include "tests/labelling/export_fixture.h"
+#include "tests/temp_cleanup.h"
 
 namespace twinlabel::testing {
 
@@ -47,6 +48,7 @@ inline StereoProject MakeStereoProject(const std::string& name, const StereoProj
   StereoProject p;
   p.dir = std::filesystem::temp_directory_path() / ("twinlabel_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p.dir);
+  RemoveAtExit(p.dir);
   SynthSceneOptions so;
   so.preset = SynthPreset::kStereo;
   so.num_frames = o.frames;

@@ -7,6 +7,7 @@
 
 #include "assets/twin_io.h"
 #include "core/mesh_primitives.h"
+#include "tests/temp_cleanup.h"
 
 namespace twinlabel {
 namespace {
@@ -17,6 +18,7 @@ namespace fs = std::filesystem;
 std::string MakeProject(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("twinlabel_ui_session_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
+  testing::RemoveAtExit(dir);
   fs::create_directories(dir);
   PatientTwin twin;
   twin.name = "ball";
