@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # A short labelling pass driven by a script of input events (twinlabel gui --script, ui/input_script.h) under Xvfb:
 # on a synthetic scene without keyframes, Shift+1 turns the twin to its anterior view and fits it, K sets keyframes
-# at the first and last frame, Ctrl+T tracks, the script waits for the job, quits; then the project must hold the
-# two keyframes with the anterior rotation, tracked poses between them, an audit trail by the script's author, and
-# `twinlabel export --format csv` must write the labelled frames. Nothing here waits on wall-clock time.
+# at the first and last frame, Ctrl+T tracks, the script waits for the job, opens Review, runs the check, accepts the
+# first flag, quits; then the project must hold the two keyframes with the anterior rotation, tracked poses between
+# them, the check's flags with the first one accepted, an audit trail by the script's author, and `twinlabel export
+# --format csv` must write the labelled frames (fewer while flags are open). Nothing here waits on wall-clock time.
 # Usage: gui_script_test.sh TWINLABEL_EXE [WORK_DIR]. Exit 77 = a tool is missing (ctest SKIP).
 set -euo pipefail
 source "$(dirname "$0")/gui_test_lib.sh"
 gui_test_init gui_script "$@"
-rm -rf scene project.twinlabel* config export poses.json shot.png*
+rm -rf scene project.twinlabel* config export export_all poses.json shot.png*
 "$EXE" synth --out scene --frames 24 --size 640x512 --fps 30 >/dev/null
 "$EXE" new project.twinlabel --video scene/video.mp4 --calib scene/calib.yaml --twin scene/twin/twin.json >/dev/null
 cat > pass.script <<'SCRIPT'
@@ -22,6 +23,12 @@ key home
 key ctrl+t       # track the sequence in the background
 wait jobs
 wait 2
+click 121 36     # the Review section
+wait 2
+click 44 82      # Run check
+wait 3
+click 34 252     # Accept the selected (first) flag
+wait 3
 quit
 SCRIPT
 # A broken script is refused before any window opens.
@@ -56,8 +63,17 @@ PY
 AUDIT=$(sqlite3 project.twinlabel "SELECT count(*) FROM audit_log WHERE author='script';")
 echo "audit rows by the script's author: $AUDIT"
 [[ $AUDIT -ge 2 ]] || fail "the keyframes were not written through the store by the script's author"
+# The anterior preset is not the true pose, so the check flags the keyframes; the first flag was accepted.
+FLAGS=$(sqlite3 project.twinlabel "SELECT count(*) FROM anomalies;")
+ACCEPTED=$(sqlite3 project.twinlabel "SELECT count(*) FROM anomalies WHERE review='accepted' AND author='script';")
+REVIEWS=$(sqlite3 project.twinlabel "SELECT count(*) FROM audit_log WHERE author='script' AND action='review_anomaly';")
+echo "flags: $FLAGS, accepted: $ACCEPTED, review audit rows: $REVIEWS"
+[[ $FLAGS -ge 1 && $ACCEPTED == 1 && $REVIEWS == 1 ]] || fail "Run check + Accept did not leave one accepted flag"
 "$EXE" export project.twinlabel --format csv --out export >/dev/null
+"$EXE" export project.twinlabel --format csv --include-flagged --out export_all >/dev/null
 ROWS=$(find export -name '*.csv' -exec cat {} + | wc -l)
-echo "csv export: $ROWS lines"
-[[ $ROWS -ge 3 ]] || fail "the export wrote no labelled frames"
+ALL=$(find export_all -name '*.csv' -exec cat {} + | wc -l)
+echo "csv export: $ROWS lines ($ALL with the open flags' frames)"
+[[ $ALL -ge 3 ]] || fail "the export wrote no labelled frames"
+[[ $ROWS -lt $ALL ]] || fail "the open flags did not keep their frames out of the default export"
 echo "PASS"
