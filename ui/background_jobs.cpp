@@ -1,10 +1,12 @@
 #include "ui/background_jobs.h"
 
 #include <opencv2/imgproc.hpp>
+#include <memory>
 #include <thread>
 
 #include "assets/video_proxy.h"
 #include "labelling/track_job.h"
+#include "session/propose_task.h"
 
 namespace twinlabel::ui {
 namespace {
@@ -49,6 +51,22 @@ void StartTrackJob(AppState& app, bool force) {
         app.Flash("tracking finished: poses re-read");
       });
   app.Flash("tracking started (Jobs tab)");
+}
+
+void StartProposeJob(AppState& app, const ProposalFrameSelection& selection) {
+  if (!app.session) return;
+  if (app.session->editing()) app.Report(app.session->EndPoseEdit("align twin"));
+  auto job = std::make_shared<std::shared_ptr<Job>>();  // set below, read by the follow-up on the UI thread
+  auto task = StartProposeTask(app.tasks, app.session->store().path(), app.session->sequence().id, selection, {},
+                               [&app, job] {
+                                 if (!app.session) return;
+                                 app.Report(app.session->Reload());
+                                 app.Flash("proposing finished: " + (*job ? (*job)->status_text() : std::string()) +
+                                           "; Review > Proposals (P steps through them)", 6.0);
+                               });
+  if (!app.Report(task.status())) return;
+  *job = task->job;
+  app.Flash("proposing started (Jobs tab)");
 }
 
 void StartScrubProxyJob(AppState& app) {

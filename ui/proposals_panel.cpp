@@ -5,6 +5,7 @@
 // the preview bar's "Use as start" (or edit the pose) and then Accept: the working pose is stored, provenance manual.
 #include <imgui.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -12,6 +13,8 @@
 
 #include "labelling/keyframe_timing.h"
 #include "labelling/proposal_commands.h"
+#include "session/propose_task.h"
+#include "ui/background_jobs.h"
 #include "ui/panels.h"
 
 namespace twinlabel::ui {
@@ -22,6 +25,8 @@ constexpr const char* kOwner = "proposal";
 struct ProposalsPanelState {
   int64_t shown_id = 0;  // the proposal shown as the preview (0: none)
   char note[256] = "";
+  int every = 30;         // Propose: every N frames, or the keyframe suggestions
+  bool suggested = true;
 };
 
 ProposalsPanelState& State() {
@@ -154,12 +159,34 @@ void DrawProposalsPanel(AppState& app) {
     return;
   }
   ProposalsPanelState& st = State();
+  // Propose in the background (`twinlabel propose`, starts from the tracked poses; --model adds a network's).
+  const bool proposing = JobRunning(app, kProposeTask);
+  ImGui::BeginDisabled(proposing);
+  if (ImGui::Button(proposing ? "Proposing..." : "Propose")) {
+    ProposalFrameSelection selection;
+    if (st.suggested) selection.suggested = true;
+    else selection.every = st.every;
+    StartProposeJob(app, selection);
+  }
+  ImGui::EndDisabled();
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+    ImGui::SetTooltip("snap the tracked poses of the chosen frames onto the image and store them as pending proposals "
+                      "(as `twinlabel propose`; a learned model's starts: `--model` on the command line)");
+  ImGui::SameLine();
+  ImGui::Checkbox("suggested frames", &st.suggested);
+  if (!st.suggested) {
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(80);
+    ImGui::InputInt("every N", &st.every);
+    st.every = std::max(1, st.every);
+  }
+  ImGui::Separator();
   const std::vector<KeyframeProposalRecord> pending = Pending(app);
   const std::optional<KeyframeProposalRecord> shown = Shown(app, pending);
   ImGui::TextDisabled("%zu pending  (P / Shift+P: next / previous, Enter: accept, X: reject)", pending.size());
   if (pending.empty()) {
-    ImGui::TextWrapped("No pending proposal. `twinlabel propose PROJECT --every N` (or --suggested) proposes "
-                       "keyframes from the tracked poses or a learned model.");
+    ImGui::TextWrapped("No pending proposal: Propose above, or `twinlabel propose PROJECT --every N` (or "
+                       "--suggested, --model M) proposes keyframes from the tracked poses or a learned model.");
     return;
   }
   if (ImGui::Button("< Prev")) StepProposal(app, false);
