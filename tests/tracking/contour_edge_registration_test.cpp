@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include "assets/synth_render.h"
@@ -70,12 +71,17 @@ TEST(ContourEdgeRegistration, TheEdgeTermHelpsHalfHiddenContoursAndBeatsTheSnapA
   std::mt19937 rng(7);
   double sum_contours = 0, sum_edges = 0, sum_snap = 0;
   int n = 0;
+  // Under the sanitizers (TWINLABEL_SANITIZED, 20-30 times slower) two starts run the code paths; the accuracy
+  // comparisons over all four are made in the normal build.
+  const bool sanitized = std::getenv("TWINLABEL_SANITIZED") != nullptr;
+  const size_t used_starts = sanitized ? 2 : sizeof(starts) / sizeof(starts[0]);
   for (int frame : {5}) {
     const SynthFrame image = renderer.Render(frame);
     const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
     const std::vector<StructureContour> observed = HiddenContours(scene, truth, 0.5, 0.5, &rng);
     ASSERT_GE(observed.size(), 2u);
-    for (const Start& st : starts) {
+    for (size_t k = 0; k < used_starts; ++k) {
+      const Start& st = starts[k];
       const Rigid3 init =
           truth * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(st.deg * M_PI / 180, st.axis.normalized())), st.t_mm);
       auto alone = RegisterToContours(scene.camera, twin, init, observed);
@@ -103,9 +109,11 @@ TEST(ContourEdgeRegistration, TheEdgeTermHelpsHalfHiddenContoursAndBeatsTheSnapA
   std::printf("[ half-hidden contours ] mean vertex error over %d starts: contours %.2f mm, contours+edges %.2f mm, "
               "snap %.2f mm\n",
               n, sum_contours / n, sum_edges / n, sum_snap / n);
-  EXPECT_LT(sum_edges, sum_contours);
-  EXPECT_LT(sum_edges, sum_snap);
-  EXPECT_LE(sum_edges / n, 1.5);  // the goal
+  if (!sanitized) {
+    EXPECT_LT(sum_edges, sum_contours);
+    EXPECT_LT(sum_edges, sum_snap);
+    EXPECT_LE(sum_edges / n, 1.5);  // the goal
+  }
 
   // The edge term needs the image.
   EXPECT_FALSE(RegisterToContours(scene.camera, twin, scene.frames[5].cam_from_twin,
