@@ -114,9 +114,19 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
   result.cam_from_twin = init_cam_from_twin;
   result.mean_px_before = MeanError(camera, twin, init_cam_from_twin, contours, options.outline);
   Rigid3 pose = init_cam_from_twin;
+  // Levenberg-Marquardt: a round whose pose has a higher mean robust cost than the last accepted one is undone
+  // (back to that pose and its normal equations, with ten times the damping); an accepted one lowers the damping
+  // again. Open (partly hidden) contours leave directions weakly constrained, where undamped Gauss-Newton steps
+  // could run off by metres.
+  Rigid3 accepted_pose = pose;
+  double accepted_cost = std::numeric_limits<double>::infinity();
+  Eigen::Matrix<double, 6, 6> accepted_H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> accepted_g = Eigen::Matrix<double, 6, 1>::Zero();
+  double damping = options.damping;
   for (int round = 0; round < options.rounds; ++round) {
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    double cost = 0, cost_weight = 0;  // robust cost of this round's pose, and the weights it is the mean over
     int used = 0;
     for (const Prepared& p : prepared) {
       // The outline in the pinhole image (its raw pixels undistorted again).
@@ -160,6 +170,8 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
         const double w = std::abs(r) <= options.huber_px ? 1.0 : options.huber_px / std::abs(r);
         H += w * J.transpose() * J;
         g += w * J.transpose() * r;
+        cost += EdgeHuber(r, options.huber_px);
+        cost_weight += 1;
         ++used;
       }
     }
@@ -180,23 +192,38 @@ StatusOr<ContourRegistrationResult> RegisterToContours(const CameraModel& camera
         const double w = options.edge_weight * (std::abs(r) <= k ? 1.0 : k / std::abs(r));
         H += w * J.transpose() * J;
         g += w * J.transpose() * r;
+        cost += options.edge_weight * EdgeHuber(r, k);
+        cost_weight += options.edge_weight;
       }
     }
     if (used < 6) {
       if (round == 0) return Status::Error("no point of the projected outlines lies near the observed contours");
       break;
     }
-    Eigen::Matrix<double, 6, 6> A = H;
-    A.diagonal() += options.damping * H.diagonal();
-    const Eigen::Matrix<double, 6, 1> step = -A.ldlt().solve(g);
+    const double mean_cost = cost_weight > 0 ? cost / cost_weight : std::numeric_limits<double>::infinity();
+    if (mean_cost <= accepted_cost) {
+      accepted_pose = pose;
+      accepted_cost = mean_cost;
+      accepted_H = H;
+      accepted_g = g;
+      damping = std::max(options.damping, damping / 3);
+    } else {
+      damping = std::min(damping * 10, 1e8);
+    }
+    Eigen::Matrix<double, 6, 6> A = accepted_H;
+    A.diagonal() += damping * accepted_H.diagonal();
+    const Eigen::Matrix<double, 6, 1> step = -A.ldlt().solve(accepted_g);
     if (!step.allFinite()) break;
-    pose = Rigid3::Exp(step) * pose;
+    pose = Rigid3::Exp(step) * accepted_pose;
     result.rounds = round + 1;
     if (step.head<3>().norm() < options.min_translation_step && step.tail<3>().norm() < options.min_rotation_step) {
       result.converged = true;
       break;
     }
   }
+  // Converged: the last step was too small to matter; otherwise the last step was never measured, and the pose
+  // with the lowest cost is the one accepted last.
+  if (!result.converged) pose = accepted_pose;
   result.cam_from_twin = pose;
   result.mean_px = MeanError(camera, twin, pose, contours, options.outline);
   if (use_edges) {

@@ -2,7 +2,7 @@
 // Contour-guided registration: moves cam_from_twin so that the projected outlines of named structures fit
 // contours observed on the frame (tracking/contour_metrics.h). Each round renders each structure's outline at the
 // current pose, takes the structure's vertices that project onto it (points of the contour generator), and runs
-// damped Gauss-Newton on the 6-DoF pose over their robust point-to-line distances to the observed polylines, in the
+// Levenberg-Marquardt on the 6-DoF pose over their robust point-to-line distances to the observed polylines, in the
 // undistorted (pinhole) image. Optionally (edge_weight > 0, with the frame's image) the same steps also pull the
 // twin's projected silhouette onto the image's edges: the silhouette-to-edge matches of the contour snap
 // (tracking/silhouette_edges.h), refreshed every round, add their robust point-to-edge distances to the same normal
@@ -33,7 +33,8 @@ struct ContourRegistrationOptions {
   double rim_px = 1.0;              // a vertex within this of the projected outline is a contour-generator point
   double huber_px = 2.0;            // robust loss scale
   double max_distance_px = 60.0;    // rim points farther than this from the observed contour are not used
-  double damping = 1e-3;            // Levenberg-Marquardt lambda relative to the diagonal
+  double damping = 1e-3;            // Levenberg-Marquardt lambda relative to the diagonal (the least: a round that
+                                    // raised the mean robust cost is undone and the lambda raised tenfold)
   double min_translation_step = 0.002;  // stop when a round moves less than both (mm, rad)
   double min_rotation_step = 2e-5;
   ContourMetricsOptions outline;    // how the outlines are rendered and measured
