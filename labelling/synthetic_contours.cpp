@@ -62,7 +62,9 @@ StatusOr<SyntheticContourResult> StoreSyntheticContours(ProjectStore& store, con
           }
           if (options.noise_px > 0)
             for (Eigen::Vector2d& p : c.points_px) {
-              p += options.noise_px * Eigen::Vector2d(noise(rng), noise(rng));
+              const double dy = noise(rng);  // y first on every compiler (argument order is not fixed; gcc's was)
+              const double dx = noise(rng);
+              p += options.noise_px * Eigen::Vector2d(dx, dy);
               p.x() = std::clamp(p.x(), -0.5, ctx->camera.width - 0.5);
               p.y() = std::clamp(p.y(), -0.5, ctx->camera.height - 0.5);
             }

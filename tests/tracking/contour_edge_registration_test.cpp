@@ -39,8 +39,11 @@ std::vector<StructureContour> HiddenContours(const SynthScene& scene, const Rigi
       const size_t keep = std::max<size_t>(2, static_cast<size_t>(std::lround((1.0 - hidden) * n)));
       const size_t start = std::uniform_int_distribution<size_t>(0, n - 1)(*rng);
       StructureContour c{name, {}, false};
-      for (size_t k = 0; k < keep; ++k)
-        c.points_px.push_back(kept[(start + k) % n] + Eigen::Vector2d(noise(*rng), noise(*rng)));
+      for (size_t k = 0; k < keep; ++k) {
+        const double dy = noise(*rng);  // y first on every compiler (argument order is not fixed; gcc's was)
+        const double dx = noise(*rng);
+        c.points_px.push_back(kept[(start + k) % n] + Eigen::Vector2d(dx, dy));
+      }
       out.push_back(std::move(c));
     }
   }
