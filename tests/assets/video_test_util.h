@@ -56,7 +56,9 @@ inline std::vector<cv::Mat> DecodeWithFfmpegCli(const std::string& path, int wid
                                                 int max_frames = -1) {
   std::vector<cv::Mat> frames;
   const std::string limit = max_frames > 0 ? " -frames:v " + std::to_string(max_frames) : std::string();
-  const std::string command = "ffmpeg -nostdin -v error -i \"" + path + "\" -map 0:v:0" + limit +
+  // One decoder thread: FFmpeg's frame-threaded Theora/VP3 decode is not deterministic with 4+ threads (measured:
+  // 1 to 4 of 6 runs of left.ogv differ at -threads 8 / 16, none at 1 or 2), and `-threads auto` follows the cores.
+  const std::string command = "ffmpeg -nostdin -v error -threads 1 -i \"" + path + "\" -map 0:v:0" + limit +
                               " -fps_mode passthrough -sws_flags bicubic"
                               " -f rawvideo -pix_fmt bgr24 -";
   FILE* pipe = popen(command.c_str(), "r");
