@@ -53,11 +53,11 @@ void StartTrackJob(AppState& app, bool force) {
   app.Flash("tracking started (Jobs tab)");
 }
 
-void StartProposeJob(AppState& app, const ProposalFrameSelection& selection) {
+void StartProposeJob(AppState& app, const ProposalFrameSelection& selection, const ProposeOptions& options) {
   if (!app.session) return;
   if (app.session->editing()) app.Report(app.session->EndPoseEdit("align twin"));
   auto job = std::make_shared<std::shared_ptr<Job>>();  // set below, read by the follow-up on the UI thread
-  auto task = StartProposeTask(app.tasks, app.session->store().path(), app.session->sequence().id, selection, {},
+  auto task = StartProposeTask(app.tasks, app.session->store().path(), app.session->sequence().id, selection, options,
                                [&app, job] {
                                  if (!app.session) return;
                                  app.Report(app.session->Reload());

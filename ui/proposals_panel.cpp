@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "labelling/keyframe_timing.h"
 #include "labelling/proposal_commands.h"
+#include "session/learned_preview.h"
 #include "session/propose_task.h"
 #include "ui/background_jobs.h"
 #include "ui/panels.h"
@@ -27,6 +29,7 @@ struct ProposalsPanelState {
   char note[256] = "";
   int every = 30;         // Propose: every N frames, or the keyframe suggestions
   bool suggested = true;
+  bool with_model = true;  // add the Learned tab's loaded model's starts (when one is loaded)
 };
 
 ProposalsPanelState& State() {
@@ -159,19 +162,28 @@ void DrawProposalsPanel(AppState& app) {
     return;
   }
   ProposalsPanelState& st = State();
-  // Propose in the background (`twinlabel propose`, starts from the tracked poses; --model adds a network's).
+  // Propose in the background (`twinlabel propose`: starts from the tracked poses, plus the pose network's when
+  // the Learned tab has a model loaded and "with the model" is on, as --model).
+  const LearnedState& learned = Learned(app);
+  const bool have_model = learned.network != nullptr && !learned.model_path.empty();
   const bool proposing = JobRunning(app, kProposeTask);
   ImGui::BeginDisabled(proposing);
   if (ImGui::Button(proposing ? "Proposing..." : "Propose")) {
     ProposalFrameSelection selection;
     if (st.suggested) selection.suggested = true;
     else selection.every = st.every;
-    StartProposeJob(app, selection);
+    ProposeOptions options;
+    if (have_model && st.with_model) {
+      options.model_path = learned.model_path;
+      options.card_path = learned.card_path;
+    }
+    StartProposeJob(app, selection, options);
   }
   ImGui::EndDisabled();
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
-    ImGui::SetTooltip("snap the tracked poses of the chosen frames onto the image and store them as pending proposals "
-                      "(as `twinlabel propose`; a learned model's starts: `--model` on the command line)");
+    ImGui::SetTooltip("snap the tracked poses of the chosen frames%s onto the image and store them as pending "
+                      "proposals (as `twinlabel propose`)",
+                      have_model && st.with_model ? " and the loaded model's predictions" : "");
   ImGui::SameLine();
   ImGui::Checkbox("suggested frames", &st.suggested);
   if (!st.suggested) {
@@ -180,6 +192,15 @@ void DrawProposalsPanel(AppState& app) {
     ImGui::InputInt("every N", &st.every);
     st.every = std::max(1, st.every);
   }
+  ImGui::SameLine();
+  ImGui::BeginDisabled(!have_model);
+  bool with_model = have_model && st.with_model;
+  if (ImGui::Checkbox("with the model", &with_model)) st.with_model = with_model;
+  ImGui::EndDisabled();
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+    ImGui::SetTooltip(have_model ? "also start from the predictions of %s (the Learned tab's model)"
+                                 : "load a pose network in the Learned tab to start from its predictions too%s",
+                      have_model ? std::filesystem::path(learned.model_path).filename().c_str() : "");
   ImGui::Separator();
   const std::vector<KeyframeProposalRecord> pending = Pending(app);
   const std::optional<KeyframeProposalRecord> shown = Shown(app, pending);

@@ -50,5 +50,50 @@ TEST(ProposeTask, ProposesInTheBackgroundAsTheCommandDoes) {
   }
 }
 
+// The workstation's Propose with the Learned tab's model (ui/proposals_panel.cpp passes its path as --model does):
+// the network's predictions are starts of the chain, and without tracked starts every proposal starts from them.
+TEST(ProposeTask, StartsFromTheModelsPredictionsWhenGivenOne) {
+  testing::SynthProject p = testing::MakeSynthProject("session_propose_model", 13, 320, 256, 6);
+  const std::string project = p.store->path();
+  const int64_t sequence = p.sequence.id;
+  p.store.reset();
+  TaskManager tasks;
+  ProposalFrameSelection selection;
+  selection.frames = {3, 9};
+  ProposeOptions options;
+  options.model_path = std::string(TWINLABEL_SOURCE_DIR) + "/tools/train/model/pose_net.onnx";
+  options.use_tracked = false;
+  StatusOr<TaskHandle> task = StartProposeTask(tasks, project, sequence, selection, options);
+  ASSERT_TRUE(task.ok()) << task.status().message();
+  ASSERT_TRUE(tasks.Wait(task->id, std::chrono::minutes(3)));
+  TaskInfo info;
+  for (const TaskInfo& t : tasks.RunFollowUps())
+    if (t.id == task->id) info = t;
+  ASSERT_EQ(info.state, JobState::kDone) << info.message;
+  std::printf("[ propose task, model ] %s, %.1f s\n", info.message.c_str(), info.wall_s);
+  auto store = ProjectStore::Open(project, OpenMode::kReadOnly);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  auto pending = (*store)->ListKeyframeProposals(sequence, ProposalState::kPending);
+  ASSERT_TRUE(pending.ok()) << pending.status().message();
+  ASSERT_FALSE(pending->empty()) << info.message;
+  for (const KeyframeProposalRecord& r : *pending) EXPECT_EQ(r.start, "learned") << "frame " << r.frame;
+
+  options.model_path = std::string(TWINLABEL_SOURCE_DIR) + "/no/such/model.onnx";
+  StatusOr<TaskHandle> missing = StartProposeTask(tasks, project, sequence, selection, options);
+  std::string why = missing.ok() ? "" : missing.status().message();  // refused at once, or the task fails
+  if (missing.ok()) {
+    ASSERT_TRUE(tasks.Wait(missing->id, std::chrono::minutes(1)));
+    TaskInfo failed;
+    for (const TaskInfo& t : tasks.RunFollowUps())
+      if (t.id == missing->id) failed = t;
+    EXPECT_EQ(failed.state, JobState::kFailed) << "a model that is not there must fail the task, saying so";
+    why = failed.message;
+  }
+  EXPECT_NE(why.find("model.onnx"), std::string::npos) << why;
+  auto after = (*store)->ListKeyframeProposals(sequence, ProposalState::kPending);
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ(after->size(), pending->size()) << "a failed run must not touch the pending proposals";
+}
+
 }  // namespace
 }  // namespace twinlabel
