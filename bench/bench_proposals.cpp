@@ -6,14 +6,17 @@
 // deg (a network's bad day), so the not-trusted grade is exercised. The reference in the same run is the start
 // itself (its error before the chain); with --baseline the previous configuration of the chain (the snap measuring
 // edge distances from the mask's outermost pixel centres, rim_offset_px = 0; three translation-first candidates;
-// no probe adoption, no escape probes; not trusted from 3 px edge RMS) runs on the same starts in the same process.
+// no probe adoption, no escape probes; not trusted from 3 px edge RMS) runs on the same starts in the same process,
+// and with --without-rescue the default chain without its rescue probes (rescue_probes = 0).
 // Each proposal worse than 1 mm is diagnosed: its edge misfit at the result against the misfit at the ground truth
 // (the snap's own measure, at its last search range): a result that fits the edges better than the truth is an
 // objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin). Runs
 // single-threaded (cv::setNumThreads(1)).
 // Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
-//                        [--far-every M (4)] [--baseline] [--verbose]
+//                        [--far-every M (4)] [--baseline] [--without-rescue] [--verbose]
 //                        [--escape-probes N] [--escape-mm MM (mm and deg)] [--max-adoptions N] [--truncate-px PX]
+//                        [--rescue-probes N] [--rescue-mm MM (mm and deg)] [--rescue-above MISFIT]
+//                        [--rescue-above-rms PX]
 //                        [--rim-offset-px PX] [--translation-first PX,PX,...|none] (override
 //                        the defaults of the "after" configuration, for experiments)
 #include <algorithm>
@@ -150,7 +153,7 @@ int RunConfig(const Config& config, const std::vector<Case>& cases, const std::v
 int main(int argc, char** argv) {
   int scenes = 4, per_scene = 6, far_every = 4, width = 640, height = 512;
   uint32_t first_seed = 101;
-  bool verbose = false, baseline = false;
+  bool verbose = false, baseline = false, without_rescue = false;
   tl::KeyframeProposalOptions tuned;  // the "after" configuration: the defaults unless overridden below
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -161,7 +164,12 @@ int main(int argc, char** argv) {
     else if (a == "--far-every") far_every = std::atoi(next());
     else if (a == "--size") std::sscanf(next(), "%dx%d", &width, &height);
     else if (a == "--baseline") baseline = true;
+    else if (a == "--without-rescue") without_rescue = true;
     else if (a == "--escape-probes") tuned.escape_probes = std::atoi(next());
+    else if (a == "--rescue-probes") tuned.rescue_probes = std::atoi(next());
+    else if (a == "--rescue-mm") tuned.rescue_mm = tuned.rescue_deg = std::atof(next());
+    else if (a == "--rescue-above") tuned.rescue_above_misfit = std::atof(next());
+    else if (a == "--rescue-above-rms") tuned.rescue_above_rms_px = std::atof(next());
     else if (a == "--max-adoptions") tuned.max_adoptions = std::atoi(next());
     else if (a == "--truncate-px") tuned.snap.truncate_px = std::atof(next());
     else if (a == "--escape-mm") tuned.escape_mm = tuned.escape_deg = std::atof(next());
@@ -215,6 +223,11 @@ int main(int argc, char** argv) {
     old.options.snap.translation_first_px = tl::ContourSnapOptions().translation_first_px;  // all three candidates
     old.options.grade.untrusted_min_edge_rms_px = 3.0;  // and its grade
     configs.push_back(old);
+  }
+  if (without_rescue) {  // the chain of session 9: the same configuration without the rescue probes
+    Config plain{"no-rescue", tuned};
+    plain.options.rescue_probes = 0;
+    configs.push_back(plain);
   }
   configs.push_back({"after", tuned});
   int bad_high = 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <optional>
+#include <random>
 
 #include "tracking/registration_metrics.h"
 #include "tracking/silhouette_edges.h"
@@ -21,6 +22,18 @@ Rigid3 Probe(const Rigid3& cam_from_twin, int k, double mm, double deg) {
   const double sign = (k / 3) % 2 == 0 ? 1.0 : -1.0;
   const Eigen::Vector3d turn_axis = Eigen::Vector3d::Unit(k % 3), shift_axis = Eigen::Vector3d::Unit((k + 1) % 3);
   const Rigid3 delta(Eigen::Quaterniond(Eigen::AngleAxisd(sign * deg * M_PI / 180, turn_axis)), sign * mm * shift_axis);
+  return cam_from_twin * delta;
+}
+
+// The k-th rescue disturbance: a turn of deg about, and a shift of mm along, two directions drawn from a fixed
+// sequence (the same for every frame, so a proposal is reproducible).
+Rigid3 RescueProbe(const Rigid3& cam_from_twin, int k, double mm, double deg) {
+  std::mt19937 rng(static_cast<uint32_t>(7919 + k));
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Vector3d axis(n(rng), n(rng), n(rng));
+  Eigen::Vector3d shift(n(rng), n(rng), n(rng));
+  const Rigid3 delta(Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180, axis.normalized())),
+                     shift.normalized() * mm);
   return cam_from_twin * delta;
 }
 
@@ -101,6 +114,7 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   const double range = options.snap.search_px.back();
   double chosen_misfit = can_adopt ? SilhouetteEdgeMisfit(edge_view, out.cam_from_twin, range, options.snap) : 0.0;
   double probe_spread = 0;
+  int rescues_left = options.rescue_probes > 0 ? 1 : 0;
   for (int pass = 0; pass <= options.max_adoptions; ++pass) {
     probe_spread = 0;
     std::optional<ContourSnapResult> better;
@@ -131,6 +145,31 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
         better->edge_misfit = m;
         better_misfit = m;
       }
+    }
+    // Still a doubtful fit after the last adoption: look farther once (the probes then run again around a
+    // rescued pose, with one more adoption allowed).
+    if (!better && can_adopt && rescues_left > 0 &&
+        (chosen_misfit > options.rescue_above_misfit || out.snap.rms_px > options.rescue_above_rms_px)) {
+      --rescues_left;
+      // A rescue snap only has to land in the basin (an adopted one is probed with full snaps): fewer contour
+      // samples, and no rounds beyond the search schedule.
+      ContourSnapOptions rescue_options = probe_options;
+      rescue_options.samples = options.rescue_samples;
+      rescue_options.extra_rounds = 0;
+      for (int k = 0; k < options.rescue_probes; ++k) {
+        auto r = SnapContour(image, camera, twin,
+                             RescueProbe(out.cam_from_twin, k, options.rescue_mm, options.rescue_deg), rescue_options);
+        if (!r.ok()) continue;
+        ++f.snaps;
+        const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
+        if (m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit) {
+          better = *r;
+          better->edge_misfit = m;
+          better_misfit = m;
+          if (m <= options.rescue_above_misfit) break;  // no longer doubtful: enough looking
+        }
+      }
+      if (better && pass == options.max_adoptions) --pass;  // probe the rescued pose once more
     }
     if (!better) break;
     // Adopt: the figures are the adopted snap's, and the probes run again around it.

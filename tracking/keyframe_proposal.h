@@ -59,8 +59,23 @@ struct KeyframeProposalOptions {
   int escape_probes = 6;
   double escape_mm = 6.0;
   double escape_deg = 6.0;
+  // Rescue probes: when the choice still fits the edges worse than a high grade allows after the adoptions (edge
+  // misfit above rescue_above_misfit, or edge RMS above rescue_above_rms_px), up to this many disturbances in fixed
+  // pseudo-random directions (a turn of rescue_deg about one axis and a shift of rescue_mm along another, through
+  // the twin's origin) are snapped to look for a better fit, once per proposal; one that fits clearly better
+  // (adopt_margin) is adopted and probed as above, and the looking stops at the first that is no longer doubtful
+  // (0 = none). A rescue snap samples rescue_samples contour points and stops at the end of the search schedule (it
+  // only has to land in the basin). The wrong fits left after the escape probes sit in basins whose rim the 6 mm /
+  // 6 deg probes along the twin's axes do not cross (bench/bench_proposals; figures in docs/proposals.md).
+  int rescue_probes = 24;
+  int rescue_samples = 120;
+  double rescue_mm = 8.0;
+  double rescue_deg = 8.0;
+  double rescue_above_misfit = 1.6;
+  double rescue_above_rms_px = 1.6;
   bool Check() const {
-    return snap.Check() && grade.Check() && probes >= 0 && probe_mm >= 0 && probe_deg >= 0 && max_adoptions >= 0 &&
+    return snap.Check() && grade.Check() && rescue_probes >= 0 && rescue_samples >= 12 && rescue_mm >= 0 && rescue_deg >= 0 && rescue_above_misfit >= 0 &&
+           rescue_above_rms_px >= 0 && probes >= 0 && probe_mm >= 0 && probe_deg >= 0 && max_adoptions >= 0 &&
            adopt_margin >= 0 && adopt_margin < 1 && escape_probes >= 0 && escape_mm >= 0 && escape_deg >= 0;
   }
 };

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include "assets/synth_render.h"
@@ -20,10 +21,13 @@ Rigid3 Perturb(const Rigid3& truth, double mm, double deg, std::mt19937& rng) {
                         shift.normalized() * mm);
 }
 
-// Starts at a learned model's typical error (4-7 mm, 3-5 deg) and two far ones (12-15 mm): no proposal worse than
-// 3 mm mean vertex error (exact ground truth) is graded high. (Whether a far start's bad proposal is graded review
-// or not trusted depends on the last bits of the snap: under clang -O1 one at 4.15 mm was graded review.)
-TEST(KeyframeProposal, NoProposalWorseThan3mmIsGradedHigh) {
+// Starts at a learned model's typical error (4-7 mm, 3-5 deg) and two far ones (12-15 mm), proposed by the chain
+// without its rescue probes (the chain of session 9, which leaves some of them in wrong basins) and by the default
+// chain: no proposal worse than 3 mm mean vertex error (exact ground truth) is graded high by either, and the rescue
+// probes leave fewer proposals worse than 3 mm and no fewer within 1 mm. (Whether a far start's bad proposal is
+// graded review or not trusted depends on the last bits of the snap: under clang -O1 one at 4.15 mm was graded
+// review.)
+TEST(KeyframeProposal, NoProposalWorseThan3mmIsGradedHighAndTheRescueProbesFixSome) {
   SynthSceneOptions so;
   so.num_frames = 40;
   so.seed = 11;
@@ -33,30 +37,52 @@ TEST(KeyframeProposal, NoProposalWorseThan3mmIsGradedHigh) {
   const TriangleMesh& kidney = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> mm(4, 7), deg(3, 5);
-  int worse = 0, not_high = 0;
   const int frames[] = {4, 12, 20, 28, 36, 8, 24, 32};
+  std::vector<Rigid3> starts;
   for (size_t i = 0; i < std::size(frames); ++i) {
-    const int frame = frames[i];
-    const bool far = i >= 6;
-    const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
-    const Rigid3 start = far ? Perturb(truth, 12 + i, 10, rng) : Perturb(truth, mm(rng), deg(rng), rng);
-    const SynthFrame image = renderer.Render(frame);
-    auto p = ProposeKeyframe(image.bgr, scene.camera, twin, {{ProposalStartKind::kLearned, start}});
-    ASSERT_TRUE(p.ok()) << p.status().message();
-    const double e0 = MeanVertexError(kidney, start, truth), e = MeanVertexError(kidney, p->cam_from_twin, truth);
-    std::printf("[ proposal ] frame %2d: %.2f -> %.2f mm, %s (share %.2f, RMS %.2f px, spread %.2f mm), %.0f ms\n",
-                frame, e0, e, ProposalGradeName(p->grade), p->figures.matched_share, p->figures.edge_rms_px,
-                p->figures.start_spread_mm, p->cpu_ms);
-    EXPECT_EQ(p->start_kind, ProposalStartKind::kLearned);
-    EXPECT_EQ(p->grade == ProposalGrade::kHigh, p->reasons.empty());
-    if (e > 3.0) {
-      ++worse;
-      EXPECT_NE(p->grade, ProposalGrade::kHigh) << "frame " << frame << ": " << e << " mm graded high";
+    const Rigid3 truth = scene.frames[static_cast<size_t>(frames[i])].cam_from_twin;
+    if (i >= 6) {
+      starts.push_back(Perturb(truth, 12 + i, 10, rng));
+    } else {
+      const double d = deg(rng), m = mm(rng);  // in this order on every compiler (gcc's argument order before)
+      starts.push_back(Perturb(truth, m, d, rng));
     }
-    not_high += p->grade != ProposalGrade::kHigh;
   }
-  EXPECT_GE(worse, 1);  // the test saw bad proposals to grade
-  EXPECT_GE(not_high, worse);
+  // Under the sanitizers (TWINLABEL_SANITIZED, 20-30 times slower) the near start of frame 12 and the two far ones
+  // run (clang's snaps differ in their last bits: there the two far starts are the bad ones, 3.3-4.7 mm).
+  std::vector<size_t> run;
+  for (size_t i = 0; i < std::size(frames); ++i)
+    if (std::getenv("TWINLABEL_SANITIZED") == nullptr || frames[i] == 12 || i >= 6) run.push_back(i);
+  KeyframeProposalOptions without_rescue;
+  without_rescue.rescue_probes = 0;
+  int worse[2] = {0, 0}, within_1[2] = {0, 0};
+  for (int config = 0; config < 2; ++config) {
+    const KeyframeProposalOptions options = config == 0 ? without_rescue : KeyframeProposalOptions();
+    int not_high = 0;
+    for (size_t i : run) {
+      const int frame = frames[i];
+      const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+      const SynthFrame image = renderer.Render(frame);
+      auto p = ProposeKeyframe(image.bgr, scene.camera, twin, {{ProposalStartKind::kLearned, starts[i]}}, options);
+      ASSERT_TRUE(p.ok()) << p.status().message();
+      const double e0 = MeanVertexError(kidney, starts[i], truth), e = MeanVertexError(kidney, p->cam_from_twin, truth);
+      std::printf("[ proposal ] %s frame %2d: %.2f -> %.2f mm, %s (share %.2f, RMS %.2f px, spread %.2f mm), %.0f ms\n",
+                  config == 0 ? "no rescue" : "default  ", frame, e0, e, ProposalGradeName(p->grade),
+                  p->figures.matched_share, p->figures.edge_rms_px, p->figures.start_spread_mm, p->cpu_ms);
+      EXPECT_EQ(p->start_kind, ProposalStartKind::kLearned);
+      EXPECT_EQ(p->grade == ProposalGrade::kHigh, p->reasons.empty());
+      within_1[config] += e <= 1.0;
+      if (e > 3.0) {
+        ++worse[config];
+        EXPECT_NE(p->grade, ProposalGrade::kHigh) << "frame " << frame << ": " << e << " mm graded high";
+      }
+      not_high += p->grade != ProposalGrade::kHigh;
+    }
+    EXPECT_GE(not_high, worse[config]);
+  }
+  EXPECT_GE(worse[0], 1);  // the test saw bad proposals to grade
+  EXPECT_LT(worse[1], worse[0]) << "the rescue probes fixed none of the proposals worse than 3 mm";
+  EXPECT_GE(within_1[1], within_1[0]);
 }
 
 TEST(KeyframeProposal, GradesFromFiguresAndRefusesBadInput) {
