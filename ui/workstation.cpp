@@ -21,6 +21,7 @@
 #include "ui/gl.h"
 #include "ui/gl_program.h"
 #include "ui/glfw_input.h"
+#include "ui/idle_throttle.h"
 #include "ui/input_script.h"
 #include "ui/layout_settings.h"
 #include "ui/panels.h"
@@ -28,6 +29,16 @@
 
 namespace twinlabel::ui {
 namespace {
+
+// A key or mouse button held down (as ImGui last saw it): a drag or a held arrow key is use, even without events.
+bool AnyInputHeld() {
+  const ImGuiIO& io = ImGui::GetIO();
+  for (bool down : io.MouseDown)
+    if (down) return true;
+  for (bool down : io.KeysDown)
+    if (down) return true;
+  return false;
+}
 
 double NowSeconds() {
   using namespace std::chrono;
@@ -217,8 +228,16 @@ int RunWorkstation(const WorkstationOptions& options) {
     if (!options.frame_times_path.empty()) frame_times.open(options.frame_times_path);
     double last = NowSeconds();
     int frame_number = 0;
+    // Frames are capped while nobody uses the window (ui/idle_throttle.h); never under a script, a frame-rate
+    // measurement or a fixed frame count, whose frames are the point.
+    const bool may_idle = !script && options.frame_times_path.empty() && options.max_frames <= 0;
+    IdleThrottle throttle;
+    bool active = true;
     while (!glfwWindowShouldClose(window) && !app.quit_requested) {
+      const double wait_s = may_idle ? throttle.Wait(NowSeconds(), active) : 0.0;
+      if (wait_s > 0) glfwWaitEventsTimeout(wait_s);
       glfwPollEvents();
+      active = input.pending() > 0 || app.timeline.playing || app.drag.kind != DragState::Kind::kNone || AnyInputHeld();
       const double now = NowSeconds();
       const double dt = now - last;
       last = now;
@@ -273,6 +292,7 @@ int RunWorkstation(const WorkstationOptions& options) {
       glfwSwapBuffers(window);
       if (last_frame) break;
     }
+    Log().debug("workstation closed after {} frames", frame_number);
     SaveUiStateOnExit(app);
     if (Status saved = SaveLayoutSettings(app.layout); !saved.ok()) Log().warn("{}", saved.message());
     app.tasks.CancelAll();
