@@ -163,6 +163,26 @@ bool TriangleMesh::IsWatertight() const {
   return true;
 }
 
+bool TriangleMesh::IsClosedOutward() const {
+  if (faces.empty()) return false;
+  std::vector<uint64_t> directed;
+  directed.reserve(faces.size() * 3);
+  for (const auto& f : faces) {
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t a = f[k], b = f[(k + 1) % 3];
+      if (a == b) return false;
+      directed.push_back((a << 32) | b);
+    }
+  }
+  std::sort(directed.begin(), directed.end());
+  for (size_t i = 0; i < directed.size(); ++i) {
+    if (i + 1 < directed.size() && directed[i + 1] == directed[i]) return false;  // an edge wound twice one way
+    const uint64_t reverse = (directed[i] << 32) | (directed[i] >> 32);
+    if (!std::binary_search(directed.begin(), directed.end(), reverse)) return false;  // open, or wound inconsistently
+  }
+  return SignedVolume() > 0;
+}
+
 std::vector<Eigen::Vector3d> TriangleMesh::SamplePoints(size_t count, uint32_t seed,
                                                         std::vector<Eigen::Vector3d>* normals_out) const {
   std::vector<Eigen::Vector3d> points;

@@ -44,6 +44,10 @@ struct TriangleMesh {
   Eigen::Vector3d Centroid() const;
   // True when every edge is shared by exactly two faces.
   bool IsWatertight() const;
+  // True when the mesh is closed and consistently wound outward: every directed edge a->b occurs in exactly one
+  // face and its reverse b->a in exactly one other, and the signed volume is positive. Seen from outside, its back
+  // faces then lie behind its front faces, so a renderer may skip them without changing any pixel.
+  bool IsClosedOutward() const;
   // Uniform samples on the surface by area; deterministic for a seed. normals_out, when given, gets face normals.
   std::vector<Eigen::Vector3d> SamplePoints(size_t count, uint32_t seed,
                                             std::vector<Eigen::Vector3d>* normals_out = nullptr) const;

@@ -215,6 +215,15 @@ StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel&
   return SnapCandidates(views, init_cam_from_twin, options);
 }
 
+StatusOr<ContourSnapResult> SnapContourInViews(std::vector<SilhouetteEdgeView>& views,
+                                               const Rigid3& init_ref_from_twin, const ContourSnapOptions& options) {
+  if (!options.Check()) return Status::Error("invalid contour snap options");
+  if (views.empty()) return Status::Error("no view to snap in");
+  for (const SilhouetteEdgeView& v : views)
+    if (!v.twin_view) return Status::Error("a view to snap in was not prepared");
+  return SnapCandidates(views, init_ref_from_twin, options);
+}
+
 StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat& right,
                                               const Calibration& calibration, const PatientTwin& twin,
                                               const Rigid3& init_cam_from_twin, const ContourSnapOptions& options) {

@@ -101,6 +101,15 @@ struct ContourSnapResult {
 StatusOr<ContourSnapResult> SnapContour(const cv::Mat& image, const CameraModel& camera, const PatientTwin& twin,
                                         const Rigid3& init_cam_from_twin, const ContourSnapOptions& options = {});
 
+struct SilhouetteEdgeView;  // tracking/silhouette_edges.h
+
+// The same in views already prepared by PrepareSilhouetteEdgeView (tracking/silhouette_edges.h) with the same
+// gradient_sigma_px and structures as `options`; the pose is that of the views' reference camera. For a caller that
+// snaps one image many times (the proposal chain), which then blurs it, takes its gradients and sets up its
+// rendering once instead of per snap. The result is the same as SnapContour's.
+StatusOr<ContourSnapResult> SnapContourInViews(std::vector<SilhouetteEdgeView>& views,
+                                               const Rigid3& init_ref_from_twin, const ContourSnapOptions& options = {});
+
 // The same over both views of a stereo pair (raw images of the calibration's cameras): every contour point of each
 // view adds its edge distance, and the pose (left camera, cam_from_twin) is solved over all of them.
 StatusOr<ContourSnapResult> SnapContourStereo(const cv::Mat& left, const cv::Mat& right,

@@ -71,11 +71,16 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
     return Status::Error("the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
                          " but the camera is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
   const auto t0 = std::chrono::steady_clock::now();
+  // The image's view (smoothed grey, gradients, the twin's renderer), prepared once for every snap and misfit below.
+  std::vector<SilhouetteEdgeView> edge_view(1);
+  if (Status s = PrepareSilhouetteEdgeView(image, camera, Rigid3::Identity(), twin, options.snap, "image", &edge_view[0]);
+      !s.ok())
+    return s;
   const std::vector<ProposalStart>& all = starts;
   std::vector<Snapped> snapped;
   std::string errors;
   for (const ProposalStart& start : all) {
-    auto r = SnapContour(image, camera, twin, start.cam_from_twin, options.snap);
+    auto r = SnapContourInViews(edge_view, start.cam_from_twin, options.snap);
     if (r.ok()) {
       snapped.push_back({start, *r});
     } else {
@@ -107,10 +112,7 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   ContourSnapOptions probe_options = options.snap;
   probe_options.translation_first_px.clear();
   // The probes around the choice; a probe that fits the edges clearly better becomes the choice, probed again.
-  std::vector<SilhouetteEdgeView> edge_view(1);
-  const bool can_adopt = options.max_adoptions > 0 && options.probes > 0 &&
-                         PrepareSilhouetteEdgeView(image, camera, Rigid3::Identity(), twin, options.snap, "image",
-                                                   &edge_view[0]).ok();
+  const bool can_adopt = options.max_adoptions > 0 && options.probes > 0;
   const double range = options.snap.search_px.back();
   double chosen_misfit = can_adopt ? SilhouetteEdgeMisfit(edge_view, out.cam_from_twin, range, options.snap) : 0.0;
   double probe_spread = 0;
@@ -120,8 +122,8 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
     std::optional<ContourSnapResult> better;
     double better_misfit = chosen_misfit;
     for (int k = 0; k < options.probes; ++k) {
-      auto r = SnapContour(image, camera, twin, Probe(out.cam_from_twin, k, options.probe_mm, options.probe_deg),
-                           probe_options);
+      auto r = SnapContourInViews(edge_view, Probe(out.cam_from_twin, k, options.probe_mm, options.probe_deg),
+                                  probe_options);
       ++f.snaps;
       // A probe that cannot snap at all did not come back either.
       probe_spread = std::max(probe_spread, r.ok() ? MeanVertexError(mesh, r->cam_from_twin, out.cam_from_twin)
@@ -135,8 +137,8 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
       }
     }
     for (int k = 0; can_adopt && pass < options.max_adoptions && k < options.escape_probes; ++k) {
-      auto r = SnapContour(image, camera, twin, Probe(out.cam_from_twin, k + 3, options.escape_mm, options.escape_deg),
-                           probe_options);
+      auto r = SnapContourInViews(edge_view,
+                                  Probe(out.cam_from_twin, k + 3, options.escape_mm, options.escape_deg), probe_options);
       if (!r.ok()) continue;
       ++f.snaps;
       const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
@@ -157,8 +159,8 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
       rescue_options.samples = options.rescue_samples;
       rescue_options.extra_rounds = 0;
       for (int k = 0; k < options.rescue_probes; ++k) {
-        auto r = SnapContour(image, camera, twin,
-                             RescueProbe(out.cam_from_twin, k, options.rescue_mm, options.rescue_deg), rescue_options);
+        auto r = SnapContourInViews(edge_view, RescueProbe(out.cam_from_twin, k, options.rescue_mm, options.rescue_deg),
+                                    rescue_options);
         if (!r.ok()) continue;
         ++f.snaps;
         const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);

@@ -130,6 +130,8 @@ Status PrepareSilhouetteEdgeView(const cv::Mat& image, const CameraModel& camera
   view_options.erode_px = 0;
   view_options.structures = options.structures;
   view->twin_view = std::make_unique<TwinView>(camera, twin, view_options);
+  // Rendered every round of every snap at full resolution: skip back faces when that changes no pixel.
+  (void)view->twin_view->EnableBackfaceCulling();
   return Status::Ok();
 }
 

@@ -49,7 +49,25 @@ void TwinView::Render(const Rigid3& cam_from_twin) {
   pose_ = cam_from_twin;
   // Into the last rendering's buffers: a fresh image per refresh cost more in page faults than the scan itself.
   RasterizeInto(raster_camera_, cam_from_twin, twin_, raster_options_, &raster_);
+  if (raster_options_.cull_backfaces && raster_.stats.faces_clipped + raster_.stats.faces_behind > 0) {
+    RasterOptions both_sides = raster_options_;
+    both_sides.cull_backfaces = false;
+    RasterizeInto(raster_camera_, cam_from_twin, twin_, both_sides, &raster_);
+  }
   rendered_ = true;
+}
+
+bool TwinView::EnableBackfaceCulling() {
+  bool closed = true;
+  for (size_t i = 0; i < twin_.structures.size() && closed; ++i) {
+    const bool drawn = options_.structures.empty()
+                           ? twin_.structures[i].visible
+                           : std::find(options_.structures.begin(), options_.structures.end(), static_cast<int>(i)) !=
+                                 options_.structures.end();
+    if (drawn) closed = twin_.structures[i].mesh.IsClosedOutward();
+  }
+  raster_options_.cull_backfaces = closed;
+  return closed;
 }
 
 double TwinView::CoveredPixels() const {

@@ -35,6 +35,12 @@ class TwinView {
 
   // Renders the twin at cam_from_twin; the queries below refer to the last rendered pose.
   void Render(const Rigid3& cam_from_twin);
+  // Skip back faces from now on when every rendered structure is closed and wound outward
+  // (TriangleMesh::IsClosedOutward): they then lie behind front faces, so every pixel's nearest surface, and with it
+  // every query below, is the same. A rendering in which the near plane cut or dropped faces (the camera at or
+  // inside the twin) is redone with both sides. Returns whether culling is on. For views rendered many times at
+  // full resolution (the contour snap: about a quarter less CPU per proposal).
+  bool EnableBackfaceCulling();
   const Rigid3& pose() const { return pose_; }
   // Covered video pixels at the last pose (in the rendered pinhole image, scaled back to video pixels).
   double CoveredPixels() const;

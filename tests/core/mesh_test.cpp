@@ -32,6 +32,26 @@ TEST(MeshTest, FlippedBoxHasNegativeVolume) {
   EXPECT_LT(box.Centroid().norm(), 1e-6);
 }
 
+// Closed and outward (what back-face culling needs): the primitives are; flipped, opened, or with one face turned
+// (watertight still, but wound inconsistently) they are not.
+TEST(MeshTest, ClosedOutwardNeedsEveryEdgeWoundBothWaysAndPositiveVolume) {
+  const TriangleMesh box = MakeBox(Eigen::Vector3d(1, 2, 3));
+  EXPECT_TRUE(box.IsClosedOutward());
+  EXPECT_TRUE(MakeUvSphere(5, 16, 8).IsClosedOutward());
+  TriangleMesh flipped = box;
+  for (auto& f : flipped.faces) std::swap(f[1], f[2]);
+  EXPECT_TRUE(flipped.IsWatertight());
+  EXPECT_FALSE(flipped.IsClosedOutward());  // consistent, but inward
+  TriangleMesh open = box;
+  open.faces.pop_back();
+  EXPECT_FALSE(open.IsClosedOutward());
+  TriangleMesh one_turned = box;
+  std::swap(one_turned.faces[0][1], one_turned.faces[0][2]);
+  EXPECT_TRUE(one_turned.IsWatertight());
+  EXPECT_FALSE(one_turned.IsClosedOutward());
+  EXPECT_FALSE(TriangleMesh().IsClosedOutward());
+}
+
 TEST(MeshTest, UvSphereMatchesAnalyticAreaAndVolume) {
   const double r = 25.0;
   const TriangleMesh sphere = MakeUvSphere(r, 256, 128);
