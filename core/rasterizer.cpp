@@ -173,6 +173,7 @@ void FillBackground(RasterImage* image, size_t begin, size_t end) {
   // -1 is all one bits and 0.0f all zero bits: byte fills, which the C library does fastest.
   static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
   std::memset(image->face_id.data() + begin, 0xff, (end - begin) * sizeof(int32_t));
+  if (image->bary.empty()) return;  // not kept (RasterOptions::exact_resolve off)
   std::memset(static_cast<void*>(image->bary.data() + begin), 0, (end - begin) * sizeof(Eigen::Vector2f));
 }
 
@@ -199,7 +200,11 @@ void Resolve(const CameraModel& camera, const Rigid3& cam_from_twin, const Patie
       if (s < 0) {
         image->depth[i] = kInf;
         image->face_id[i] = -1;
-        image->bary[i].setZero();
+        if (options.exact_resolve) image->bary[i].setZero();
+        continue;
+      }
+      if (!options.exact_resolve) {  // ids and the scan's depth only
+        image->depth[i] = 1.0f / image->depth[i];
         continue;
       }
       const auto& face = twin.structures[s].mesh.faces[image->face_id[i]];
@@ -253,7 +258,7 @@ void RasterIds(const CameraModel& camera, const Rigid3& cam_from_twin, const Pat
 }  // namespace
 
 bool RasterOptions::Check() const {
-  return std::isfinite(near_mm) && near_mm > 0 && ambient >= 0.0f && ambient <= 1.0f;
+  return std::isfinite(near_mm) && near_mm > 0 && ambient >= 0.0f && ambient <= 1.0f && (exact_resolve || !want_color);
 }
 
 size_t RasterImage::CountPixels(int structure) const {
@@ -284,7 +289,11 @@ void RasterizeInto(const CameraModel& camera, const Rigid3& cam_from_twin, const
   image->depth.assign(num_pixels, 0.0f);
   image->structure_id.assign(num_pixels, -1);
   image->face_id.resize(num_pixels);
-  image->bary.resize(num_pixels);
+  if (options.exact_resolve) {
+    image->bary.resize(num_pixels);
+  } else {
+    image->bary.clear();
+  }
   if (options.want_color) {
     image->color_rgb.assign(3 * num_pixels, 0);
   } else {

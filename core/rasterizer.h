@@ -35,8 +35,11 @@ struct RasterOptions {
   float ambient = 0.3f;
   // Optional texture lookup for want_color.
   TextureFn texture;
+  // Off: the per-pixel ray intersection is skipped (for masks and ids): depth is 1 / the scan's interpolated w
+  // (the same surface, to float rounding), bary is left empty and want_color is not allowed. RasterizeInto only.
+  bool exact_resolve = true;
 
-  // near_mm positive and finite, ambient in [0, 1].
+  // near_mm positive and finite, ambient in [0, 1], no colour without the exact resolve.
   bool Check() const;
 };
 
@@ -56,7 +59,8 @@ struct RasterImage {
   std::vector<float> depth;             // z in the camera frame (mm); +inf where nothing is drawn
   std::vector<int16_t> structure_id;    // index into PatientTwin::structures; -1 where nothing is drawn
   std::vector<int32_t> face_id;         // face index within the structure; -1 where nothing is drawn
-  std::vector<Eigen::Vector2f> bary;    // barycentric (b1, b2) of the pixel centre; b0 = 1 - b1 - b2
+  std::vector<Eigen::Vector2f> bary;    // barycentric (b1, b2) of the pixel centre; b0 = 1 - b1 - b2 (empty
+                                        // when RasterOptions::exact_resolve is off)
   std::vector<uint8_t> color_rgb;       // 3 bytes per pixel when RasterOptions::want_color
   RasterStats stats;
 

@@ -22,20 +22,37 @@ float Bilinear(const cv::Mat& m, double x, double y) {
 }
 
 // Outer-contour samples of the silhouette at the view's pose, lifted to the twin, with outward normals.
-std::vector<ContourPoint> SampleContour(const TwinView& view, int samples) {
-  cv::Mat mask = view.FeatureMask();
+std::vector<ContourPoint> SampleContour(SilhouetteEdgeView& edge_view, int samples) {
+  const TwinView& view = *edge_view.twin_view;
+  cv::Mat& mask = edge_view.mask;
+  cv::Rect nonzero;
+  view.FeatureMaskInto(&mask, &nonzero);
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (nonzero.empty()) return {};
+  // (OpenCV 4 leaves the mask as it is; the offset gives whole-image coordinates.)
+  cv::findContours(mask(nonzero), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, nonzero.tl());
   size_t total = 0;
   for (const auto& c : contours) total += c.size();
   std::vector<ContourPoint> out;
   if (total == 0) return out;
-  cv::Mat soft;
-  mask.convertTo(soft, CV_32F, 1.0 / 255.0);
-  cv::GaussianBlur(soft, soft, cv::Size(0, 0), 2.0);
-  cv::Mat gx, gy;
-  cv::Sobel(soft, gx, CV_32F, 1, 0, 3);
-  cv::Sobel(soft, gy, CV_32F, 0, 1, 3);
+  // The normals come from the gradient of the blurred mask, needed only near the contour: blurred in the contours'
+  // bounding box widened by a margin (the blur of a sub-image reads the pixels around it, so the values there are
+  // those of the whole image), differentiated there (a contour pixel is at least the margin minus one away from a
+  // box edge that is not the image's own).
+  cv::Rect box = cv::boundingRect(contours[0]);
+  for (size_t i = 1; i < contours.size(); ++i) box |= cv::boundingRect(contours[i]);
+  constexpr int kMargin = 4;
+  box = cv::Rect(box.x - kMargin, box.y - kMargin, box.width + 2 * kMargin, box.height + 2 * kMargin) &
+        cv::Rect(0, 0, mask.cols, mask.rows);
+  cv::Mat &soft = edge_view.soft, &blurred = edge_view.blurred, &gx = edge_view.mask_gx, &gy = edge_view.mask_gy;
+  // The blur (sigma 2: a 17-tap kernel) reads 8 px around the box: converted there only.
+  constexpr int kBlurReach = 8;
+  const cv::Rect read = cv::Rect(box.x - kBlurReach, box.y - kBlurReach, box.width + 2 * kBlurReach,
+                                 box.height + 2 * kBlurReach) & cv::Rect(0, 0, mask.cols, mask.rows);
+  mask(read).convertTo(soft, CV_32F, 1.0 / 255.0);
+  cv::GaussianBlur(soft(box - read.tl()), blurred, cv::Size(0, 0), 2.0);
+  cv::Sobel(blurred, gx, CV_32F, 1, 0, 3);
+  cv::Sobel(blurred, gy, CV_32F, 0, 1, 3);
   const double step = std::max(1.0, static_cast<double>(total) / samples);
   double next = 0;
   size_t k = 0;
@@ -45,7 +62,8 @@ std::vector<ContourPoint> SampleContour(const TwinView& view, int samples) {
       next += step;
       // Skip the image border: the silhouette is cut there, not an edge of the organ.
       if (q.x < 2 || q.y < 2 || q.x >= mask.cols - 2 || q.y >= mask.rows - 2) continue;
-      const Eigen::Vector2d n(-gx.at<float>(q), -gy.at<float>(q));  // inside -> outside
+      const cv::Point in_box(q.x - box.x, q.y - box.y);
+      const Eigen::Vector2d n(-gx.at<float>(in_box), -gy.at<float>(in_box));  // inside -> outside
       if (n.norm() < 1e-6) continue;
       const auto lifted = view.Lift(cv::Point2f(static_cast<float>(q.x), static_cast<float>(q.y)));
       if (!lifted) continue;
@@ -132,6 +150,7 @@ Status PrepareSilhouetteEdgeView(const cv::Mat& image, const CameraModel& camera
   view->twin_view = std::make_unique<TwinView>(camera, twin, view_options);
   // Rendered every round of every snap at full resolution: skip back faces when that changes no pixel.
   (void)view->twin_view->EnableBackfaceCulling();
+  view->twin_view->SkipExactResolve();
   return Status::Ok();
 }
 
@@ -143,7 +162,7 @@ int FindSilhouetteEdgeMatches(std::vector<SilhouetteEdgeView>& views, const Rigi
     SilhouetteEdgeView& view = views[v];
     const Rigid3 view_from_twin = view.view_from_ref * pose;
     view.twin_view->Render(view_from_twin);
-    const std::vector<ContourPoint> contour = SampleContour(*view.twin_view, options.samples);
+    const std::vector<ContourPoint> contour = SampleContour(view, options.samples);
     sampled += static_cast<int>(contour.size());
     // The twin is brighter or darker than its surround along most of its rim: the polarity with the larger
     // total contrast is kept for the view and round, so texture edges of the other sign are not taken.

@@ -23,6 +23,7 @@ struct SilhouetteEdgeView {
   Rigid3 view_from_ref;  // identity for a mono fit
   cv::Mat grey, gx, gy;  // CV_32F, smoothed (ContourSnapOptions::gradient_sigma_px), Sobel / 8
   std::unique_ptr<TwinView> twin_view;
+  cv::Mat mask, soft, blurred, mask_gx, mask_gy;  // the contour sampling's images, reused from round to round
 };
 
 // Prepares one view from an 8-bit grey or BGR image of the camera's size; `which` names it in error messages.

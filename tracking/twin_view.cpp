@@ -34,6 +34,23 @@ TwinView::TwinView(const CameraModel& camera, const PatientTwin& twin, const Twi
       raw_to_raster_y_.at<float>(v, u) = static_cast<float>((pin.y() + 0.5) * sy - 0.5);
     }
   }
+  cv::Mat unused;
+  cv::convertMaps(raw_to_raster_x_, raw_to_raster_y_, raw_to_raster_nearest_, unused, CV_16SC2, true);
+  map_tiles_x_ = (rw + kMapTile - 1) / kMapTile;
+  map_tiles_y_ = (rh + kMapTile - 1) / kMapTile;
+  map_tiles_.assign(static_cast<size_t>(map_tiles_x_) * map_tiles_y_, MapTile{1, 0, 1, 0});
+  for (int v = 0; v < rh; ++v) {
+    for (int u = 0; u < rw; ++u) {
+      const float x = raw_to_raster_x_.at<float>(v, u), y = raw_to_raster_y_.at<float>(v, u);
+      if (!std::isfinite(x) || !std::isfinite(y)) continue;
+      MapTile& t = map_tiles_[static_cast<size_t>(v / kMapTile) * map_tiles_x_ + u / kMapTile];
+      if (t.x0 > t.x1) {
+        t = MapTile{x, x, y, y};
+      } else {
+        t.x0 = std::min(t.x0, x), t.x1 = std::max(t.x1, x), t.y0 = std::min(t.y0, y), t.y1 = std::max(t.y1, y);
+      }
+    }
+  }
   size_t total = twin.NumVertices();
   const size_t stride = std::max<size_t>(1, total / 512);
   size_t k = 0;
@@ -78,19 +95,58 @@ double TwinView::CoveredPixels() const {
 }
 
 cv::Mat TwinView::FeatureMask() const {
+  cv::Mat mask;
+  FeatureMaskInto(&mask);
+  return mask;
+}
+
+void TwinView::FeatureMaskInto(cv::Mat* mask, cv::Rect* box) const {
   if (!rendered_) throw std::logic_error("TwinView::FeatureMask before Render");
   const int rw = raster_camera_.width, rh = raster_camera_.height;
-  std::vector<uint8_t> mask = raster_.Mask();
-  cv::Mat pinhole_mask(rh, rw, CV_8U, mask.data());
-  cv::Mat raw_small;
-  cv::remap(pinhole_mask, raw_small, raw_to_raster_x_, raw_to_raster_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+  pinhole_mask_.create(rh, rw, CV_8U);
+  int min_x = rw, max_x = -1, min_y = rh, max_y = -1;  // the covered pixels' bounding box
+  for (int y = 0; y < rh; ++y) {
+    const int16_t* ids = raster_.structure_id.data() + static_cast<size_t>(y) * rw;
+    uint8_t* out = pinhole_mask_.ptr<uint8_t>(y);
+    int first = -1, last = -1;
+    for (int x = 0; x < rw; ++x) {
+      const bool on = ids[x] >= 0;
+      out[x] = on ? 255 : 0;
+      if (on) last = x, first = first < 0 ? x : first;
+    }
+    if (first >= 0) min_x = std::min(min_x, first), max_x = std::max(max_x, last), min_y = std::min(min_y, y), max_y = y;
+  }
+  // The raw tiles whose map reaches the box (nearest-pixel lookup: within a pixel of it); outside them the
+  // remap gives 0.
+  cv::Rect tiles;
+  for (int ty = 0; ty < map_tiles_y_ && max_x >= 0; ++ty)
+    for (int tx = 0; tx < map_tiles_x_; ++tx) {
+      const MapTile& t = map_tiles_[static_cast<size_t>(ty) * map_tiles_x_ + tx];
+      if (t.x0 > t.x1 || t.x1 < min_x - 1 || t.x0 > max_x + 1 || t.y1 < min_y - 1 || t.y0 > max_y + 1) continue;
+      tiles |= cv::Rect(tx * kMapTile, ty * kMapTile, kMapTile, kMapTile);
+    }
+  tiles &= cv::Rect(0, 0, rw, rh);
+  // At raster_scale 1 the raw mask is the video's size: made in *mask directly.
+  const bool full_size = rw == camera_.width && rh == camera_.height;
+  cv::Mat& raw_small = full_size ? *mask : raw_small_;
+  raw_small.create(rh, rw, CV_8U);
+  raw_small.setTo(0);
+  if (!tiles.empty()) {
+    cv::Mat part = raw_small(tiles);
+    cv::remap(pinhole_mask_, part, raw_to_raster_nearest_(tiles), cv::noArray(), cv::INTER_NEAREST,
+              cv::BORDER_CONSTANT, 0);
+  }
   const int erode = static_cast<int>(std::lround(options_.erode_px * options_.raster_scale));
   if (erode > 0) {
     cv::erode(raw_small, raw_small,
               cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * erode + 1, 2 * erode + 1)));
   }
-  cv::Mat full;
-  cv::resize(raw_small, full, cv::Size(camera_.width, camera_.height), 0, 0, cv::INTER_NEAREST);
+  if (box) *box = tiles;
+  if (!full_size) {
+    cv::resize(raw_small, *mask, cv::Size(camera_.width, camera_.height), 0, 0, cv::INTER_NEAREST);
+    if (box) *box = cv::Rect(0, 0, mask->cols, mask->rows);  // (not worth scaling)
+  }
+  cv::Mat& full = *mask;
   if (options_.image_margin_px > 0) {
     const int m = options_.image_margin_px;
     full.rowRange(0, std::min(m, full.rows)).setTo(0);
@@ -98,7 +154,6 @@ cv::Mat TwinView::FeatureMask() const {
     full.colRange(0, std::min(m, full.cols)).setTo(0);
     full.colRange(std::max(0, full.cols - m), full.cols).setTo(0);
   }
-  return full;
 }
 
 std::optional<Eigen::Vector3d> TwinView::Lift(const cv::Point2f& raw_pixel) const {

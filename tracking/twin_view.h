@@ -41,12 +41,21 @@ class TwinView {
   // inside the twin) is redone with both sides. Returns whether culling is on. For views rendered many times at
   // full resolution (the contour snap: about a quarter less CPU per proposal).
   bool EnableBackfaceCulling();
+  // Render ids and the scan's interpolated depth only, without the per-pixel ray intersection
+  // (RasterOptions::exact_resolve off): the mask and the lifts are the same (a lift intersects the ray with the face
+  // itself and uses the rendered depth only as a tolerance check), visibility tests differ by float rounding of the
+  // depth. For views rendered many times for their silhouette (the contour snap).
+  void SkipExactResolve() { raster_options_.exact_resolve = false; }
   const Rigid3& pose() const { return pose_; }
   // Covered video pixels at the last pose (in the rendered pinhole image, scaled back to video pixels).
   double CoveredPixels() const;
 
   // 0/255 CV_8U mask of the video's size (raw, distorted geometry): where features may be detected.
   cv::Mat FeatureMask() const;
+  // The same into *mask, whose buffer is reused when it has the video's size and CV_8U (no allocation per
+  // rendering: for views rendered many times); *box (optional) gets a rectangle outside which the mask is 0.
+  // Only the part of the lens map that can reach the rendered pixels is remapped.
+  void FeatureMaskInto(cv::Mat* mask, cv::Rect* box = nullptr) const;
   // The twin point seen at a raw video pixel: the camera ray intersected with the rendered triangle.
   std::optional<Eigen::Vector3d> Lift(const cv::Point2f& raw_pixel) const;
   // Lift, with the unit normal of the triangle hit (twin frame).
@@ -71,6 +80,16 @@ class TwinView {
   Rigid3 pose_;
   bool rendered_ = false;
   cv::Mat raw_to_raster_x_, raw_to_raster_y_;  // raster-resolution map from raw geometry to raster pixels
+  cv::Mat raw_to_raster_nearest_;              // the same rounded to pixels (CV_16SC2): a faster nearest remap
+  mutable cv::Mat pinhole_mask_, raw_small_;   // FeatureMaskInto's intermediate images, reused
+  // The lens map in tiles of kMapTile x kMapTile raster pixels: each tile's range of raster pixel coordinates
+  // (x0 > x1 where the map has no finite value), so FeatureMaskInto remaps only tiles that can see the twin.
+  static constexpr int kMapTile = 16;
+  struct MapTile {
+    float x0, x1, y0, y1;
+  };
+  int map_tiles_x_ = 0, map_tiles_y_ = 0;
+  std::vector<MapTile> map_tiles_;
   std::vector<Eigen::Vector3d> samples_;
 };
 

@@ -455,6 +455,39 @@ TEST(RasterizerTest, RenderDepthMatchesRasterize) {
   EXPECT_GT(covered, 1000u);
 }
 
+TEST(RasterizerTest, WithoutTheExactResolveTheIdsAreTheSameAndTheDepthIsTheScans) {
+  const PatientTwin twin = SingleStructureTwin(MakeEllipsoid(Eigen::Vector3d(40, 25, 20), 10));
+  const CameraModel cam = MakeCamera(160, 120, 170.0, 80, 60);
+  std::mt19937 gen(21);
+  RasterOptions fast;
+  fast.exact_resolve = false;
+  RasterImage reused;
+  for (int k = 0; k < 4; ++k) {
+    const Rigid3 pose = RandomPose(gen, 90 + 40 * k);
+    const RasterImage exact = Rasterize(cam, pose, twin);
+    RasterizeInto(cam, pose, twin, fast, &reused);
+    ASSERT_EQ(reused.structure_id, exact.structure_id);
+    ASSERT_EQ(reused.face_id, exact.face_id);
+    EXPECT_TRUE(reused.bary.empty());
+    size_t covered = 0;
+    for (size_t i = 0; i < exact.depth.size(); ++i) {
+      if (exact.structure_id[i] < 0) {
+        ASSERT_TRUE(std::isinf(reused.depth[i]));
+        continue;
+      }
+      ++covered;
+      ASSERT_NEAR(reused.depth[i], exact.depth[i], 1e-4 * exact.depth[i]) << i;
+    }
+    EXPECT_GT(covered, 500u);
+  }
+  // Colour needs the exact resolve.
+  fast.want_color = true;
+  EXPECT_FALSE(fast.Check());
+  EXPECT_THROW(RasterizeInto(cam, Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 90)), twin, fast,
+                             &reused),
+               std::invalid_argument);
+}
+
 TEST(RasterizerTest, RasterizeIntoAReusedImageEqualsAFreshOne) {
   const PatientTwin twin = SingleStructureTwin(MakeEllipsoid(Eigen::Vector3d(40, 25, 20), 10));
   const CameraModel cam = MakeCamera(160, 120, 170.0, 80, 60);
