@@ -167,6 +167,8 @@ int main(int argc, char** argv) {
     else if (a == "--without-rescue") without_rescue = true;
     else if (a == "--escape-probes") tuned.escape_probes = std::atoi(next());
     else if (a == "--rescue-probes") tuned.rescue_probes = std::atoi(next());
+    else if (a == "--polish-samples") tuned.polish_samples = std::atoi(next());
+    else if (a == "--polish-range") tuned.polish_search_px = {4, std::atof(next())};
     else if (a == "--rescue-mm") tuned.rescue_mm = tuned.rescue_deg = std::atof(next());
     else if (a == "--rescue-above") tuned.rescue_above_misfit = std::atof(next());
     else if (a == "--rescue-above-rms") tuned.rescue_above_rms_px = std::atof(next());

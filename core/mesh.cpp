@@ -142,18 +142,28 @@ Eigen::Vector3d TriangleMesh::Centroid() const {
   return mean / static_cast<double>(positions.size());
 }
 
-bool TriangleMesh::IsWatertight() const {
-  if (faces.empty()) return false;
-  std::vector<uint64_t> edges;
-  edges.reserve(faces.size() * 3);
-  for (const auto& f : faces) {
+namespace {
+// Every face's three edges as sorted 64-bit keys, directed (a << 32 | b in the face's winding) or undirected
+// (smaller index first). False for an empty mesh or a degenerate face (its edges are not proper manifold edges).
+bool SortedEdgeKeys(const TriangleMesh& mesh, bool directed, std::vector<uint64_t>* keys) {
+  if (mesh.faces.empty()) return false;
+  keys->clear();
+  keys->reserve(mesh.faces.size() * 3);
+  for (const auto& f : mesh.faces) {
     for (int k = 0; k < 3; ++k) {
       const uint64_t a = f[k], b = f[(k + 1) % 3];
-      if (a == b) return false;  // degenerate face: its edges are not proper manifold edges
-      edges.push_back(a < b ? (a << 32) | b : (b << 32) | a);
+      if (a == b) return false;
+      keys->push_back(directed || a < b ? (a << 32) | b : (b << 32) | a);
     }
   }
-  std::sort(edges.begin(), edges.end());
+  std::sort(keys->begin(), keys->end());
+  return true;
+}
+}  // namespace
+
+bool TriangleMesh::IsWatertight() const {
+  std::vector<uint64_t> edges;
+  if (!SortedEdgeKeys(*this, false, &edges)) return false;
   for (size_t i = 0; i < edges.size();) {
     size_t j = i;
     while (j < edges.size() && edges[j] == edges[i]) ++j;
@@ -164,17 +174,8 @@ bool TriangleMesh::IsWatertight() const {
 }
 
 bool TriangleMesh::IsClosedOutward() const {
-  if (faces.empty()) return false;
   std::vector<uint64_t> directed;
-  directed.reserve(faces.size() * 3);
-  for (const auto& f : faces) {
-    for (int k = 0; k < 3; ++k) {
-      const uint64_t a = f[k], b = f[(k + 1) % 3];
-      if (a == b) return false;
-      directed.push_back((a << 32) | b);
-    }
-  }
-  std::sort(directed.begin(), directed.end());
+  if (!SortedEdgeKeys(*this, true, &directed)) return false;
   for (size_t i = 0; i < directed.size(); ++i) {
     if (i + 1 < directed.size() && directed[i + 1] == directed[i]) return false;  // an edge wound twice one way
     const uint64_t reverse = (directed[i] << 32) | (directed[i] >> 32);

@@ -95,16 +95,20 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
     if (misfit(snapped[i]) < misfit(snapped[best])) best = i;
   const Snapped& chosen = snapped[best];
   KeyframeProposal out;
-  out.cam_from_twin = chosen.snap.cam_from_twin;
+  ProposalFigures& f = out.figures;
+  // Makes a snap the choice: its pose and figures (misfit: at the last search range, options.snap's samples).
+  auto take = [&](const ContourSnapResult& r, double edge_misfit) {
+    out.cam_from_twin = r.cam_from_twin;
+    out.snap = r;
+    f.converged = r.converged;
+    f.matched_share = r.sampled > 0 ? static_cast<double>(r.matched) / r.sampled : 0.0;
+    f.edge_rms_px = r.rms_px;
+    f.edge_misfit = edge_misfit;
+    f.weakest_rotation_sigma_deg = r.weakest_rotation_sigma_deg;
+  };
+  take(chosen.snap, misfit(chosen));
   out.start_kind = chosen.start.kind;
   out.start_cam_from_twin = chosen.start.cam_from_twin;
-  out.snap = chosen.snap;
-  ProposalFigures& f = out.figures;
-  f.converged = chosen.snap.converged;
-  f.matched_share = chosen.snap.sampled > 0 ? static_cast<double>(chosen.snap.matched) / chosen.snap.sampled : 0.0;
-  f.edge_rms_px = chosen.snap.rms_px;
-  f.edge_misfit = misfit(chosen);
-  f.weakest_rotation_sigma_deg = chosen.snap.weakest_rotation_sigma_deg;
   f.snaps = static_cast<int>(snapped.size());
   const TriangleMesh& mesh = DistanceMesh(twin);
   for (const Snapped& s : snapped)
@@ -117,10 +121,22 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   double chosen_misfit = can_adopt ? SilhouetteEdgeMisfit(edge_view, out.cam_from_twin, range, options.snap) : 0.0;
   double probe_spread = 0;
   int rescues_left = options.rescue_probes > 0 ? 1 : 0;
+  // The best probe of a pass that fits the edges clearly better than the choice (misfit under 1 - adopt_margin of
+  // the choice's); consider() scores a probe's snap and keeps it when it is that.
+  std::optional<ContourSnapResult> better;
+  double better_misfit = 0;
+  auto consider = [&](const ContourSnapResult& r) {
+    const double m = SilhouetteEdgeMisfit(edge_view, r.cam_from_twin, range, options.snap);
+    if (!(m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit)) return false;
+    better = r;
+    better->edge_misfit = m;
+    better_misfit = m;
+    return true;
+  };
   for (int pass = 0; pass <= options.max_adoptions; ++pass) {
     probe_spread = 0;
-    std::optional<ContourSnapResult> better;
-    double better_misfit = chosen_misfit;
+    better.reset();
+    better_misfit = chosen_misfit;
     for (int k = 0; k < options.probes; ++k) {
       auto r = SnapContourInViews(edge_view, Probe(out.cam_from_twin, k, options.probe_mm, options.probe_deg),
                                   probe_options);
@@ -128,25 +144,14 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
       // A probe that cannot snap at all did not come back either.
       probe_spread = std::max(probe_spread, r.ok() ? MeanVertexError(mesh, r->cam_from_twin, out.cam_from_twin)
                                                    : options.grade.untrusted_min_start_spread_mm);
-      if (!r.ok() || !can_adopt || pass == options.max_adoptions) continue;
-      const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
-      if (m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit) {
-        better = *r;
-        better->edge_misfit = m;
-        better_misfit = m;
-      }
+      if (r.ok() && can_adopt && pass < options.max_adoptions) consider(*r);
     }
     for (int k = 0; can_adopt && pass < options.max_adoptions && k < options.escape_probes; ++k) {
       auto r = SnapContourInViews(edge_view,
                                   Probe(out.cam_from_twin, k + 3, options.escape_mm, options.escape_deg), probe_options);
       if (!r.ok()) continue;
       ++f.snaps;
-      const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
-      if (m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit) {
-        better = *r;
-        better->edge_misfit = m;
-        better_misfit = m;
-      }
+      consider(*r);
     }
     // Still a doubtful fit after the last adoption: look farther once (the probes then run again around a
     // rescued pose, with one more adoption allowed).
@@ -163,29 +168,35 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
                                     rescue_options);
         if (!r.ok()) continue;
         ++f.snaps;
-        const double m = SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap);
-        if (m < (1 - options.adopt_margin) * chosen_misfit && m < better_misfit) {
-          better = *r;
-          better->edge_misfit = m;
-          better_misfit = m;
-          if (m <= options.rescue_above_misfit) break;  // no longer doubtful: enough looking
-        }
+        if (consider(*r) && better_misfit <= options.rescue_above_misfit) break;  // no longer doubtful: enough looking
       }
       if (better && pass == options.max_adoptions) --pass;  // probe the rescued pose once more
     }
     if (!better) break;
     // Adopt: the figures are the adopted snap's, and the probes run again around it.
-    out.cam_from_twin = better->cam_from_twin;
-    out.snap = *better;
+    take(*better, better_misfit);
     chosen_misfit = better_misfit;
     ++out.adoptions;
-    f.converged = better->converged;
-    f.matched_share = better->sampled > 0 ? static_cast<double>(better->matched) / better->sampled : 0.0;
-    f.edge_rms_px = better->rms_px;
-    f.edge_misfit = better_misfit;
-    f.weakest_rotation_sigma_deg = better->weakest_rotation_sigma_deg;
     // The starts' snaps fit worse than the adopted one: its agreement is judged by the probes around it.
     f.start_spread_mm = 0;
+  }
+  // Polish: the final choice snapped once more with more contour samples (less jitter in the matches) and a
+  // narrower last range, kept when it fits at least as well by the same many samples; the figures are then the
+  // polished snap's.
+  // A doubtful fit (the rescue's trigger) is left as it is: polishing a wrong basin makes it look better.
+  const bool doubtful = f.edge_misfit > options.rescue_above_misfit || f.edge_rms_px > options.rescue_above_rms_px;
+  if (options.polish_samples > 0 && !doubtful) {
+    ContourSnapOptions polish = probe_options;
+    polish.samples = options.polish_samples;
+    polish.search_px = options.polish_search_px;
+    const double polish_range = polish.search_px.back();
+    auto r = SnapContourInViews(edge_view, out.cam_from_twin, polish);
+    ++f.snaps;
+    if (r.ok() && SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, polish_range, polish) <=
+                      SilhouetteEdgeMisfit(edge_view, out.cam_from_twin, polish_range, polish)) {
+      take(*r, SilhouetteEdgeMisfit(edge_view, r->cam_from_twin, range, options.snap));
+      out.polished = true;
+    }
   }
   f.start_spread_mm = std::max(f.start_spread_mm, probe_spread);
   // A start that failed to snap at all is a disagreement too.

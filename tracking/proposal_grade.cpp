@@ -37,6 +37,8 @@ ProposalGrade GradeProposal(const ProposalFigures& f, const ProposalGradeOptions
     untrusted.push_back(Format("only %.0f %% of the contour found an edge", 100 * f.matched_share));
   if (f.edge_rms_px >= o.untrusted_min_edge_rms_px)
     untrusted.push_back(Format("the contour lies %.2f px (RMS) off the edges", f.edge_rms_px));
+  if (o.untrusted_min_edge_misfit > 0 && f.edge_misfit >= o.untrusted_min_edge_misfit)
+    untrusted.push_back(Format("the contour misses the edges (misfit %.2f)", f.edge_misfit));
   if (f.start_spread_mm >= o.untrusted_min_start_spread_mm)
     untrusted.push_back(Format("snaps from different starts disagree by %.1f mm", f.start_spread_mm));
   if (!f.converged) review.push_back("the snap was still moving at its last round");

@@ -45,10 +45,15 @@ struct ProposalGradeOptions {
   // the silhouette's boundary).
   double untrusted_min_edge_rms_px = 2.0;
   double untrusted_min_start_spread_mm = 4.0;
+  // At or above: not trusted (0 = off). A snap can settle in a wrong basin on wrong edges with a small RMS over the
+  // edges it matched (11 mm off at 1.54 px on one held-out scene) but it then misses more of the contour: on the
+  // bench's tuning scenes (seeds 101-108, 201-208) proposals within 1 mm end at misfit <= 1.94, those over 2 mm off
+  // at 2.21-2.70.
+  double untrusted_min_edge_misfit = 2.0;
   bool Check() const {
     return high_min_matched_share >= 0 && high_min_matched_share <= 1 && high_max_edge_rms_px > 0 &&
            high_max_edge_misfit > 0 && high_max_rotation_sigma_deg > 0 && high_max_start_spread_mm >= 0 &&
-           high_min_snaps >= 1 && untrusted_min_edge_rms_px > 0 && untrusted_min_start_spread_mm >= 0;
+           high_min_snaps >= 1 && untrusted_min_edge_rms_px > 0 && untrusted_min_edge_misfit >= 0 && untrusted_min_start_spread_mm >= 0;
   }
 };
 

@@ -85,6 +85,51 @@ TEST(KeyframeProposal, NoProposalWorseThan3mmIsGradedHighAndTheRescueProbesFixSo
   EXPECT_GE(within_1[1], within_1[0]);
 }
 
+// The polish (a last snap with twice the contour samples and a narrower last range) on starts at a learned model's
+// typical error: it is kept for fits that are not doubtful, its figures are the ones reported (its samples), and the
+// proposals end nearer the truth on average than without it.
+TEST(KeyframeProposal, ThePolishBringsGoodFitsNearerTheTruth) {
+  SynthSceneOptions so;
+  so.num_frames = 30;  // at the bench's 640x512 (at 320x256 the snap ends 1.5-2.7 mm off either way)
+  so.seed = 17;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const PatientTwin& twin = scene.kidney.twin;
+  const TriangleMesh& kidney = twin.structures[static_cast<size_t>(twin.FindRole(StructureRole::kParenchyma))].mesh;
+  std::mt19937 rng(5);
+  KeyframeProposalOptions unpolished;
+  unpolished.polish_samples = 0;
+  const KeyframeProposalOptions polished;
+  ASSERT_GT(polished.polish_samples, polished.snap.samples);
+  double sum[2] = {0, 0};
+  int kept = 0;
+  // Under the sanitizers (TWINLABEL_SANITIZED, 20-30 times slower) the first two frames only.
+  const bool sanitized = std::getenv("TWINLABEL_SANITIZED") != nullptr;
+  std::vector<int> frames = {3, 11, 19, 27};
+  if (sanitized) frames.resize(2);
+  for (int frame : frames) {
+    const Rigid3 truth = scene.frames[static_cast<size_t>(frame)].cam_from_twin;
+    const double m = 4 + 0.5 * (frame % 4), d = 3 + 0.25 * (frame % 5);
+    const Rigid3 start = Perturb(truth, m, d, rng);
+    const SynthFrame image = renderer.Render(frame);
+    auto a = ProposeKeyframe(image.bgr, scene.camera, twin, {{ProposalStartKind::kLearned, start}}, unpolished);
+    auto b = ProposeKeyframe(image.bgr, scene.camera, twin, {{ProposalStartKind::kLearned, start}}, polished);
+    ASSERT_TRUE(a.ok() && b.ok());
+    const double ea = MeanVertexError(kidney, a->cam_from_twin, truth), eb = MeanVertexError(kidney, b->cam_from_twin, truth);
+    std::printf("[ polish ] frame %2d: %.2f mm without, %.2f mm with (%s, %d samples)\n", frame, ea, eb,
+                b->polished ? "kept" : "not kept", b->snap.sampled);
+    EXPECT_FALSE(a->polished);
+    if (b->polished) {
+      ++kept;
+      EXPECT_GT(b->snap.sampled, polished.snap.samples) << "the figures are not the polish snap's";
+    }
+    sum[0] += ea;
+    sum[1] += eb;
+  }
+  EXPECT_GE(kept, sanitized ? 1 : 2);
+  EXPECT_LT(sum[1], sum[0]) << "the polish did not bring the proposals nearer the truth";
+}
+
 TEST(KeyframeProposal, GradesFromFiguresAndRefusesBadInput) {
   ProposalFigures good;
   good.converged = true;
@@ -105,6 +150,14 @@ TEST(KeyframeProposal, GradesFromFiguresAndRefusesBadInput) {
   ProposalFigures apart = good;
   apart.start_spread_mm = 5;
   EXPECT_EQ(GradeProposal(apart, {}, &reasons), ProposalGrade::kNotTrusted);
+  ProposalFigures missing = good;  // a small RMS over the edges it found, but much of the contour misses them
+  missing.edge_misfit = 2.1;
+  EXPECT_EQ(GradeProposal(missing, {}, &reasons), ProposalGrade::kNotTrusted);
+  ASSERT_EQ(reasons.size(), 1u);
+  EXPECT_NE(reasons[0].find("misses the edges"), std::string::npos) << reasons[0];
+  ProposalGradeOptions no_misfit_rule;
+  no_misfit_rule.untrusted_min_edge_misfit = 0;
+  EXPECT_EQ(GradeProposal(missing, no_misfit_rule, &reasons), ProposalGrade::kReview);
   ProposalGrade g;
   EXPECT_TRUE(ProposalGradeFromName("not_trusted", &g));
   EXPECT_EQ(g, ProposalGrade::kNotTrusted);
