@@ -7,7 +7,8 @@
 // itself (its error before the chain); with --baseline the previous configuration of the chain (the snap measuring
 // edge distances from the mask's outermost pixel centres, rim_offset_px = 0; three translation-first candidates;
 // no probe adoption, no escape probes; not trusted from 3 px edge RMS) runs on the same starts in the same process,
-// and with --without-rescue the default chain without its rescue probes (rescue_probes = 0).
+// and with --without-rescue the default chain without its rescue probes (rescue_probes = 0). Seeds 101-108 (the
+// default) and 201-208 were looked at while tuning the chain; 301-316 (--scenes 16 --first-seed 301) were held out.
 // Each proposal worse than 1 mm is diagnosed: its edge misfit at the result against the misfit at the ground truth
 // (the snap's own measure, at its last search range): a result that fits the edges better than the truth is an
 // objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin). Runs
@@ -16,7 +17,7 @@
 //                        [--far-every M (4)] [--baseline] [--without-rescue] [--verbose]
 //                        [--escape-probes N] [--escape-mm MM (mm and deg)] [--max-adoptions N] [--truncate-px PX]
 //                        [--rescue-probes N] [--rescue-mm MM (mm and deg)] [--rescue-above MISFIT]
-//                        [--rescue-above-rms PX]
+//                        [--rescue-above-rms PX] [--polish-samples N (0 = no polish)] [--polish-range PX]
 //                        [--rim-offset-px PX] [--translation-first PX,PX,...|none] (override
 //                        the defaults of the "after" configuration, for experiments)
 #include <algorithm>
