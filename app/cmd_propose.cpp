@@ -17,6 +17,7 @@ struct ProposeArgs {
   std::string project, sequence, model, card, frames;
   int64_t every = 0;
   bool suggested = false, no_tracked = false, json = false;
+  int neighbour_frames = ProposeOptions().neighbour_frames;
 };
 
 StatusOr<std::vector<int64_t>> ParseList(const std::string& list, const std::string& option) {
@@ -77,6 +78,7 @@ int RunPropose(const ProposeArgs& a) {
   options.model_path = a.model;
   options.card_path = a.card;
   options.use_tracked = !a.no_tracked;
+  options.neighbour_frames = a.neighbour_frames;
   Job job("propose");
   StatusOr<std::vector<ProposeOutcome>> outcomes = Status::Error("not run");
   {
@@ -203,6 +205,11 @@ void SetupPropose(CLI::App& command, Runner& run) {
   every->excludes(frames)->excludes(suggested);
   frames->excludes(suggested);
   command.add_flag("--no-tracked", a->no_tracked, "do not use the frames' tracked poses as starts");
+  command
+      .add_option("--neighbour-frames", a->neighbour_frames,
+                  "also start from the last proposal of this run not graded not_trusted, up to N frames before (0 = off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   command.add_flag("--json", a->json, "print one JSON document");
   run = [a] { return RunPropose(*a); };
 }

@@ -55,7 +55,7 @@ nlohmann::json ProposalFiguresJson(const KeyframeProposal& p) {
 StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, const SequenceRecord& sequence,
                                                        const std::vector<int64_t>& frames, const ProposeOptions& options,
                                                        Job* job) {
-  if (!options.chain.Check()) return Status::Error("invalid proposal options");
+  if (!options.chain.Check() || options.neighbour_frames < 0) return Status::Error("invalid proposal options");
   auto ctx = LoadSequenceContext(store, sequence, true);
   if (!ctx.ok()) return ctx.status();
   std::optional<PoseNetwork> network;
@@ -77,6 +77,7 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
   if (job) job->SetTotal(static_cast<int64_t>(frames.size()));
   std::vector<ProposeOutcome> outcomes;
   std::vector<KeyframeProposalRecord> records;
+  std::optional<std::pair<int64_t, Rigid3>> last_good;  // the last proposal of this run not graded not trusted
   for (int64_t frame : frames) {
     if (job && job->IsCancelRequested()) return CancelledStatus();
     ProposeOutcome out;
@@ -96,6 +97,9 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
         if (!tracked.ok()) return tracked.status();
         if (tracked->has_value()) starts.push_back({ProposalStartKind::kTracked, (*tracked)->cam_from_twin});
       }
+      const bool have_own_start = !starts.empty();
+      if (have_own_start && last_good && frame - last_good->first <= options.neighbour_frames)
+        starts.push_back({ProposalStartKind::kNeighbour, last_good->second});
       if (starts.empty()) {
         if (out.error.empty()) out.error = network ? "no start" : "no tracked pose (track the sequence or give --model)";
       } else {
@@ -105,6 +109,7 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
         } else {
           out.proposed = true;
           out.error.clear();
+          if (p->grade != ProposalGrade::kNotTrusted) last_good.emplace(frame, p->cam_from_twin);
           KeyframeProposalRecord& r = out.proposal;
           r.sequence_id = sequence.id;
           r.frame = frame;

@@ -30,6 +30,10 @@ struct ProposeOptions {
   std::string model_path;  // ONNX pose network (empty: none); its card beside it unless card_path is given
   std::string card_path;
   bool use_tracked = true;  // the frame's stored pose as a start
+  // Also start from the pose of the last proposal of this run not graded not trusted, when it is at most this many
+  // frames before (frames are proposed in order; 0 = off): a network's prediction far off in one frame is then
+  // often rescued by its neighbour's pose (bench/propose_e2e.sh: 78 -> 96 % within 1 mm).
+  int neighbour_frames = 30;
   KeyframeProposalOptions chain;
 };
 

@@ -55,6 +55,7 @@ const char* ProposalStartKindName(ProposalStartKind kind) {
     case ProposalStartKind::kLearned: return "learned";
     case ProposalStartKind::kTracked: return "tracked";
     case ProposalStartKind::kGiven: return "given";
+    case ProposalStartKind::kNeighbour: return "neighbour";
   }
   return "given";
 }
@@ -111,8 +112,13 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   out.start_cam_from_twin = chosen.start.cam_from_twin;
   f.snaps = static_cast<int>(snapped.size());
   const TriangleMesh& mesh = DistanceMesh(twin);
+  // The spread between the starts' snaps counts those that fit about as well as the chosen one: a start whose snap
+  // fits clearly worse (the chosen misfit under 1 - adopt_margin of its) ended in a worse basin, which is the start's
+  // failure rather than two fits the edges cannot tell apart (e.g. a network's prediction 50 mm off beside a
+  // neighbouring frame's good pose).
   for (const Snapped& s : snapped)
-    f.start_spread_mm = std::max(f.start_spread_mm, MeanVertexError(mesh, s.snap.cam_from_twin, out.cam_from_twin));
+    if (!(misfit(chosen) < (1 - options.adopt_margin) * misfit(s)))
+      f.start_spread_mm = std::max(f.start_spread_mm, MeanVertexError(mesh, s.snap.cam_from_twin, out.cam_from_twin));
   ContourSnapOptions probe_options = options.snap;
   probe_options.translation_first_px.clear();
   // The probes around the choice; a probe that fits the edges clearly better becomes the choice, probed again.

@@ -22,8 +22,9 @@ enum class ProposalStartKind {
   kLearned = 0,  // the pose network's prediction
   kTracked = 1,  // the frame's tracked (stored) pose
   kGiven = 2,    // any other pose the caller gives
+  kNeighbour = 3,  // a nearby frame's proposal (the same run)
 };
-// "learned", "tracked", "given".
+// "learned", "tracked", "given", "neighbour".
 const char* ProposalStartKindName(ProposalStartKind kind);
 
 struct ProposalStart {

@@ -49,7 +49,8 @@ TEST(ProposeCli, ProposesPendingKeyframesThatBecomeKeyframesOnlyWhenAccepted) {
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("outside"), std::string::npos) << bad.err;
 
-  const CliResult p = run("propose " + project + " --frames 0,3,6,9,10 --json");  // 0 is a keyframe: skipped
+  // (--neighbour-frames 0: each frame from its own tracked pose only; the neighbour start has its own test below.)
+  const CliResult p = run("propose " + project + " --frames 0,3,6,9,10 --neighbour-frames 0 --json");  // 0 is a keyframe: skipped
   ASSERT_EQ(p.code, 0) << p.err;
   const nlohmann::json doc = nlohmann::json::parse(p.out);
   ASSERT_EQ(doc["proposals"].size(), 3u) << p.out;
@@ -104,6 +105,56 @@ TEST(ProposeCli, ProposesPendingKeyframesThatBecomeKeyframesOnlyWhenAccepted) {
   EXPECT_EQ(nlohmann::json::parse(batch.out)["accepted"].size(), expected);
   EXPECT_EQ(run("proposals " + project + " --accept-grade not_trusted").code, 1);
   EXPECT_EQ(run("proposals " + project + " --accept-grade great").code, 2);
+}
+
+// A frame whose own start is far off (its tracked pose 40 mm away) is proposed from the last proposal of the same run
+// not graded not trusted, two frames before (start "neighbour"), and ends near the truth; without neighbour starts it
+// does not.
+TEST(ProposeCli, AFarStartIsRescuedByTheNeighbouringFramesProposal) {
+  twinlabel::testing::TestDir dir("propose_neighbour");
+  auto run = [&](const std::string& args) { return twinlabel::testing::RunTwinlabel(args, dir.path()); };
+  const CliResult s = run("synth --out " + dir.File("scene") + " --frames 8 --size 320x256 --seed 6 --keyframe-every 100");
+  ASSERT_EQ(s.code, 0) << s.err;
+  const std::string project = dir.File("scene/project.twinlabel");
+  auto gt = twinlabel::ReadPoseTrack(dir.File("scene/gt.json"));
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  {
+    auto store = twinlabel::ProjectStore::Open(project);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    auto seq = (*store)->FindSequence("");
+    ASSERT_TRUE(seq.ok());
+    std::vector<twinlabel::FramePose> poses(2);
+    poses[0].frame = 3;  // near: 3 mm, 2 deg
+    poses[0].cam_from_twin = gt->frames.at(3).cam_from_twin *
+                             Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitX())),
+                                    Eigen::Vector3d(2, -2, 1));
+    poses[1].frame = 5;  // far: 40 mm along x, 20 deg
+    poses[1].cam_from_twin = gt->frames.at(5).cam_from_twin *
+                             Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY())),
+                                    Eigen::Vector3d(40, 0, 0));
+    for (auto& p : poses) p.source = twinlabel::PoseSource::kFused;
+    ASSERT_TRUE((*store)->WriteFramePoses(seq->id, poses).ok());
+  }
+  auto offset_mm = [&](const nlohmann::json& j) {
+    const auto& t = j["cam_from_twin"]["t"];
+    const Eigen::Vector3d got(t[0].get<double>(), t[1].get<double>(), t[2].get<double>());
+    return (got - gt->frames.at(j["frame"].get<size_t>()).cam_from_twin.translation).norm();
+  };
+  const CliResult off = run("propose " + project + " --frames 5 --neighbour-frames 0 --json");
+  ASSERT_EQ(off.code, 0) << off.err;
+  const nlohmann::json without = nlohmann::json::parse(off.out);
+  ASSERT_EQ(without["proposals"].size(), 1u) << off.out;
+  EXPECT_GT(offset_mm(without["proposals"][0]), 10.0) << "the far start was snapped to the truth on its own";
+
+  const CliResult on = run("propose " + project + " --frames 3,5 --json");
+  ASSERT_EQ(on.code, 0) << on.err;
+  const nlohmann::json with = nlohmann::json::parse(on.out);
+  ASSERT_EQ(with["proposals"].size(), 2u) << on.out;
+  EXPECT_EQ(with["proposals"][0]["start"], "tracked");
+  EXPECT_LT(offset_mm(with["proposals"][0]), 3.0) << with["proposals"][0].dump();
+  EXPECT_EQ(with["proposals"][1]["start"], "neighbour") << with["proposals"][0]["figures"].dump() << "\n" << with["proposals"][1]["figures"].dump();
+  EXPECT_LT(offset_mm(with["proposals"][1]), 3.0) << with["proposals"][1].dump();
+  EXPECT_EQ(run("propose " + project + " --frames 3 --neighbour-frames -1").code, 2);
 }
 
 }  // namespace

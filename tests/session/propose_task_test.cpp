@@ -63,6 +63,7 @@ TEST(ProposeTask, StartsFromTheModelsPredictionsWhenGivenOne) {
   ProposeOptions options;
   options.model_path = std::string(TWINLABEL_SOURCE_DIR) + "/tools/train/model/pose_net.onnx";
   options.use_tracked = false;
+  options.neighbour_frames = 0;  // (frame 3's proposal would be a start of frame 9's: ProposeCli.AFarStart...)
   StatusOr<TaskHandle> task = StartProposeTask(tasks, project, sequence, selection, options);
   ASSERT_TRUE(task.ok()) << task.status().message();
   ASSERT_TRUE(tasks.Wait(task->id, std::chrono::minutes(3)));
