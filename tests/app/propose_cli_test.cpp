@@ -113,7 +113,8 @@ TEST(ProposeCli, ProposesPendingKeyframesThatBecomeKeyframesOnlyWhenAccepted) {
 TEST(ProposeCli, AFarStartIsRescuedByTheNeighbouringFramesProposal) {
   twinlabel::testing::TestDir dir("propose_neighbour");
   auto run = [&](const std::string& args) { return twinlabel::testing::RunTwinlabel(args, dir.path()); };
-  const CliResult s = run("synth --out " + dir.File("scene") + " --frames 8 --size 320x256 --seed 6 --keyframe-every 100");
+  // At 640x512: at 320x256 the near start's proposal ends at about 1.9 px edge RMS, too near the not-trusted 2 px.
+  const CliResult s = run("synth --out " + dir.File("scene") + " --frames 8 --size 640x512 --seed 6 --keyframe-every 100");
   ASSERT_EQ(s.code, 0) << s.err;
   const std::string project = dir.File("scene/project.twinlabel");
   auto gt = twinlabel::ReadPoseTrack(dir.File("scene/gt.json"));
@@ -151,6 +152,7 @@ TEST(ProposeCli, AFarStartIsRescuedByTheNeighbouringFramesProposal) {
   const nlohmann::json with = nlohmann::json::parse(on.out);
   ASSERT_EQ(with["proposals"].size(), 2u) << on.out;
   EXPECT_EQ(with["proposals"][0]["start"], "tracked");
+  std::printf("[ neighbour ] frame 3: %s, edge RMS %.2f px; frame 5: %s from %s\n", with["proposals"][0]["grade"].get<std::string>().c_str(), with["proposals"][0]["figures"]["edge_rms_px"].get<double>(), with["proposals"][1]["grade"].get<std::string>().c_str(), with["proposals"][1]["start"].get<std::string>().c_str());
   EXPECT_LT(offset_mm(with["proposals"][0]), 3.0) << with["proposals"][0].dump();
   EXPECT_EQ(with["proposals"][1]["start"], "neighbour") << with["proposals"][0]["figures"].dump() << "\n" << with["proposals"][1]["figures"].dump();
   EXPECT_LT(offset_mm(with["proposals"][1]), 3.0) << with["proposals"][1].dump();
