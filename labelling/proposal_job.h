@@ -32,7 +32,8 @@ struct ProposeOptions {
   bool use_tracked = true;  // the frame's stored pose as a start
   // Also start from the pose of the last proposal of this run not graded not trusted, when it is at most this many
   // frames before (frames are proposed in order; 0 = off): a network's prediction far off in one frame is then
-  // often rescued by its neighbour's pose (bench/propose_e2e.sh: 78 -> 96 % within 1 mm).
+  // often rescued by its neighbour's pose (bench/propose_e2e.sh, three held-out patients: 80 -> 89.9 % within 1 mm).
+  // It is an extra start: a frame without a start of its own (no prediction, no tracked pose) is not proposed.
   int neighbour_frames = 30;
   KeyframeProposalOptions chain;
 };

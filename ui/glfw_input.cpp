@@ -40,25 +40,25 @@ void GlfwInput::Uninstall() {
 }
 
 void GlfwInput::OnKey(GLFWwindow*, int key, int scancode, int action, int mods) {
-  if (active_) active_->Push({InputEvent::Kind::kKey, key, scancode, action, mods});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kKey, key, scancode, action, mods});
 }
 void GlfwInput::OnChar(GLFWwindow*, unsigned int c) {
-  if (active_) active_->Push({InputEvent::Kind::kChar, static_cast<int>(c)});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kChar, static_cast<int>(c)});
 }
 void GlfwInput::OnMouseButton(GLFWwindow*, int button, int action, int mods) {
-  if (active_) active_->Push({InputEvent::Kind::kMouseButton, button, 0, action, mods});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kMouseButton, button, 0, action, mods});
 }
 void GlfwInput::OnCursorPos(GLFWwindow*, double x, double y) {
-  if (active_) active_->Push({InputEvent::Kind::kMousePos, 0, 0, 0, 0, x, y});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kMousePos, 0, 0, 0, 0, x, y});
 }
 void GlfwInput::OnScroll(GLFWwindow*, double dx, double dy) {
-  if (active_) active_->Push({InputEvent::Kind::kScroll, 0, 0, 0, 0, dx, dy});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kScroll, 0, 0, 0, 0, dx, dy});
 }
 void GlfwInput::OnFocus(GLFWwindow*, int focused) {
-  if (active_) active_->Push({InputEvent::Kind::kFocus, 0, 0, focused});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kFocus, 0, 0, focused});
 }
 void GlfwInput::OnCursorEnter(GLFWwindow*, int entered) {
-  if (active_) active_->Push({InputEvent::Kind::kCursorEnter, 0, 0, entered});
+  if (GlfwInput* in = Listening()) in->Push({InputEvent::Kind::kCursorEnter, 0, 0, entered});
 }
 
 void GlfwInput::DeliverFrame() {

@@ -23,6 +23,10 @@ class GlfwInput {
   size_t pending() const { return pending_.size(); }
   // Queues an event as if the window had sent it (scripted input, ui/input_script.h).
   void Inject(const InputEvent& e) { Push(e); }
+  // Scripted runs: the window's own events are dropped, so only the script drives the workstation. On a display
+  // shared with other windows (GUI tests run side by side under one Xvfb) the pointer leaves and enters the window
+  // as they open and close, which would move the scripted cursor out of the window.
+  void IgnoreWindowEvents(bool ignore) { ignore_window_events_ = ignore; }
 
  private:
   static GlfwInput* active_;
@@ -34,12 +38,14 @@ class GlfwInput {
   static void OnFocus(GLFWwindow* w, int focused);
   static void OnCursorEnter(GLFWwindow* w, int entered);
   void Push(const InputEvent& e) { pending_.push_back(e); }
+  static GlfwInput* Listening() { return active_ && !active_->ignore_window_events_ ? active_ : nullptr; }
 
   GLFWwindow* window_ = nullptr;
   std::deque<InputEvent> pending_;
   bool buttons_[5] = {false, false, false, false, false};
   bool inside_ = false;
   bool have_pos_ = false;
+  bool ignore_window_events_ = false;
   double x_ = 0, y_ = 0;
 };
 

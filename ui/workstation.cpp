@@ -208,6 +208,7 @@ int RunWorkstation(const WorkstationOptions& options) {
   ImGui_ImplGlfw_InitForOpenGL(window, false);
   GlfwInput input;
   input.Install(window);
+  input.IgnoreWindowEvents(script != nullptr);
   ImGui_ImplOpenGL3_Init("#version 330 core");
 
   int exit_code = 0;
