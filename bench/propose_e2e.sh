@@ -15,16 +15,8 @@ frames=${FRAMES:-200}
 epochs=${EPOCHS:-25}
 every=${EVERY:-5}
 here=$(cd "$(dirname "$0")" && pwd)
-mkdir -p "$out/scenes"
-projects=()
-for seed in $(seq 1 "$patients"); do
-  scene=$out/scenes/$seed
-  if [ ! -f "$scene/project.twinlabel" ]; then
-    "$exe" synth --out "$scene" --preset fast --seed "$seed" --frames "$frames" --size 192x160 --keyframe-every 1 \
-      --threads 1 >/dev/null
-  fi
-  projects+=("$scene/project.twinlabel")
-done
+source "$here/synth_patients.sh"
+synth_patients "$exe" "$out" "$patients" "$frames"
 model=$out/model/folds/synthetic-seed-$holdout/pose_net.onnx
 if [ ! -f "$model" ]; then
   "$exe" train "${projects[@]}" --out "$out/model" --holdout "synthetic-seed-$holdout" --epochs "$epochs" --size 64 \

@@ -12,16 +12,8 @@ frames=${FRAMES:-120}
 size=${SIZE:-64}
 epochs=${EPOCHS:-15}
 width=${WIDTH:-16}
-mkdir -p "$out/scenes"
-projects=()
-for seed in $(seq 1 "$patients"); do
-  scene=$out/scenes/$seed
-  if [ ! -f "$scene/project.twinlabel" ]; then
-    "$exe" synth --out "$scene" --preset fast --seed "$seed" --frames "$frames" --size 192x160 --keyframe-every 1 \
-      --threads 1 >/dev/null
-  fi
-  projects+=("$scene/project.twinlabel")
-done
+source "$(dirname "$0")/synth_patients.sh"
+synth_patients "$exe" "$out" "$patients" "$frames"
 start=$(date +%s)
 "$exe" train "${projects[@]}" --out "$out/model" --lopo --epochs "$epochs" --size "$size" --width "$width"
 echo "train --lopo: $patients patients x $frames frames, size $size, $epochs epochs, width $width:" \
