@@ -7,14 +7,15 @@
 // itself (its error before the chain); with --baseline the previous configuration of the chain (the snap measuring
 // edge distances from the mask's outermost pixel centres, rim_offset_px = 0; three translation-first candidates;
 // no probe adoption, no escape probes; not trusted from 3 px edge RMS) runs on the same starts in the same process,
-// and with --without-rescue the default chain without its rescue probes (rescue_probes = 0). Seeds 101-108 (the
+// with --without-rescue the default chain without its rescue probes (rescue_probes = 0), and with
+// --without-doubtful-polish the default chain leaving doubtful fits unpolished (polish_doubtful = false). Seeds 101-108 (the
 // default) and 201-208 were looked at while tuning the chain; 301-316 (--scenes 16 --first-seed 301) were held out.
 // Each proposal worse than 1 mm is diagnosed: its edge misfit at the result against the misfit at the ground truth
 // (the snap's own measure, at its last search range): a result that fits the edges better than the truth is an
 // objective problem (wrong edges win), one that fits them worse is an optimiser problem (a basin). Runs
 // single-threaded (cv::setNumThreads(1)).
 // Usage: bench_proposals [--scenes N (4)] [--frames-per-scene K (6)] [--first-seed S (101)] [--size WxH (640x512)]
-//                        [--far-every M (4)] [--baseline] [--without-rescue] [--verbose]
+//                        [--far-every M (4)] [--baseline] [--without-rescue] [--without-doubtful-polish] [--verbose]
 //                        [--escape-probes N] [--escape-mm MM (mm and deg)] [--max-adoptions N] [--truncate-px PX]
 //                        [--rescue-probes N] [--rescue-mm MM (mm and deg)] [--rescue-above MISFIT]
 //                        [--rescue-above-rms PX] [--polish-samples N (0 = no polish)] [--polish-range PX]
@@ -154,7 +155,7 @@ int RunConfig(const Config& config, const std::vector<Case>& cases, const std::v
 int main(int argc, char** argv) {
   int scenes = 4, per_scene = 6, far_every = 4, width = 640, height = 512;
   uint32_t first_seed = 101;
-  bool verbose = false, baseline = false, without_rescue = false;
+  bool verbose = false, baseline = false, without_rescue = false, without_doubtful_polish = false;
   tl::KeyframeProposalOptions tuned;  // the "after" configuration: the defaults unless overridden below
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -166,6 +167,7 @@ int main(int argc, char** argv) {
     else if (a == "--size") std::sscanf(next(), "%dx%d", &width, &height);
     else if (a == "--baseline") baseline = true;
     else if (a == "--without-rescue") without_rescue = true;
+    else if (a == "--without-doubtful-polish") without_doubtful_polish = true;
     else if (a == "--escape-probes") tuned.escape_probes = std::atoi(next());
     else if (a == "--rescue-probes") tuned.rescue_probes = std::atoi(next());
     else if (a == "--polish-samples") tuned.polish_samples = std::atoi(next());
@@ -230,6 +232,11 @@ int main(int argc, char** argv) {
   if (without_rescue) {  // the chain of session 9: the same configuration without the rescue probes
     Config plain{"no-rescue", tuned};
     plain.options.rescue_probes = 0;
+    configs.push_back(plain);
+  }
+  if (without_doubtful_polish) {  // the chain of session 11: doubtful fits left unpolished
+    Config plain{"no-doubtful-polish", tuned};
+    plain.options.polish_doubtful = false;
     configs.push_back(plain);
   }
   configs.push_back({"after", tuned});

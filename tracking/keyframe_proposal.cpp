@@ -186,12 +186,17 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
     // The starts' snaps fit worse than the adopted one: its agreement is judged by the probes around it.
     f.start_spread_mm = 0;
   }
+  f.start_spread_mm = std::max(f.start_spread_mm, probe_spread);
+  // A start that failed to snap at all is a disagreement too.
+  if (snapped.size() < all.size())
+    f.start_spread_mm = std::max(f.start_spread_mm, options.grade.untrusted_min_start_spread_mm);
   // Polish: the final choice snapped once more with more contour samples (less jitter in the matches) and a
   // narrower last range, kept when it fits at least as well by the same many samples; the figures are then the
-  // polished snap's.
-  // A doubtful fit (the rescue's trigger) is left as it is: polishing a wrong basin makes it look better.
+  // polished snap's. A doubtful fit (the rescue's trigger) is polished too, but polishing a wrong basin makes it
+  // look better: its grade is no better than the unpolished figures' (their reasons kept, marked).
   const bool doubtful = f.edge_misfit > options.rescue_above_misfit || f.edge_rms_px > options.rescue_above_rms_px;
-  if (options.polish_samples > 0 && !doubtful) {
+  const ProposalFigures unpolished = f;
+  if (options.polish_samples > 0 && (options.polish_doubtful || !doubtful)) {
     ContourSnapOptions polish = probe_options;
     polish.samples = options.polish_samples;
     polish.search_px = options.polish_search_px;
@@ -204,11 +209,15 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
       out.polished = true;
     }
   }
-  f.start_spread_mm = std::max(f.start_spread_mm, probe_spread);
-  // A start that failed to snap at all is a disagreement too.
-  if (snapped.size() < all.size())
-    f.start_spread_mm = std::max(f.start_spread_mm, options.grade.untrusted_min_start_spread_mm);
   out.grade = GradeProposal(f, options.grade, &out.reasons);
+  if (doubtful && out.polished) {
+    std::vector<std::string> before;
+    const ProposalGrade grade_before = GradeProposal(unpolished, options.grade, &before);
+    out.grade = std::max(out.grade, grade_before);
+    for (const std::string& reason : before)
+      if (std::find(out.reasons.begin(), out.reasons.end(), reason) == out.reasons.end())
+        out.reasons.push_back("before the polish: " + reason);
+  }
   if (snapped.size() < all.size()) out.reasons.push_back("a start failed to snap: " + errors);
   out.cpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;

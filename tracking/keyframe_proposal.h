@@ -74,13 +74,17 @@ struct KeyframeProposalOptions {
   double rescue_deg = 8.0;
   double rescue_above_misfit = 1.6;
   double rescue_above_rms_px = 1.6;
-  // Polish: a choice that is not doubtful (the rescue's trigger) is snapped once more with this many contour
-  // samples over polish_search_px (no translation-first candidates) and the result kept when it fits the edges at
-  // least as well, measured with the same many samples (0 = no polish). Twice the samples and a narrower last range
+  // Polish: the final choice is snapped once more with this many contour samples over polish_search_px (no
+  // translation-first candidates) and the result kept when it fits the edges at least as well, measured with the
+  // same many samples (0 = no polish). Twice the samples and a narrower last range
   // halve the jitter of the matches: bench/bench_proposals, held-out seeds 201-208, 88 -> 94 % within 1 mm, median
   // 0.38 -> 0.25 mm, for one more snap.
   int polish_samples = 400;
   std::vector<double> polish_search_px = {4, 3};
+  // Polish a doubtful choice too (false: left as it is, the chain of session 11). Polishing a wrong basin makes it
+  // look better, so a polished doubtful choice is graded no better than its figures before the polish would be
+  // (their reasons kept, "before the polish: ..."); the pose and the figures are the polished snap's.
+  bool polish_doubtful = true;
   bool Check() const {
     return snap.Check() && grade.Check() && (polish_samples == 0 || polish_samples >= 12) && !polish_search_px.empty() && rescue_probes >= 0 && rescue_samples >= 12 && rescue_mm >= 0 && rescue_deg >= 0 && rescue_above_misfit >= 0 &&
            rescue_above_rms_px >= 0 && probes >= 0 && probe_mm >= 0 && probe_deg >= 0 && max_adoptions >= 0 &&

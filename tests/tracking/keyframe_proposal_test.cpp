@@ -130,6 +130,63 @@ TEST(KeyframeProposal, ThePolishBringsGoodFitsNearerTheTruth) {
   EXPECT_LT(sum[1], sum[0]) << "the polish did not bring the proposals nearer the truth";
 }
 
+// A doubtful fit (here every fit: the rescue's trigger at 0, no rescue probes) is polished too, but graded no better
+// than its figures before the polish: with a high grade that only the polished misfit (or RMS) meets, the proposal
+// stays below high and says why.
+TEST(KeyframeProposal, APolishedDoubtfulFitIsGradedNoBetterThanBeforeItsPolish) {
+  SynthSceneOptions so;
+  so.num_frames = 12;
+  so.seed = 17;
+  so.width = 320;
+  so.height = 256;
+  const SynthScene scene = MakeSynthScene(so);
+  SynthRenderer renderer(scene);
+  const int frame = 5;
+  std::mt19937 rng(9);
+  const Rigid3 start = Perturb(scene.frames[frame].cam_from_twin, 4, 3, rng);
+  const SynthFrame image = renderer.Render(frame);
+  KeyframeProposalOptions options;
+  options.rescue_above_misfit = 0;
+  options.rescue_above_rms_px = 0;
+  options.rescue_probes = 0;
+  KeyframeProposalOptions unpolished = options;
+  unpolished.polish_samples = 0;
+  const std::vector<ProposalStart> starts = {{ProposalStartKind::kLearned, start}};
+  auto a = ProposeKeyframe(image.bgr, scene.camera, scene.kidney.twin, starts, unpolished);
+  auto b = ProposeKeyframe(image.bgr, scene.camera, scene.kidney.twin, starts, options);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_TRUE(b->polished) << "the polish was not kept: nothing to compare";
+  // A high grade decided by the one figure the polish lowered, its threshold between the two values.
+  ProposalGradeOptions g;
+  g.high_min_matched_share = 0;
+  g.high_max_rotation_sigma_deg = 90;
+  g.high_max_start_spread_mm = 100;
+  g.high_min_snaps = 1;
+  g.high_max_edge_misfit = g.high_max_edge_rms_px = 100;
+  const ProposalFigures &before = a->figures, &after = b->figures;
+  std::printf("[ polish ] misfit %.3f -> %.3f, rms %.3f -> %.3f px\n", before.edge_misfit, after.edge_misfit,
+              before.edge_rms_px, after.edge_rms_px);
+  if (after.edge_misfit < before.edge_misfit) {
+    g.high_max_edge_misfit = 0.5 * (after.edge_misfit + before.edge_misfit);
+  } else {
+    ASSERT_LT(after.edge_rms_px, before.edge_rms_px) << "the polish lowered neither figure";
+    g.high_max_edge_rms_px = 0.5 * (after.edge_rms_px + before.edge_rms_px);
+  }
+  g.untrusted_min_edge_misfit = g.untrusted_min_edge_rms_px = 100;
+  g.untrusted_min_start_spread_mm = 100;
+  ASSERT_TRUE(after.converged) << "high is out of reach either way";
+  ASSERT_EQ(GradeProposal(after, g, nullptr), ProposalGrade::kHigh);
+  ASSERT_NE(GradeProposal(before, g, nullptr), ProposalGrade::kHigh);
+  options.grade = g;
+  auto c = ProposeKeyframe(image.bgr, scene.camera, scene.kidney.twin, starts, options);
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c->polished);
+  EXPECT_EQ(c->grade, GradeProposal(before, g, nullptr));
+  bool said = false;
+  for (const std::string& r : c->reasons) said = said || r.find("before the polish") != std::string::npos;
+  EXPECT_TRUE(said) << "the grade does not say it comes from before the polish";
+}
+
 TEST(KeyframeProposal, GradesFromFiguresAndRefusesBadInput) {
   ProposalFigures good;
   good.converged = true;
