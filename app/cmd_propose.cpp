@@ -207,7 +207,8 @@ void SetupPropose(CLI::App& command, Runner& run) {
   command.add_flag("--no-tracked", a->no_tracked, "do not use the frames' tracked poses as starts");
   command
       .add_option("--neighbour-frames", a->neighbour_frames,
-                  "also start from the last proposal of this run not graded not_trusted, up to N frames before (0 = off)")
+                  "also start from the nearest proposals of this run not graded not_trusted, up to N frames before and "
+                  "(for a proposal graded not_trusted, in a second pass) after (0 = off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   command.add_flag("--json", a->json, "print one JSON document");

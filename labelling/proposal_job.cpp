@@ -76,14 +76,29 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
     return Status::Error("no start for the proposals: give a model, or allow the tracked poses");
   if (job) job->SetTotal(static_cast<int64_t>(frames.size()));
   std::vector<ProposeOutcome> outcomes;
-  std::vector<KeyframeProposalRecord> records;
+  // Per outcome: its starts (own and the earlier neighbour's) and the chain's result, for the second pass.
+  std::vector<std::vector<ProposalStart>> starts_of(frames.size());
+  std::vector<std::optional<KeyframeProposal>> results(frames.size());
+  auto run_chain = [&](size_t i, const cv::Mat& image) {
+    auto p = ProposeKeyframe(image, ctx->camera, ctx->twin, starts_of[i], options.chain);
+    if (!p.ok()) {
+      if (!results[i]) outcomes[i].error = p.status().message();  // a second run that fails keeps the first
+      return;
+    }
+    if (results[i]) p->cpu_ms += results[i]->cpu_ms;  // a second run's proposal costs both runs
+    outcomes[i].proposed = true;
+    outcomes[i].error.clear();
+    results[i] = std::move(*p);
+  };
   std::optional<std::pair<int64_t, Rigid3>> last_good;  // the last proposal of this run not graded not trusted
-  for (int64_t frame : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
     if (job && job->IsCancelRequested()) return CancelledStatus();
-    ProposeOutcome out;
+    const int64_t frame = frames[i];
+    outcomes.emplace_back();
+    ProposeOutcome& out = outcomes.back();
     out.frame = frame;
     auto image = ctx->video->Frame(frame);
-    std::vector<ProposalStart> starts;
+    std::vector<ProposalStart>& starts = starts_of[i];
     if (!image.ok()) {
       out.error = image.status().message();
     } else {
@@ -103,30 +118,56 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
       if (starts.empty()) {
         if (out.error.empty()) out.error = network ? "no start" : "no tracked pose (track the sequence or give --model)";
       } else {
-        auto p = ProposeKeyframe(*image, ctx->camera, ctx->twin, starts, options.chain);
-        if (!p.ok()) {
-          out.error = p.status().message();
-        } else {
-          out.proposed = true;
-          out.error.clear();
-          if (p->grade != ProposalGrade::kNotTrusted) last_good.emplace(frame, p->cam_from_twin);
-          KeyframeProposalRecord& r = out.proposal;
-          r.sequence_id = sequence.id;
-          r.frame = frame;
-          r.cam_from_twin = p->cam_from_twin;
-          r.start = ProposalStartKindName(p->start_kind);
-          r.grade = ProposalGradeName(p->grade);
-          r.figures = ProposalFiguresJson(*p);
-          r.reasons = p->reasons;
-          records.push_back(r);
-        }
+        run_chain(i, *image);
+        if (results[i] && results[i]->grade != ProposalGrade::kNotTrusted) last_good.emplace(frame, results[i]->cam_from_twin);
       }
     }
-    outcomes.push_back(out);
     if (job) {
       job->Advance();
       job->SetStatusText("frame " + std::to_string(frame));
     }
+  }
+  // Second pass, last frame first: a proposal graded not trusted is proposed again with the pose of the next
+  // proposal not graded not trusted (at most neighbour_frames after it) as one more start, so a stretch where the
+  // network is far off is reached from both of its ends.
+  if (options.neighbour_frames > 0) {
+    auto second_look = [](const KeyframeProposal& p) { return p.grade == ProposalGrade::kNotTrusted; };
+    std::vector<size_t> again;
+    for (size_t i = 0; i < frames.size(); ++i)
+      if (results[i] && second_look(*results[i])) again.push_back(i);
+    if (job) job->SetTotal(static_cast<int64_t>(frames.size() + again.size()));
+    std::optional<std::pair<int64_t, Rigid3>> next_good;
+    for (size_t k = frames.size(); k-- > 0;) {
+      if (!results[k]) continue;
+      if (second_look(*results[k])) {
+        if (job && job->IsCancelRequested()) return CancelledStatus();
+        if (next_good && next_good->first - frames[k] <= options.neighbour_frames) {
+          auto image = ctx->video->Frame(frames[k]);
+          if (!image.ok()) return image.status();  // it was read in the first pass
+          starts_of[k].push_back({ProposalStartKind::kNeighbour, next_good->second});
+          run_chain(k, *image);
+        }
+        if (job) {
+          job->Advance();
+          job->SetStatusText("frame " + std::to_string(frames[k]) + " (from the next proposal)");
+        }
+      }
+      if (results[k]->grade != ProposalGrade::kNotTrusted) next_good.emplace(frames[k], results[k]->cam_from_twin);
+    }
+  }
+  std::vector<KeyframeProposalRecord> records;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!results[i]) continue;
+    const KeyframeProposal& p = *results[i];
+    KeyframeProposalRecord& r = outcomes[i].proposal;
+    r.sequence_id = sequence.id;
+    r.frame = frames[i];
+    r.cam_from_twin = p.cam_from_twin;
+    r.start = ProposalStartKindName(p.start_kind);
+    r.grade = ProposalGradeName(p.grade);
+    r.figures = ProposalFiguresJson(p);
+    r.reasons = p.reasons;
+    records.push_back(r);
   }
   if (!records.empty()) {
     auto ids = store.AddKeyframeProposals(records);

@@ -109,7 +109,7 @@ TEST(ProposeCli, ProposesPendingKeyframesThatBecomeKeyframesOnlyWhenAccepted) {
 
 // A frame whose own start is far off (its tracked pose 40 mm away) is proposed from the last proposal of the same run
 // not graded not trusted, two frames before (start "neighbour"), and ends near the truth; without neighbour starts it
-// does not.
+// does not. The same from the proposal two frames after it (the second pass, last frame first).
 TEST(ProposeCli, AFarStartIsRescuedByTheNeighbouringFramesProposal) {
   twinlabel::testing::TestDir dir("propose_neighbour");
   auto run = [&](const std::string& args) { return twinlabel::testing::RunTwinlabel(args, dir.path()); };
@@ -124,9 +124,13 @@ TEST(ProposeCli, AFarStartIsRescuedByTheNeighbouringFramesProposal) {
     ASSERT_TRUE(store.ok()) << store.status().message();
     auto seq = (*store)->FindSequence("");
     ASSERT_TRUE(seq.ok());
-    std::vector<twinlabel::FramePose> poses(2);
+    std::vector<twinlabel::FramePose> poses(3);
     poses[0].frame = 3;  // near: 3 mm, 2 deg
     poses[0].cam_from_twin = gt->frames.at(3).cam_from_twin *
+                             Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitX())),
+                                    Eigen::Vector3d(2, -2, 1));
+    poses[2].frame = 7;  // near, as frame 3
+    poses[2].cam_from_twin = gt->frames.at(7).cam_from_twin *
                              Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitX())),
                                     Eigen::Vector3d(2, -2, 1));
     poses[1].frame = 5;  // far: 40 mm along x, 20 deg
@@ -156,6 +160,15 @@ TEST(ProposeCli, AFarStartIsRescuedByTheNeighbouringFramesProposal) {
   EXPECT_LT(offset_mm(with["proposals"][0]), 3.0) << with["proposals"][0].dump();
   EXPECT_EQ(with["proposals"][1]["start"], "neighbour") << with["proposals"][0]["figures"].dump() << "\n" << with["proposals"][1]["figures"].dump();
   EXPECT_LT(offset_mm(with["proposals"][1]), 3.0) << with["proposals"][1].dump();
+
+  // Frame 5 first, from its far start only (the proposal above is not a start of this run); frame 7 near.
+  const CliResult back = run("propose " + project + " --frames 5,7 --json");
+  ASSERT_EQ(back.code, 0) << back.err;
+  const nlohmann::json after = nlohmann::json::parse(back.out);
+  ASSERT_EQ(after["proposals"].size(), 2u) << back.out;
+  EXPECT_LT(offset_mm(after["proposals"][1]), 3.0) << after["proposals"][1].dump();
+  EXPECT_EQ(after["proposals"][0]["start"], "neighbour") << after["proposals"][0]["figures"].dump();
+  EXPECT_LT(offset_mm(after["proposals"][0]), 3.0) << after["proposals"][0].dump();
   EXPECT_EQ(run("propose " + project + " --frames 3 --neighbour-frames -1").code, 2);
 }
 
