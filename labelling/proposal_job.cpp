@@ -75,7 +75,7 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
   if (!network && !options.use_tracked)
     return Status::Error("no start for the proposals: give a model, or allow the tracked poses");
   if (job) job->SetTotal(static_cast<int64_t>(frames.size()));
-  std::vector<ProposeOutcome> outcomes;
+  std::vector<ProposeOutcome> outcomes(frames.size());
   // Per outcome: its starts (own and the earlier neighbour's) and the chain's result, for the second pass.
   std::vector<std::vector<ProposalStart>> starts_of(frames.size());
   std::vector<std::optional<KeyframeProposal>> results(frames.size());
@@ -94,8 +94,7 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
   for (size_t i = 0; i < frames.size(); ++i) {
     if (job && job->IsCancelRequested()) return CancelledStatus();
     const int64_t frame = frames[i];
-    outcomes.emplace_back();
-    ProposeOutcome& out = outcomes.back();
+    ProposeOutcome& out = outcomes[i];
     out.frame = frame;
     auto image = ctx->video->Frame(frame);
     std::vector<ProposalStart>& starts = starts_of[i];
@@ -142,10 +141,11 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
       if (second_look(*results[k])) {
         if (job && job->IsCancelRequested()) return CancelledStatus();
         if (next_good && next_good->first - frames[k] <= options.neighbour_frames) {
-          auto image = ctx->video->Frame(frames[k]);
-          if (!image.ok()) return image.status();  // it was read in the first pass
-          starts_of[k].push_back({ProposalStartKind::kNeighbour, next_good->second});
-          run_chain(k, *image);
+          auto image = ctx->video->Frame(frames[k]);  // read in the first pass; if not now, the first proposal stays
+          if (image.ok()) {
+            starts_of[k].push_back({ProposalStartKind::kNeighbour, next_good->second});
+            run_chain(k, *image);
+          }
         }
         if (job) {
           job->Advance();
