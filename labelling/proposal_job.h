@@ -32,7 +32,8 @@ struct ProposeOptions {
   bool use_tracked = true;  // the frame's stored pose as a start
   // Also start from the pose of the last proposal of this run not graded not trusted, when it is at most this many
   // frames before (frames are proposed in order; 0 = off): a network's prediction far off in one frame is then
-  // often rescued by its neighbour's pose (bench/propose_e2e.sh, three held-out patients: 80 -> 89.9 % within 1 mm).
+  // often rescued by its neighbour's pose (bench/propose_e2e.sh, three held-out patients: 80 -> 89.9 % within 1 mm;
+  // 92.8 % with the second pass below).
   // Then a second pass, last frame first, proposes each frame graded not trusted again with the pose of the next
   // proposal not graded not trusted (at most this many frames after it) as one more start, so a stretch where the
   // network is far off is reached from both ends; such a proposal's cpu_ms counts both runs. It is an extra start:
