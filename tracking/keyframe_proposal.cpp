@@ -193,7 +193,8 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   // Polish: the final choice snapped once more with more contour samples (less jitter in the matches) and a
   // narrower last range, kept when it fits at least as well by the same many samples; the figures are then the
   // polished snap's. A doubtful fit (the rescue's trigger) is polished too, but polishing a wrong basin makes it
-  // look better: its grade is no better than the unpolished figures' (their reasons kept, marked).
+  // look better: its grade is no better than the unpolished figures' (their reasons added, marked, when that
+  // lowers it).
   const bool doubtful = f.edge_misfit > options.rescue_above_misfit || f.edge_rms_px > options.rescue_above_rms_px;
   const ProposalFigures unpolished = f;
   if (options.polish_samples > 0 && (options.polish_doubtful || !doubtful)) {
@@ -213,10 +214,10 @@ StatusOr<KeyframeProposal> ProposeKeyframe(const cv::Mat& image, const CameraMod
   if (doubtful && out.polished) {
     std::vector<std::string> before;
     const ProposalGrade grade_before = GradeProposal(unpolished, options.grade, &before);
-    out.grade = std::max(out.grade, grade_before);
-    for (const std::string& reason : before)
-      if (std::find(out.reasons.begin(), out.reasons.end(), reason) == out.reasons.end())
-        out.reasons.push_back("before the polish: " + reason);
+    if (grade_before > out.grade) {  // the unpolished figures' reasons say why it is not graded higher
+      out.grade = grade_before;
+      for (const std::string& reason : before) out.reasons.push_back("before the polish: " + reason);
+    }
   }
   if (snapped.size() < all.size()) out.reasons.push_back("a start failed to snap: " + errors);
   out.cpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

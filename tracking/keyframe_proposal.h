@@ -83,7 +83,8 @@ struct KeyframeProposalOptions {
   std::vector<double> polish_search_px = {4, 3};
   // Polish a doubtful choice too (false: left as it is, the chain of session 11). Polishing a wrong basin makes it
   // look better, so a polished doubtful choice is graded no better than its figures before the polish would be
-  // (their reasons kept, "before the polish: ..."); the pose and the figures are the polished snap's.
+  // (when that lowers the grade, their reasons are added: "before the polish: ..."); the pose and the figures are
+  // the polished snap's.
   bool polish_doubtful = true;
   bool Check() const {
     return snap.Check() && grade.Check() && (polish_samples == 0 || polish_samples >= 12) && !polish_search_px.empty() && rescue_probes >= 0 && rescue_samples >= 12 && rescue_mm >= 0 && rescue_deg >= 0 && rescue_above_misfit >= 0 &&
