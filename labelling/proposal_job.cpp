@@ -131,10 +131,9 @@ StatusOr<std::vector<ProposeOutcome>> ProposeKeyframes(ProjectStore& store, cons
   // network is far off is reached from both of its ends.
   if (options.neighbour_frames > 0) {
     auto second_look = [](const KeyframeProposal& p) { return p.grade == ProposalGrade::kNotTrusted; };
-    std::vector<size_t> again;
-    for (size_t i = 0; i < frames.size(); ++i)
-      if (results[i] && second_look(*results[i])) again.push_back(i);
-    if (job) job->SetTotal(static_cast<int64_t>(frames.size() + again.size()));
+    const auto again = std::count_if(results.begin(), results.end(),
+                                     [&](const std::optional<KeyframeProposal>& r) { return r && second_look(*r); });
+    if (job) job->SetTotal(static_cast<int64_t>(frames.size()) + again);
     std::optional<std::pair<int64_t, Rigid3>> next_good;
     for (size_t k = frames.size(); k-- > 0;) {
       if (!results[k]) continue;
